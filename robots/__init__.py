@@ -1,0 +1,29 @@
+"""armtrack ``robots``: robot models — kinematics, singularity measures, dynamics.
+
+Public API: :class:`DHLink`, :class:`Robot`, :func:`from_dh`, :func:`from_urdf`,
+:mod:`models`, :func:`perturb`, :class:`ArmtrackError`.
+"""
+
+from __future__ import annotations
+
+from . import models
+from .dh import DHLink
+from .errors import ArmtrackError
+from .perturb import perturb
+from .robot import Robot, from_dh
+from .singularity import SingularityReport
+from .urdf import from_urdf, to_urdf
+
+__version__ = "0.1.0"
+
+__all__ = [
+    "ArmtrackError",
+    "DHLink",
+    "Robot",
+    "SingularityReport",
+    "from_dh",
+    "from_urdf",
+    "models",
+    "perturb",
+    "to_urdf",
+]

@@ -1,0 +1,218 @@
+"""Boundary validation helpers shared by all armtrack packages.
+
+They are deliberately cheap on the happy path (a few hundred nanoseconds for a
+float64 vector of the right length) because they guard hot calls such as
+``Robot.mass_matrix``.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+from typing import Any
+
+import numpy as np
+from numpy.typing import NDArray
+
+from .errors import InvalidArgument
+
+_ndarray = np.ndarray
+_f64 = np.dtype(np.float64)
+
+
+def _describe(x: Any) -> str:
+    if isinstance(x, np.ndarray):
+        return f"array of shape {x.shape} and dtype {x.dtype}"
+    text = repr(x)
+    if len(text) > 60:
+        text = text[:57] + "..."
+    return f"{type(x).__name__} {text}"
+
+
+def as_vector(x: Any, n: int, name: str) -> NDArray[np.float64]:
+    """Return ``x`` as a finite float64 vector of shape ``(n,)``.
+
+    Args:
+        x: array-like of length ``n``.
+        n: expected length.
+        name: argument name used in the error message.
+
+    Returns:
+        The vector (``x`` itself when it already is a float64 ndarray of shape (n,)).
+
+    Raises:
+        InvalidArgument: wrong shape, non-numeric, NaN or inf.
+    """
+    if type(x) is _ndarray and x.dtype is _f64 and x.shape == (n,):
+        v = x
+    else:
+        v = _slow_array(x, name, f"a vector of length {n}")
+        if v.ndim == 0 and n == 1:
+            v = v.reshape(1)
+        if v.shape != (n,):
+            raise InvalidArgument(
+                f"{name} must be a vector of length {n}, got {_describe(x)}",
+                argument=name,
+            )
+    if not math.isfinite(v.dot(v)):
+        if not np.isfinite(v).all():
+            bad = int(np.flatnonzero(~np.isfinite(v))[0])
+            raise InvalidArgument(
+                f"{name} must be finite, got {v[bad]!r} at index {bad}",
+                argument=name,
+                index=bad,
+            )
+    return v
+
+
+def _slow_array(x: Any, name: str, form: str) -> NDArray[np.float64]:
+    if isinstance(x, (str, bytes)) or x is None:
+        raise InvalidArgument(f"{name} must be {form}, got {_describe(x)}", argument=name)
+    try:
+        v = np.asarray(x, dtype=np.float64)
+    except (TypeError, ValueError) as err:
+        raise InvalidArgument(
+            f"{name} must be {form} of numbers, got {_describe(x)}", argument=name
+        ) from err
+    return v
+
+
+def as_array(
+    x: Any, shape: tuple[int | None, ...], name: str, *, finite: bool = True
+) -> NDArray[np.float64]:
+    """Return ``x`` as a float64 array whose shape matches ``shape``.
+
+    ``None`` entries of ``shape`` accept any length along that axis.
+
+    Raises:
+        InvalidArgument: wrong shape, non-numeric, or (when ``finite``) NaN/inf.
+    """
+    form = "an array of shape (" + ", ".join("m" if s is None else str(s) for s in shape)
+    form += ",)" if len(shape) == 1 else ")"
+    v = _slow_array(x, name, form)
+    if v.ndim != len(shape) or any(s is not None and s != d for s, d in zip(shape, v.shape)):
+        raise InvalidArgument(f"{name} must be {form}, got {_describe(x)}", argument=name)
+    if finite and not np.isfinite(v).all():
+        raise InvalidArgument(f"{name} must be finite (no NaN or inf)", argument=name)
+    return v
+
+
+def as_scalar(
+    x: Any,
+    name: str,
+    *,
+    positive: bool = False,
+    nonnegative: bool = False,
+) -> float:
+    """Return ``x`` as a finite float, optionally > 0 or >= 0.
+
+    Raises:
+        InvalidArgument: not a real number, NaN/inf, or out of range.
+    """
+    if isinstance(x, (bool, np.bool_)) or isinstance(x, (str, bytes)) or x is None:
+        raise InvalidArgument(f"{name} must be a real number, got {_describe(x)}", argument=name)
+    try:
+        v = float(x)
+    except (TypeError, ValueError) as err:
+        raise InvalidArgument(
+            f"{name} must be a real number, got {_describe(x)}", argument=name
+        ) from err
+    if not math.isfinite(v):
+        raise InvalidArgument(f"{name} must be finite, got {v}", argument=name)
+    if positive and v <= 0:
+        raise InvalidArgument(f"{name} must be > 0, got {v}", argument=name)
+    if nonnegative and v < 0:
+        raise InvalidArgument(f"{name} must be >= 0, got {v}", argument=name)
+    return v
+
+
+def as_transform(T: Any, name: str, *, tol: float = 1e-6) -> NDArray[np.float64]:
+    """Return ``T`` as a 4x4 rigid transform (orthonormal rotation, det +1).
+
+    Raises:
+        InvalidArgument: wrong shape, NaN/inf, last row not (0, 0, 0, 1), or the
+            rotation block not orthonormal with determinant +1 within ``tol``.
+    """
+    M = as_array(T, (4, 4), name)
+    if not np.allclose(M[3], (0.0, 0.0, 0.0, 1.0), atol=tol, rtol=0):
+        raise InvalidArgument(
+            f"{name} must be a rigid transform: last row must be [0, 0, 0, 1], got {M[3]}",
+            argument=name,
+        )
+    R = M[:3, :3]
+    err = np.abs(R.T @ R - np.eye(3)).max()
+    if err > tol or np.linalg.det(R) < 0:
+        raise InvalidArgument(
+            f"{name} must be a rigid transform: its 3x3 rotation block is not "
+            f"orthonormal with det +1 (|R^T R - I| = {err:.2e}, det = {np.linalg.det(R):.3f})",
+            argument=name,
+        )
+    return M
+
+
+def check_bounds(lo: Any, hi: Any, n: int, name: str) -> NDArray[np.float64]:
+    """Return an ``(n, 2)`` array of [min, max] bounds, checking min <= max.
+
+    Raises:
+        InvalidArgument: shape mismatch, NaN, or some min > max.
+    """
+    lo_v = as_array(np.broadcast_to(np.asarray(lo, dtype=float), (n,)), (n,), name, finite=False)
+    hi_v = as_array(np.broadcast_to(np.asarray(hi, dtype=float), (n,)), (n,), name, finite=False)
+    if np.isnan(lo_v).any() or np.isnan(hi_v).any():
+        raise InvalidArgument(f"{name} must not contain NaN", argument=name)
+    bad = np.flatnonzero(lo_v > hi_v)
+    if bad.size:
+        i = int(bad[0])
+        raise InvalidArgument(
+            f"{name} must have min <= max for every joint; joint {i} has "
+            f"min {lo_v[i]} > max {hi_v[i]}",
+            argument=name,
+            index=i,
+        )
+    return np.column_stack([lo_v, hi_v])
+
+
+def as_limit_vector(x: Any, n: int, name: str) -> NDArray[np.float64]:
+    """Return a per-joint positive limit vector (scalar broadcasts); inf allowed.
+
+    Raises:
+        InvalidArgument: wrong length, NaN, or a value <= 0.
+    """
+    if isinstance(x, (str, bytes)):
+        raise InvalidArgument(f"{name} must be a number or {n} numbers, got {_describe(x)}",
+                              argument=name)
+    try:
+        v = np.asarray(x, dtype=np.float64)
+    except (TypeError, ValueError) as err:
+        raise InvalidArgument(
+            f"{name} must be a number or {n} numbers, got {_describe(x)}", argument=name
+        ) from err
+    if v.ndim == 0:
+        v = np.full(n, float(v))
+    if v.shape != (n,):
+        raise InvalidArgument(
+            f"{name} must be a number or a vector of length {n}, got {_describe(x)}",
+            argument=name,
+        )
+    if np.isnan(v).any():
+        raise InvalidArgument(f"{name} must not contain NaN", argument=name)
+    bad = np.flatnonzero(v <= 0)
+    if bad.size:
+        i = int(bad[0])
+        raise InvalidArgument(
+            f"{name} must be > 0 for every joint; joint {i} has {v[i]}",
+            argument=name,
+            index=i,
+        )
+    return v.copy()
+
+
+__all__ = [
+    "as_vector",
+    "as_array",
+    "as_scalar",
+    "as_transform",
+    "check_bounds",
+    "as_limit_vector",
+    "Sequence",
+]
