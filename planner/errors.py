@@ -1,0 +1,29 @@
+"""Planner exceptions (all :class:`robots.ArmtrackError`, hence ``ValueError``)."""
+
+from __future__ import annotations
+
+from robots.errors import ArmtrackError
+
+
+class PlanningError(ArmtrackError):
+    """A motion could not be planned (names the stage or segment where it failed)."""
+
+
+class InfeasibleTrajectory(PlanningError):
+    """The limits admit no trajectory (e.g. a torque limit below gravity).
+
+    Attributes (when known): ``s`` path parameter, ``index`` waypoint or grid index,
+    ``joint``, ``time``.
+    """
+
+
+class SingularPath(PlanningError):
+    """A Cartesian path comes closer to a singularity than the threshold allows.
+
+    Attributes: ``s`` path parameter in [0, 1], ``pose`` (4x4) there, ``sigma_min``,
+    ``threshold``, ``kind`` (singularity kind or None).
+    """
+
+
+class IKFailure(PlanningError):
+    """IK failed where the caller needed a solution (e.g. a pick-and-place stage)."""
