@@ -1,0 +1,1 @@
+"""armtrack application layer: the ``armtrack`` command line and the demo."""

@@ -1,0 +1,4 @@
+"""armtrack ``planner``: IK, joint and Cartesian paths, time-optimal trajectories."""
+
+from .errors import InfeasibleTrajectory, PlanningError, SingularPath
+from .limits import Limits

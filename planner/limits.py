@@ -47,8 +47,9 @@ class Limits:
 
         return ResolvedLimits(
             velocity=pick(self.velocity, getattr(robot, "vlim", np.inf), "velocity"),
-            acceleration=pick(self.acceleration, getattr(robot, "alim", np.inf),
-                              "acceleration"),
+            acceleration=pick(
+                self.acceleration, getattr(robot, "alim", np.inf), "acceleration"
+            ),
             jerk=pick(self.jerk, getattr(robot, "jlim", np.inf), "jerk"),
             torque=pick(self.torque, getattr(robot, "tau_lim", np.inf), "torque"),
         )

@@ -67,7 +67,9 @@ def as_vector(x: Any, n: int, name: str) -> NDArray[np.float64]:
 
 def _slow_array(x: Any, name: str, form: str) -> NDArray[np.float64]:
     if isinstance(x, (str, bytes)) or x is None:
-        raise InvalidArgument(f"{name} must be {form}, got {_describe(x)}", argument=name)
+        raise InvalidArgument(
+            f"{name} must be {form}, got {_describe(x)}", argument=name
+        )
     try:
         v = np.asarray(x, dtype=np.float64)
     except (TypeError, ValueError) as err:
@@ -87,11 +89,17 @@ def as_array(
     Raises:
         InvalidArgument: wrong shape, non-numeric, or (when ``finite``) NaN/inf.
     """
-    form = "an array of shape (" + ", ".join("m" if s is None else str(s) for s in shape)
+    form = "an array of shape (" + ", ".join(
+        "m" if s is None else str(s) for s in shape
+    )
     form += ",)" if len(shape) == 1 else ")"
     v = _slow_array(x, name, form)
-    if v.ndim != len(shape) or any(s is not None and s != d for s, d in zip(shape, v.shape)):
-        raise InvalidArgument(f"{name} must be {form}, got {_describe(x)}", argument=name)
+    if v.ndim != len(shape) or any(
+        s is not None and s != d for s, d in zip(shape, v.shape, strict=True)
+    ):
+        raise InvalidArgument(
+            f"{name} must be {form}, got {_describe(x)}", argument=name
+        )
     if finite and not np.isfinite(v).all():
         raise InvalidArgument(f"{name} must be finite (no NaN or inf)", argument=name)
     return v
@@ -110,7 +118,9 @@ def as_scalar(
         InvalidArgument: not a real number, NaN/inf, or out of range.
     """
     if isinstance(x, (bool, np.bool_)) or isinstance(x, (str, bytes)) or x is None:
-        raise InvalidArgument(f"{name} must be a real number, got {_describe(x)}", argument=name)
+        raise InvalidArgument(
+            f"{name} must be a real number, got {_describe(x)}", argument=name
+        )
     try:
         v = float(x)
     except (TypeError, ValueError) as err:
@@ -136,7 +146,8 @@ def as_transform(T: Any, name: str, *, tol: float = 1e-6) -> NDArray[np.float64]
     M = as_array(T, (4, 4), name)
     if not np.allclose(M[3], (0.0, 0.0, 0.0, 1.0), atol=tol, rtol=0):
         raise InvalidArgument(
-            f"{name} must be a rigid transform: last row must be [0, 0, 0, 1], got {M[3]}",
+            f"{name} must be a rigid transform: last row must be [0, 0, 0, 1], "
+            f"got {M[3]}",
             argument=name,
         )
     R = M[:3, :3]
@@ -144,7 +155,8 @@ def as_transform(T: Any, name: str, *, tol: float = 1e-6) -> NDArray[np.float64]
     if err > tol or np.linalg.det(R) < 0:
         raise InvalidArgument(
             f"{name} must be a rigid transform: its 3x3 rotation block is not "
-            f"orthonormal with det +1 (|R^T R - I| = {err:.2e}, det = {np.linalg.det(R):.3f})",
+            f"orthonormal with det +1 (|R^T R - I| = {err:.2e}, "
+            f"det = {np.linalg.det(R):.3f})",
             argument=name,
         )
     return M
@@ -156,8 +168,12 @@ def check_bounds(lo: Any, hi: Any, n: int, name: str) -> NDArray[np.float64]:
     Raises:
         InvalidArgument: shape mismatch, NaN, or some min > max.
     """
-    lo_v = as_array(np.broadcast_to(np.asarray(lo, dtype=float), (n,)), (n,), name, finite=False)
-    hi_v = as_array(np.broadcast_to(np.asarray(hi, dtype=float), (n,)), (n,), name, finite=False)
+    lo_v = as_array(
+        np.broadcast_to(np.asarray(lo, dtype=float), (n,)), (n,), name, finite=False
+    )
+    hi_v = as_array(
+        np.broadcast_to(np.asarray(hi, dtype=float), (n,)), (n,), name, finite=False
+    )
     if np.isnan(lo_v).any() or np.isnan(hi_v).any():
         raise InvalidArgument(f"{name} must not contain NaN", argument=name)
     bad = np.flatnonzero(lo_v > hi_v)
@@ -179,8 +195,9 @@ def as_limit_vector(x: Any, n: int, name: str) -> NDArray[np.float64]:
         InvalidArgument: wrong length, NaN, or a value <= 0.
     """
     if isinstance(x, (str, bytes)):
-        raise InvalidArgument(f"{name} must be a number or {n} numbers, got {_describe(x)}",
-                              argument=name)
+        raise InvalidArgument(
+            f"{name} must be a number or {n} numbers, got {_describe(x)}", argument=name
+        )
     try:
         v = np.asarray(x, dtype=np.float64)
     except (TypeError, ValueError) as err:

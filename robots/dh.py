@@ -5,7 +5,8 @@ Conventions (Spong, Hutchinson & Vidyasagar, *Robot Modeling and Control*, §3.2
 * **standard** (default): ``A_i = Rot_z(θ_i) Trans_z(d_i) Trans_x(a_i) Rot_x(α_i)``;
   frame *i* sits at the far end of link *i*, joint *i* moves about/along
   ``z_{i-1}``.
-* **modified** (Craig): ``A_i = Rot_x(α_{i-1}) Trans_x(a_{i-1}) Rot_z(θ_i) Trans_z(d_i)``;
+* **modified** (Craig):
+  ``A_i = Rot_x(α_{i-1}) Trans_x(a_{i-1}) Rot_z(θ_i) Trans_z(d_i)``;
   row *i* holds ``(a_{i-1}, α_{i-1}, d_i, θ_i)`` and frame *i* sits on joint *i*.
 
 For a revolute joint ``θ_i = q_i + offset + theta`` (the row's ``theta`` is a
@@ -58,7 +59,8 @@ def _opt_pair(value: Any, field_name: str) -> tuple[float, float] | None:
         arr = np.asarray(value, dtype=float).reshape(-1)
     except (TypeError, ValueError) as err:
         raise InvalidDHTable(
-            f"DHLink.{field_name} must be (min, max), got {value!r}", argument=field_name
+            f"DHLink.{field_name} must be (min, max), got {value!r}",
+            argument=field_name,
         ) from err
     if arr.shape != (2,) or np.isnan(arr).any():
         raise InvalidDHTable(
@@ -67,7 +69,8 @@ def _opt_pair(value: Any, field_name: str) -> tuple[float, float] | None:
         )
     if arr[0] > arr[1]:
         raise InvalidDHTable(
-            f"DHLink.{field_name} must have min <= max, got min {arr[0]} > max {arr[1]}",
+            f"DHLink.{field_name} must have min <= max, "
+            f"got min {arr[0]} > max {arr[1]}",
             argument=field_name,
         )
     return (float(arr[0]), float(arr[1]))
@@ -152,7 +155,9 @@ class DHLink:
             set_(self, name, _opt_positive(getattr(self, name), name))
         mass = _finite(self.mass, "mass", None)
         if mass < 0:
-            raise InvalidDHTable(f"DHLink.mass must be >= 0, got {mass}", argument="mass")
+            raise InvalidDHTable(
+                f"DHLink.mass must be >= 0, got {mass}", argument="mass"
+            )
         set_(self, "mass", mass)
         try:
             com = np.asarray(self.com, dtype=float)
@@ -220,7 +225,8 @@ def _check_inertia(value: Any) -> NDArray[np.float64]:
         inertia = np.array(value, dtype=float)
     except (TypeError, ValueError) as err:
         raise InvalidDHTable(
-            f"DHLink.inertia must be a 3x3 matrix (or 3 principal moments), got {value!r}",
+            "DHLink.inertia must be a 3x3 matrix (or 3 principal moments), "
+            f"got {value!r}",
             argument="inertia",
         ) from err
     if inertia.shape == (3,):
@@ -298,8 +304,9 @@ def as_links(links: Sequence[DHLink] | Any) -> list[DHLink]:
         )
     out = list(links)
     if not out:
-        raise InvalidDHTable("links must contain at least one DHLink, got none",
-                             argument="links")
+        raise InvalidDHTable(
+            "links must contain at least one DHLink, got none", argument="links"
+        )
     for i, link in enumerate(out):
         if not isinstance(link, DHLink):
             raise InvalidDHTable(

@@ -67,15 +67,30 @@ def planar_2r(
     ``(0, -g0, 0)``. The task is the tool position (x, y): ``task_rows = (0, 1)``.
     Defaults: uniform 1 m, 1 kg rods (I = m l²/12).
     """
-    vals = [as_scalar(v, n, positive=(n[0] in "lm")) for v, n in
-            ((l1, "l1"), (l2, "l2"), (lc1, "lc1"), (lc2, "lc2"), (m1, "m1"), (m2, "m2"))]
+    vals = [
+        as_scalar(v, n, positive=(n[0] in "lm"))
+        for v, n in (
+            (l1, "l1"),
+            (l2, "l2"),
+            (lc1, "lc1"),
+            (lc2, "lc2"),
+            (m1, "m1"),
+            (m2, "m2"),
+        )
+    ]
     l1, l2, lc1, lc2, m1, m2 = vals
     I1 = as_scalar(I1, "I1", nonnegative=True)
     I2 = as_scalar(I2, "I2", nonnegative=True)
     g0 = as_scalar(g0, "g0")
     links = [_planar_link(l1, lc1, m1, I1, 1), _planar_link(l2, lc2, m2, I2, 2)]
-    return from_dh(links, name="planar_2r", gravity=(0.0, -g0, 0.0), task_rows=(0, 1),
-                   structure="planar", default_q=np.array([0.3, 0.6]))
+    return from_dh(
+        links,
+        name="planar_2r",
+        gravity=(0.0, -g0, 0.0),
+        task_rows=(0, 1),
+        structure="planar",
+        default_q=np.array([0.3, 0.6]),
+    )
 
 
 def planar_3r(
@@ -97,17 +112,32 @@ def planar_3r(
 
     DH rows ``(l_i, 0, 0, q_i)``; the task is (x, y, φ): ``task_rows = (0, 1, 5)``.
     """
-    ls = [as_scalar(v, n, positive=True) for v, n in ((l1, "l1"), (l2, "l2"), (l3, "l3"))]
+    ls = [
+        as_scalar(v, n, positive=True) for v, n in ((l1, "l1"), (l2, "l2"), (l3, "l3"))
+    ]
     lcs = [as_scalar(v, n) for v, n in ((lc1, "lc1"), (lc2, "lc2"), (lc3, "lc3"))]
-    ms = [as_scalar(v, n, positive=True) for v, n in ((m1, "m1"), (m2, "m2"), (m3, "m3"))]
-    Is = [as_scalar(v, n, nonnegative=True) for v, n in ((I1, "I1"), (I2, "I2"), (I3, "I3"))]
+    ms = [
+        as_scalar(v, n, positive=True) for v, n in ((m1, "m1"), (m2, "m2"), (m3, "m3"))
+    ]
+    Is = [
+        as_scalar(v, n, nonnegative=True)
+        for v, n in ((I1, "I1"), (I2, "I2"), (I3, "I3"))
+    ]
     g0 = as_scalar(g0, "g0")
     links = [_planar_link(ls[i], lcs[i], ms[i], Is[i], i + 1) for i in range(3)]
-    return from_dh(links, name="planar_3r", gravity=(0.0, -g0, 0.0), task_rows=(0, 1, 5),
-                   structure="planar", default_q=np.array([0.3, 0.6, -0.4]))
+    return from_dh(
+        links,
+        name="planar_3r",
+        gravity=(0.0, -g0, 0.0),
+        task_rows=(0, 1, 5),
+        structure="planar",
+        default_q=np.array([0.3, 0.6, -0.4]),
+    )
 
 
-def cartesian_ppp(m1: float = 10.0, m2: float = 6.0, m3: float = 3.0, g0: float = 9.81) -> Robot:
+def cartesian_ppp(
+    m1: float = 10.0, m2: float = 6.0, m3: float = 3.0, g0: float = 9.81
+) -> Robot:
     """Return the Cartesian PPP arm of the source material.
 
     DH rows (a, α, d, θ): ``(0, -90°, d1, 0)``, ``(0, 90°, d2, 90°)``,
@@ -115,16 +145,34 @@ def cartesian_ppp(m1: float = 10.0, m2: float = 6.0, m3: float = 3.0, g0: float 
     masses are point masses at the origins of their DH frames; gravity ``-g0``
     along z0. The task is the tool position: ``task_rows = (0, 1, 2)``.
     """
-    ms = [as_scalar(v, n, positive=True) for v, n in ((m1, "m1"), (m2, "m2"), (m3, "m3"))]
+    ms = [
+        as_scalar(v, n, positive=True) for v, n in ((m1, "m1"), (m2, "m2"), (m3, "m3"))
+    ]
     g0 = as_scalar(g0, "g0")
     rows = [(-PI / 2, 0.0), (PI / 2, PI / 2), (0.0, -PI / 2)]
     links = [
-        DHLink(0.0, alpha, 0.0, theta, "prismatic", mass=m, qlim=(0.0, 1.0), vlim=1.0,
-               alim=5.0, tau_lim=500.0)
-        for (alpha, theta), m in zip(rows, ms)
+        DHLink(
+            0.0,
+            alpha,
+            0.0,
+            theta,
+            "prismatic",
+            mass=m,
+            qlim=(0.0, 1.0),
+            vlim=1.0,
+            alim=5.0,
+            tau_lim=500.0,
+        )
+        for (alpha, theta), m in zip(rows, ms, strict=True)
     ]
-    return from_dh(links, name="cartesian_ppp", gravity=(0.0, 0.0, -g0), task_rows=(0, 1, 2),
-                   structure="cartesian", default_q=np.array([0.5, 0.5, 0.5]))
+    return from_dh(
+        links,
+        name="cartesian_ppp",
+        gravity=(0.0, 0.0, -g0),
+        task_rows=(0, 1, 2),
+        structure="cartesian",
+        default_q=np.array([0.5, 0.5, 0.5]),
+    )
 
 
 def elbow_6dof(a2: float = 0.5, a3: float = 0.5, d6: float = 0.1) -> Robot:
@@ -141,18 +189,47 @@ def elbow_6dof(a2: float = 0.5, a3: float = 0.5, d6: float = 0.1) -> Robot:
     d6 = as_scalar(d6, "d6", nonnegative=True)
     masses = [4.0, 3.0, 2.5, 0.8, 0.6, 0.3]
     taus = [200.0, 200.0, 100.0, 20.0, 20.0, 10.0]
-    geo = [(0, PI / 2, 0), (a2, 0, 0), (a3, 0, 0), (0, -PI / 2, 0), (0, PI / 2, 0), (0, 0, d6)]
+    geo = [
+        (0, PI / 2, 0),
+        (a2, 0, 0),
+        (a3, 0, 0),
+        (0, -PI / 2, 0),
+        (0, PI / 2, 0),
+        (0, 0, d6),
+    ]
     links = []
-    for i, ((a, alpha, d), m, tau) in enumerate(zip(geo, masses, taus)):
+    for i, ((a, alpha, d), m, tau) in enumerate(zip(geo, masses, taus, strict=True)):
         if a > 0:
             com, inertia = (-a / 2, 0.0, 0.0), _rod_inertia(m, a, 0.04)
         else:
-            com, inertia = (0.0, 0.0, -0.02 if i < 5 else -d6 / 2), np.diag([1, 1, 1]) * m * 0.003
-        links.append(DHLink(a, alpha, d, 0.0, qlim=(-PI, PI), vlim=2.0, alim=10.0, jlim=200.0,
-                            tau_lim=tau, mass=m, com=com, inertia=inertia,
-                            motor_inertia=1e-4, gear_ratio=50.0 if i < 3 else 30.0))
-    return from_dh(links, name="elbow_6dof", structure="elbow_spherical_wrist",
-                   default_q=np.array([0.0, 0.6, -1.2, 0.0, 0.8, 0.0]))
+            com, inertia = (
+                (0.0, 0.0, -0.02 if i < 5 else -d6 / 2),
+                np.diag([1, 1, 1]) * m * 0.003,
+            )
+        links.append(
+            DHLink(
+                a,
+                alpha,
+                d,
+                0.0,
+                qlim=(-PI, PI),
+                vlim=2.0,
+                alim=10.0,
+                jlim=200.0,
+                tau_lim=tau,
+                mass=m,
+                com=com,
+                inertia=inertia,
+                motor_inertia=1e-4,
+                gear_ratio=50.0 if i < 3 else 30.0,
+            )
+        )
+    return from_dh(
+        links,
+        name="elbow_6dof",
+        structure="elbow_spherical_wrist",
+        default_q=np.array([0.0, 0.6, -1.2, 0.0, 0.8, 0.0]),
+    )
 
 
 def ur5() -> Robot:
@@ -196,12 +273,28 @@ def ur5() -> Robot:
             inertias.append(np.diag([trans, trans, axial]))
     taus = [150.0, 150.0, 150.0, 28.0, 28.0, 28.0]
     links = [
-        DHLink(a[i], alpha[i], d[i], 0.0, qlim=(-2 * PI, 2 * PI), vlim=PI, alim=15.0,
-               jlim=150.0, tau_lim=taus[i], mass=m[i], com=com[i], inertia=inertias[i])
+        DHLink(
+            a[i],
+            alpha[i],
+            d[i],
+            0.0,
+            qlim=(-2 * PI, 2 * PI),
+            vlim=PI,
+            alim=15.0,
+            jlim=150.0,
+            tau_lim=taus[i],
+            mass=m[i],
+            com=com[i],
+            inertia=inertias[i],
+        )
         for i in range(6)
     ]
-    return from_dh(links, name="ur5", structure="ur",
-                   default_q=np.array([0.0, -1.57, 1.57, -1.57, -1.57, 0.0]))
+    return from_dh(
+        links,
+        name="ur5",
+        structure="ur",
+        default_q=np.array([0.0, -1.57, 1.57, -1.57, -1.57, 0.0]),
+    )
 
 
 def puma560() -> Robot:
@@ -222,8 +315,14 @@ def puma560() -> Robot:
     d = [0.0, 0.0, 0.15005, 0.4318, 0.0, 0.0]
     alpha = [PI / 2, 0.0, -PI / 2, PI / 2, -PI / 2, 0.0]
     m = [0.0, 17.4, 4.8, 0.82, 0.34, 0.09]
-    com = [(0, 0, 0), (-0.3638, 0.006, 0.2275), (-0.0203, -0.0141, 0.070),
-           (0, 0.019, 0), (0, 0, 0), (0, 0, 0.032)]
+    com = [
+        (0, 0, 0),
+        (-0.3638, 0.006, 0.2275),
+        (-0.0203, -0.0141, 0.070),
+        (0, 0.019, 0),
+        (0, 0, 0),
+        (0, 0, 0.032),
+    ]
     inertia = [
         np.diag([0.35, 0.35, 0.35]),
         np.diag([0.13, 0.524, 0.539]),
@@ -238,13 +337,30 @@ def puma560() -> Robot:
     vlim = [8.0, 10.0, 10.0, 5.0, 5.0, 5.0]
     taus = [97.6, 186.4, 89.4, 24.2, 20.1, 21.3]
     links = [
-        DHLink(a[i], alpha[i], d[i], 0.0, qlim=(qlim[i][0] * deg, qlim[i][1] * deg),
-               vlim=vlim[i], alim=20.0, jlim=200.0, tau_lim=taus[i], mass=m[i],
-               com=com[i], inertia=inertia[i], motor_inertia=jm[i], gear_ratio=gr[i])
+        DHLink(
+            a[i],
+            alpha[i],
+            d[i],
+            0.0,
+            qlim=(qlim[i][0] * deg, qlim[i][1] * deg),
+            vlim=vlim[i],
+            alim=20.0,
+            jlim=200.0,
+            tau_lim=taus[i],
+            mass=m[i],
+            com=com[i],
+            inertia=inertia[i],
+            motor_inertia=jm[i],
+            gear_ratio=gr[i],
+        )
         for i in range(6)
     ]
-    return from_dh(links, name="puma560", structure="puma",
-                   default_q=np.array([0.0, PI / 4, -PI, 0.0, PI / 4, 0.0]))
+    return from_dh(
+        links,
+        name="puma560",
+        structure="puma",
+        default_q=np.array([0.0, PI / 4, -PI, 0.0, PI / 4, 0.0]),
+    )
 
 
 def panda() -> Robot:
@@ -261,8 +377,15 @@ def panda() -> Robot:
     a = [0.0, 0.0, 0.0, 0.0825, -0.0825, 0.0, 0.088]
     d = [0.333, 0.0, 0.316, 0.0, 0.384, 0.0, 0.0]
     alpha = [0.0, -PI / 2, PI / 2, PI / 2, -PI / 2, PI / 2, PI / 2]
-    qlim = [(-2.8973, 2.8973), (-1.7628, 1.7628), (-2.8973, 2.8973), (-3.0718, -0.0698),
-            (-2.8973, 2.8973), (-0.0175, 3.7525), (-2.8973, 2.8973)]
+    qlim = [
+        (-2.8973, 2.8973),
+        (-1.7628, 1.7628),
+        (-2.8973, 2.8973),
+        (-3.0718, -0.0698),
+        (-2.8973, 2.8973),
+        (-0.0175, 3.7525),
+        (-2.8973, 2.8973),
+    ]
     vlim = [2.1750, 2.1750, 2.1750, 2.1750, 2.6100, 2.6100, 2.6100]
     alim = [15.0, 7.5, 10.0, 12.5, 15.0, 20.0, 20.0]
     jlim = [7500.0, 3750.0, 5000.0, 6250.0, 7500.0, 10000.0, 10000.0]
@@ -291,13 +414,32 @@ def panda() -> Robot:
     for i in range(7):
         ixx, ixy, ixz, iyy, iyz, izz = I6[i]
         inertia = np.array([[ixx, ixy, ixz], [ixy, iyy, iyz], [ixz, iyz, izz]])
-        links.append(DHLink(a[i], alpha[i], d[i], 0.0, qlim=qlim[i], vlim=vlim[i],
-                            alim=alim[i], jlim=jlim[i], tau_lim=taus[i], mass=m[i],
-                            com=com[i], inertia=inertia))
+        links.append(
+            DHLink(
+                a[i],
+                alpha[i],
+                d[i],
+                0.0,
+                qlim=qlim[i],
+                vlim=vlim[i],
+                alim=alim[i],
+                jlim=jlim[i],
+                tau_lim=taus[i],
+                mass=m[i],
+                com=com[i],
+                inertia=inertia,
+            )
+        )
     tool = np.eye(4)
     tool[2, 3] = 0.107
-    return from_dh(links, name="panda", convention="modified", tool=tool, structure="panda",
-                   default_q=np.array([0.0, -0.785, 0.0, -2.356, 0.0, 1.571, 0.785]))
+    return from_dh(
+        links,
+        name="panda",
+        convention="modified",
+        tool=tool,
+        structure="panda",
+        default_q=np.array([0.0, -0.785, 0.0, -2.356, 0.0, 1.571, 0.785]),
+    )
 
 
 CATALOG = {

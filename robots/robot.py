@@ -41,12 +41,16 @@ def _se3(T: Array) -> pin.SE3:
 
 def _rot_x(alpha: float) -> pin.SE3:
     c, s = math.cos(alpha), math.sin(alpha)
-    return pin.SE3(np.array([[1, 0, 0], [0, c, -s], [0, s, c]], dtype=float), np.zeros(3))
+    return pin.SE3(
+        np.array([[1, 0, 0], [0, c, -s], [0, s, c]], dtype=float), np.zeros(3)
+    )
 
 
 def _rot_z(theta: float) -> pin.SE3:
     c, s = math.cos(theta), math.sin(theta)
-    return pin.SE3(np.array([[c, -s, 0], [s, c, 0], [0, 0, 1]], dtype=float), np.zeros(3))
+    return pin.SE3(
+        np.array([[c, -s, 0], [s, c, 0], [0, 0, 1]], dtype=float), np.zeros(3)
+    )
 
 
 def _trans(x: float = 0.0, y: float = 0.0, z: float = 0.0) -> pin.SE3:
@@ -112,8 +116,12 @@ class Robot:
         self._tool_id = int(tool_frame_id)
         self._link_ids = [int(i) for i in link_frame_ids]
         n = self.n
-        self.alim = np.full(n, np.inf) if alim is None else np.asarray(alim, float).copy()
-        self.jlim = np.full(n, np.inf) if jlim is None else np.asarray(jlim, float).copy()
+        self.alim = (
+            np.full(n, np.inf) if alim is None else np.asarray(alim, float).copy()
+        )
+        self.jlim = (
+            np.full(n, np.inf) if jlim is None else np.asarray(jlim, float).copy()
+        )
         self.default_q = (
             np.zeros(n) if default_q is None else np.asarray(default_q, float).copy()
         )
@@ -171,7 +179,9 @@ class Robot:
     def sampling_bounds(self) -> tuple[Array, Array]:
         """Return finite (lo, hi) bounds: qlim, or ±π / ±1 m where unlimited."""
         lim = self.qlim
-        default = np.array([math.pi if t == "revolute" else 1.0 for t in self.joint_types])
+        default = np.array(
+            [math.pi if t == "revolute" else 1.0 for t in self.joint_types]
+        )
         lo = np.where(np.isfinite(lim[:, 0]), lim[:, 0], -default)
         hi = np.where(np.isfinite(lim[:, 1]), lim[:, 1], default)
         return lo, hi
@@ -181,7 +191,9 @@ class Robot:
         """Return the 4x4 tool pose ``T_world_tool`` at configuration ``q`` (n,)."""
         q = as_vector(q, self.n, "q")
         pin.forwardKinematics(self.model, self.data, q)
-        return pin.updateFramePlacement(self.model, self.data, self._tool_id).homogeneous
+        return pin.updateFramePlacement(
+            self.model, self.data, self._tool_id
+        ).homogeneous
 
     def fk_all(self, q: Any) -> Array:
         """Return the (n, 4, 4) link frames ``T_world_i``, i = 1..n.
@@ -212,9 +224,7 @@ class Robot:
         T = pin.updateFramePlacement(self.model, self.data, self._tool_id).homogeneous
         return T, J
 
-    def singularity(
-        self, q: Any, threshold: float | None = None
-    ) -> SingularityReport:
+    def singularity(self, q: Any, threshold: float | None = None) -> SingularityReport:
         """Return singularity measures of the tool Jacobian at ``q``.
 
         Args:
@@ -318,14 +328,17 @@ class Robot:
         return new
 
     def to_urdf(self, path: str | None = None) -> str:
-        """Return (and optionally write) a URDF of this robot; see :mod:`robots.urdf`."""
+        """Return (and optionally write) a URDF of this robot (see robots.urdf)."""
         from .urdf import to_urdf
 
         return to_urdf(self, path)
 
     def __repr__(self) -> str:
         kinds = "".join("R" if t == "revolute" else "P" for t in self.joint_types)
-        return f"Robot(name={self.name!r}, n={self.n}, joints={kinds}, convention={self.convention!r})"
+        return (
+            f"Robot(name={self.name!r}, n={self.n}, joints={kinds}, "
+            f"convention={self.convention!r})"
+        )
 
 
 def from_dh(
@@ -413,7 +426,9 @@ def from_dh(
         model.appendBodyToJoint(jid, post.act(inertia_i), pin.SE3.Identity())
         jframe = model.addJointFrame(jid, parent_frame)
         body = model.addFrame(
-            pin.Frame(f"link{i + 1}", jid, jframe, pin.SE3.Identity(), pin.FrameType.BODY)
+            pin.Frame(
+                f"link{i + 1}", jid, jframe, pin.SE3.Identity(), pin.FrameType.BODY
+            )
         )
         fid = model.addFrame(
             pin.Frame(f"dh{i + 1}", jid, body, post, pin.FrameType.OP_FRAME)
@@ -425,14 +440,20 @@ def from_dh(
         parent = jid
         pre = post if convention == "standard" else pin.SE3.Identity()
     tool_fid = model.addFrame(
-        pin.Frame("tool", parent, link_frames[-1], posts[-1] * _se3(T_tool),
-                  pin.FrameType.OP_FRAME)
+        pin.Frame(
+            "tool",
+            parent,
+            link_frames[-1],
+            posts[-1] * _se3(T_tool),
+            pin.FrameType.OP_FRAME,
+        )
     )
     model.armature = np.array(armature, dtype=float)
 
     def _lim(attr: str) -> Array:
-        return np.array([getattr(L, attr) if getattr(L, attr) is not None else np.inf
-                         for L in rows])
+        return np.array(
+            [getattr(L, attr) if getattr(L, attr) is not None else np.inf for L in rows]
+        )
 
     return Robot(
         model,

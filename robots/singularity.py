@@ -68,7 +68,9 @@ def manipulability(J: Array) -> float:
     return float(np.prod(s))
 
 
-def singularity_report(robot: Robot, q: Array, J: Array, threshold: float) -> SingularityReport:
+def singularity_report(
+    robot: Robot, q: Array, J: Array, threshold: float
+) -> SingularityReport:
     """Compute a :class:`SingularityReport` from the tool Jacobian ``J`` at ``q``.
 
     The measures use the rows of J listed in ``robot.task_rows`` (all six for

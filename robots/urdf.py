@@ -24,7 +24,8 @@ if TYPE_CHECKING:
 def _read_xml(path: Any) -> tuple[str, str | None]:
     if not isinstance(path, (str, os.PathLike)):
         raise InvalidURDF(
-            f"path must be a URDF file path or a URDF XML string, got {type(path).__name__}",
+            "path must be a URDF file path or a URDF XML string, "
+            f"got {type(path).__name__}",
             argument="path",
         )
     text = os.fspath(path)
@@ -36,7 +37,9 @@ def _read_xml(path: Any) -> tuple[str, str | None]:
         with open(text, encoding="utf-8") as fh:
             return fh.read(), text
     except (OSError, UnicodeDecodeError) as err:
-        raise InvalidURDF(f"path: cannot read URDF file {text!r}: {err}", argument="path") from err
+        raise InvalidURDF(
+            f"path: cannot read URDF file {text!r}: {err}", argument="path"
+        ) from err
 
 
 def from_urdf(
@@ -66,10 +69,13 @@ def from_urdf(
     try:
         root = ET.fromstring(xml)
     except ET.ParseError as err:
-        raise InvalidURDF(f"path: URDF does not parse as XML: {err}", argument="path") from err
+        raise InvalidURDF(
+            f"path: URDF does not parse as XML: {err}", argument="path"
+        ) from err
     if root.tag != "robot":
         raise InvalidURDF(
-            f"path: URDF root element must be <robot>, got <{root.tag}>", argument="path"
+            f"path: URDF root element must be <robot>, got <{root.tag}>",
+            argument="path",
         )
     for joint in root.iter("joint"):
         jtype = joint.get("type")
@@ -84,19 +90,23 @@ def from_urdf(
             lim.set("velocity", lim.get("velocity", "0"))
         elif jtype in ("floating", "planar"):
             raise InvalidURDF(
-                f"path: joint {joint.get('name')!r} is {jtype}; armtrack handles fixed-base "
+                f"path: joint {joint.get('name')!r} is {jtype}; armtrack handles "
+                "fixed-base "
                 "serial chains of revolute, continuous and prismatic joints",
                 argument="path",
             )
     try:
         model = pin.buildModelFromXML(ET.tostring(root, encoding="unicode"))
     except (RuntimeError, ValueError) as err:
-        raise InvalidURDF(f"path: pinocchio could not build the URDF model: {err}",
-                          argument="path") from err
+        raise InvalidURDF(
+            f"path: pinocchio could not build the URDF model: {err}", argument="path"
+        ) from err
     if model.nq == 0:
         raise InvalidURDF("path: the URDF has no movable joint", argument="path")
     if model.nq != model.nv:
-        raise InvalidURDF("path: the URDF has multi-DOF joints (nq != nv)", argument="path")
+        raise InvalidURDF(
+            "path: the URDF has multi-DOF joints (nq != nv)", argument="path"
+        )
     # unlimited continuous joints back to ±inf
     lo = np.array(model.lowerPositionLimit)
     hi = np.array(model.upperPositionLimit)
@@ -125,8 +135,10 @@ def from_urdf(
             raise InvalidURDF(f"path: unsupported joint type {short}", argument="path")
     parents = [model.parents[j] for j in range(1, model.njoints)]
     if any(p != j for j, p in enumerate(parents)):
-        raise InvalidURDF("path: the URDF is not a serial chain (a joint has two children)",
-                          argument="path")
+        raise InvalidURDF(
+            "path: the URDF is not a serial chain (a joint has two children)",
+            argument="path",
+        )
 
     names = [f.name for f in model.frames]
     if tip_frame is None:
@@ -189,15 +201,23 @@ def to_urdf(robot: Robot, path: str | None = None) -> str:
         link = ET.SubElement(root, "link", name=link_name)
         Y = model.inertias[j]
         inertial = ET.SubElement(link, "inertial")
-        ET.SubElement(inertial, "origin", xyz=" ".join(repr(float(c)) for c in Y.lever),
-                      rpy="0 0 0")
+        ET.SubElement(
+            inertial,
+            "origin",
+            xyz=" ".join(repr(float(c)) for c in Y.lever),
+            rpy="0 0 0",
+        )
         ET.SubElement(inertial, "mass", value=repr(float(Y.mass)))
         I = Y.inertia
         ET.SubElement(
             inertial,
             "inertia",
-            ixx=repr(float(I[0, 0])), ixy=repr(float(I[0, 1])), ixz=repr(float(I[0, 2])),
-            iyy=repr(float(I[1, 1])), iyz=repr(float(I[1, 2])), izz=repr(float(I[2, 2])),
+            ixx=repr(float(I[0, 0])),
+            ixy=repr(float(I[0, 1])),
+            ixz=repr(float(I[0, 2])),
+            iyy=repr(float(I[1, 1])),
+            iyz=repr(float(I[1, 2])),
+            izz=repr(float(I[2, 2])),
         )
         if robot.links is not None:
             _dh_visuals(link, robot, j - 1)
@@ -232,13 +252,16 @@ def to_urdf(robot: Robot, path: str | None = None) -> str:
     ET.SubElement(fixed, "parent", link=parent_link)
     ET.SubElement(fixed, "child", link="tool")
     if np.any(np.asarray(model.armature) != 0):
-        root.insert(0, ET.Comment("armtrack: reflected motor inertia (armature) not in URDF"))
+        root.insert(
+            0, ET.Comment("armtrack: reflected motor inertia (armature) not in URDF")
+        )
     ET.indent(root)
     text = '<?xml version="1.0"?>\n' + ET.tostring(root, encoding="unicode") + "\n"
     if path is not None:
         if not isinstance(path, (str, os.PathLike)):
-            raise InvalidArgument(f"path must be a file path, got {type(path).__name__}",
-                                  argument="path")
+            raise InvalidArgument(
+                f"path must be a file path, got {type(path).__name__}", argument="path"
+            )
         with open(path, "w", encoding="utf-8") as fh:
             fh.write(text)
     return text
