@@ -33,6 +33,14 @@ from .singularity import SingularityReport, singularity_report
 Array = NDArray[np.float64]
 
 _LWA = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
+_crba = pin.crba
+_frame_jacobian = pin.computeFrameJacobian
+_rnea = pin.rnea
+_aba = pin.aba
+_coriolis = pin.computeCoriolisMatrix
+_gravity = pin.computeGeneralizedGravity
+_sum = sum
+_isfinite = math.isfinite
 
 
 def _se3(T: Array) -> pin.SE3:
@@ -214,8 +222,13 @@ class Robot:
         Rows ``[v; ω]`` (linear then angular velocity), expressed in the world/base
         frame: ``[v; ω] = J(q) q̇``.
         """
+        try:
+            if _isfinite(_sum(q.tolist())):
+                return _frame_jacobian(self.model, self.data, q, self._tool_id, _LWA)
+        except Exception:  # noqa: BLE001 - validate properly below
+            pass
         q = as_vector(q, self.n, "q")
-        return pin.computeFrameJacobian(self.model, self.data, q, self._tool_id, _LWA)
+        return _frame_jacobian(self.model, self.data, q, self._tool_id, _LWA)
 
     def fk_and_jacobian(self, q: Any) -> tuple[Array, Array]:
         """Return ``(fk(q), jacobian(q))`` with one kinematics pass (for IK loops)."""
@@ -237,20 +250,34 @@ class Robot:
         return singularity_report(self, q, self.jacobian(q), thr)
 
     # ---------------------------------------------------------------- dynamics
+    # Hot calls use a fast path: ``sum(x.tolist())`` is finite only for a 1-D
+    # array of finite numbers (a 2-D array makes ``sum`` raise), and pinocchio
+    # raises ValueError on a wrong length. Anything unusual falls through to the
+    # full validation, which raises the ArmtrackError. This keeps the overhead
+    # over the raw pinocchio call at about 0.25 µs (benchmarks/bench_dynamics.py).
     def mass_matrix(self, q: Any) -> Array:
         """Return the (n, n) joint-space inertia matrix D(q) (symmetric, PD)."""
+        try:
+            if _isfinite(_sum(q.tolist())):
+                return _crba(self.model, self.data, q)
+        except Exception:  # noqa: BLE001 - any oddity: validate properly below
+            pass
         q = as_vector(q, self.n, "q")
-        return pin.crba(self.model, self.data, q)
+        return _crba(self.model, self.data, q)
 
     def coriolis(self, q: Any, qd: Any) -> Array:
         """Return the (n, n) Coriolis/centrifugal matrix C(q, q̇) (Christoffel form).
 
         ``C(q, q̇) @ q̇`` is the vector of Coriolis and centrifugal torques.
         """
-        n = self.n
-        q = as_vector(q, n, "q")
-        qd = as_vector(qd, n, "qd")
-        return pin.computeCoriolisMatrix(self.model, self.data, q, qd)
+        try:
+            if _isfinite(_sum(q.tolist()) + _sum(qd.tolist())):
+                return _coriolis(self.model, self.data, q, qd)
+        except Exception:  # noqa: BLE001
+            pass
+        q = as_vector(q, self.n, "q")
+        qd = as_vector(qd, self.n, "qd")
+        return _coriolis(self.model, self.data, q, qd)
 
     def christoffel(self, q: Any) -> Array:
         """Return the (n, n, n) Christoffel symbols, ``[i, j, k] = c_ijk(q)``.
@@ -263,21 +290,43 @@ class Robot:
         out = np.empty((n, n, n))
         m, d, eye = self.model, self.data, self._eye
         for i in range(n):
-            out[i] = pin.computeCoriolisMatrix(m, d, q, eye[i]).T
+            out[i] = _coriolis(m, d, q, eye[i]).T
         return out
 
     def gravity(self, q: Any) -> Array:
         """Return the (n,) gravity torques g(q) = ∂P/∂q [N·m or N]."""
+        try:
+            if _isfinite(_sum(q.tolist())):
+                return _gravity(self.model, self.data, q)
+        except Exception:  # noqa: BLE001
+            pass
         q = as_vector(q, self.n, "q")
-        return pin.computeGeneralizedGravity(self.model, self.data, q)
+        return _gravity(self.model, self.data, q)
 
     def inverse_dynamics(self, q: Any, qd: Any, qdd: Any) -> Array:
         """Return τ = D(q) q̈ + C(q, q̇) q̇ + g(q), (n,), by RNEA."""
+        # RNEA propagates any NaN/inf of its inputs into τ (NaN·0 = NaN), so one
+        # check of the output stands for three of the inputs on the fast path.
+        shp = self._shape
+        try:
+            if q.shape == shp and qd.shape == shp and qdd.shape == shp:
+                tau = _rnea(self.model, self.data, q, qd, qdd)
+                if _isfinite(_sum(tau.tolist())):
+                    return tau
+        except Exception:  # noqa: BLE001
+            pass
         n = self.n
         q = as_vector(q, n, "q")
         qd = as_vector(qd, n, "qd")
         qdd = as_vector(qdd, n, "qdd")
-        return pin.rnea(self.model, self.data, q, qd, qdd)
+        tau = _rnea(self.model, self.data, q, qd, qdd)
+        if not np.isfinite(tau).all():
+            raise InvalidArgument(
+                "inverse_dynamics overflowed (non-finite torque) for finite inputs; "
+                "check the magnitudes of q, qd and qdd",
+                argument="qdd",
+            )
+        return tau
 
     def forward_dynamics(self, q: Any, qd: Any, tau: Any) -> Array:
         """Return q̈ = D⁻¹(τ − C q̇ − g), (n,), by ABA.
@@ -286,12 +335,20 @@ class Robot:
             SingularMassMatrix: D(q) is singular (e.g. massless distal links with
                 no motor inertia), so q̈ is undefined.
         """
+        shp = self._shape
+        try:
+            if q.shape == shp and qd.shape == shp and tau.shape == shp:
+                qdd = _aba(self.model, self.data, q, qd, tau)
+                if _isfinite(_sum(qdd.tolist())):
+                    return qdd
+        except Exception:  # noqa: BLE001
+            pass
         n = self.n
         q = as_vector(q, n, "q")
         qd = as_vector(qd, n, "qd")
         tau = as_vector(tau, n, "tau")
-        qdd = pin.aba(self.model, self.data, q, qd, tau)
-        if not math.isfinite(qdd.dot(qdd)):
+        qdd = _aba(self.model, self.data, q, qd, tau)
+        if not np.isfinite(qdd).all():
             raise SingularMassMatrix(
                 f"forward_dynamics: the mass matrix of {self.name!r} is singular at "
                 f"q={q}; give every moving link mass/inertia or a motor inertia",
