@@ -7,6 +7,7 @@ Public API: :class:`DHLink`, :class:`Robot`, :func:`from_dh`, :func:`from_urdf`,
 from __future__ import annotations
 
 from . import models
+from .description import from_file, to_file
 from .dh import DHLink
 from .errors import ArmtrackError
 from .perturb import perturb
@@ -22,6 +23,8 @@ __all__ = [
     "Robot",
     "SingularityReport",
     "from_dh",
+    "from_file",
+    "to_file",
     "from_urdf",
     "models",
     "perturb",
