@@ -1,0 +1,81 @@
+r"""Computed-torque (inverse dynamics) control.
+
+.. math::
+
+    \tau = \hat D(q)\,(\ddot q_{ref} + K_d \dot e + K_p e)
+           + \hat C(q, \dot q)\,\dot q + \hat g(q),
+
+with :math:`e = q_{ref} - q` and the hats denoting the controller's model. With an
+exact model the closed loop is :math:`\ddot e + K_d \dot e + K_p e = 0`, a
+decoupled double integrator per joint (see :mod:`controllers.tuning`). For a
+:class:`robots.Robot` the torque is evaluated in pinocchio's RNEA form,
+``rnea(q, qd, v)`` with ``v = qdd_ref + Kd ė + Kp e``, which is the same quantity.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+import pinocchio as pin
+from numpy.typing import NDArray
+
+from robots import Robot
+
+from .base import Controller, as_tau_limit, check_model
+from .pd import _GainMixin
+
+Array = NDArray[np.float64]
+
+__all__ = ["ComputedTorque"]
+
+
+class ComputedTorque(_GainMixin, Controller):
+    r"""Computed-torque control on the controller's model.
+
+    Args:
+        model: a :class:`robots.Robot` (RNEA via pinocchio) or any DynamicsModel
+            (``mass_matrix``, ``coriolis``, ``gravity``); it may differ from the
+            plant (:func:`robots.perturb`).
+        kp: proportional gain of the error dynamics [1/s²]: scalar, (n,) or
+            symmetric PSD (n, n).
+        kd: derivative gain [1/s], same forms.
+        tau_limit: None, True (the model's ``tau_lim``) or a scalar / (n,)
+            vector of limits [N·m or N].
+
+    Raises:
+        InvalidArgument: bad model, gains or ``tau_limit``.
+    """
+
+    def __init__(self, model: Any, kp: Any, kd: Any, *, tau_limit: Any = None) -> None:
+        self.model = check_model(model)
+        self.n = int(model.n)
+        self._set_gains(kp, kd, self.n)
+        self.tau_limit = as_tau_limit(tau_limit, model, self.n, "tau_limit")
+        self._setup()
+
+    def _setup(self) -> None:
+        self._is_robot = isinstance(self.model, Robot)
+        if self._is_robot:
+            self._pm = self.model.model
+            self._pdata = self._pm.createData()
+
+    def _fresh(self) -> ComputedTorque:
+        new = object.__new__(type(self))
+        new.__dict__.update(self.__dict__)
+        new._setup()
+        return new
+
+    def _compute(
+        self, q: Array, qd: Array, q_ref: Array, qd_ref: Array, qdd_ref: Array
+    ) -> Array:
+        v = self._pd(q_ref - q, qd_ref - qd)
+        v += qdd_ref
+        if self._is_robot:
+            return pin.rnea(self._pm, self._pdata, q, qd, v)
+        m = self.model
+        return m.mass_matrix(q) @ v + m.coriolis(q, qd) @ qd + m.gravity(q)
+
+    def __repr__(self) -> str:
+        name = getattr(self.model, "name", type(self.model).__name__)
+        return f"ComputedTorque(model={name!r}, kp={self._kp!r}, kd={self._kd!r})"
