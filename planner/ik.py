@@ -1,0 +1,682 @@
+r"""Inverse kinematics: damped least squares on the pose error, with singularity checks.
+
+:func:`ik` solves ``fk(q) = target`` for a :class:`robots.Robot` by Newton steps
+on the pose error, damped near singularities, with joint limits enforced on every
+iterate and seeded random restarts. :func:`ik_step` is one QP differential-IK step
+(tool twist tracking under hard joint position and velocity limits).
+
+Conventions: SI units and radians; poses are 4x4 ``T_world_tool``; Jacobians are
+the robot's 6xn geometric Jacobian ``[linear; angular]`` in the world/base frame at
+the tool point.
+
+**Pose error.** With the current tool pose ``(R, p)`` and the target ``(R_d, p_d)``
+the error is ``e = [p_d − p; log3(R_d Rᵀ)]`` (6,) in the base frame: the position
+difference [m] and the rotation vector [rad] of the rotation ``R_d Rᵀ`` that takes
+the tool orientation to the target's (pinocchio's SO(3) logarithm ``pin.log3``).
+It is the log of the pose error on ℝ³ × SO(3), which matches the base-frame
+``[v; ω]`` Jacobian rows: ``ė = −J q̇`` to first order. ``pos_error = ‖e_p‖`` and
+``rot_error = ‖e_ω‖`` (the geodesic angle) over the task rows.
+
+**Damping policies** (``damping=``), each a step ``Δq = Jᵀ (J Jᵀ + λ² I)⁻¹ e``
+(or the equivalent ``(JᵀJ + λ² I)⁻¹ Jᵀ e`` when n ≤ rows):
+
+* ``"error"`` (default; Sugihara 2011, Levenberg–Marquardt): ``λ² = ½ eᵀe + w``
+  with a small ``w`` (``min_damping``): large errors get short steps, small errors
+  Gauss–Newton steps; it is also never singular since ``λ² ≥ w > 0``.
+* ``"adaptive"`` (Nakamura–Hanafusa 1986, Chiaverini 1997):
+  ``λ² = λ_max² (1 − (σ_min/ε)²)`` for ``σ_min < ε`` and 0 otherwise — undamped
+  Newton away from singularities, damping growing smoothly as σ_min falls.
+* ``"fixed"``: constant ``λ = lam``.
+* ``"selective"`` (Buss & Kim 2005, SDLS): per-singular-direction clamping of the
+  joint change, from a full SVD each iteration.
+
+Every step is capped to ``max_step`` rad (∞-norm), and every iterate is projected
+onto the joint limits (clipped; revolute joints whose range spans at least 2π are
+wrapped by multiples of 2π instead). ``benchmarks/bench_ik.py`` compares the
+policies; ``"error"`` is the default because it earns it there (highest success,
+fastest) — ``"adaptive"`` is a close second away from singularities.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from collections.abc import Sequence
+from dataclasses import dataclass
+from typing import Any, Literal
+
+import numpy as np
+import pinocchio as pin
+from numpy.typing import NDArray
+from scipy.linalg import lapack
+
+from robots._validate import as_scalar, as_transform, as_vector
+from robots.errors import InvalidArgument
+
+Array = NDArray[np.float64]
+Damping = Literal["error", "adaptive", "fixed", "selective"]
+
+_LWA = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
+_TWO_PI = 2.0 * math.pi
+_POLICIES = ("error", "adaptive", "fixed", "selective")
+_dposv = lapack.dposv
+_dsyev = lapack.dsyev
+_computeFrameJacobian = pin.computeFrameJacobian
+_updateFramePlacement = pin.updateFramePlacement
+_log3 = pin.log3
+_ndarray = np.ndarray
+_f64 = np.dtype(np.float64)
+_LAST_ROW = np.array([0.0, 0.0, 0.0, 1.0])
+
+
+@dataclass(frozen=True)
+class IKResult:
+    """Outcome of :func:`ik`.
+
+    Attributes:
+        q: (n,) joint configuration [rad or m]; always within ``robot.qlim``. On
+            failure, the best configuration found (smallest weighted error).
+        success: True only if the pose error of ``fk(q)`` (recomputed for the
+            returned ``q``) is within ``tol_pos`` and ``tol_rot``.
+        iterations: Newton iterations over all attempts.
+        pos_error: ``‖p_d − p(q)‖`` over the task's linear rows [m].
+        rot_error: rotation angle between target and ``fk(q)`` over the task's
+            angular rows [rad].
+        sigma_min: smallest σ_min of the task Jacobian met along the attempt that
+            produced ``q`` (units mix m and rad, like J's).
+        message: what happened ("converged ...", or why it failed, e.g. the
+            distance beyond the arm's reach).
+        attempts: number of starts used (1 + restarts used).
+        elapsed: wall time of the call [s].
+    """
+
+    q: Array
+    success: bool
+    iterations: int
+    pos_error: float
+    rot_error: float
+    sigma_min: float
+    message: str
+    attempts: int = 1
+    elapsed: float = 0.0
+
+
+# --------------------------------------------------------------- pure helpers
+def dls_step(J: Any, e: Any, lam: float) -> Array:
+    r"""Return the damped-least-squares step ``Jᵀ (J Jᵀ + λ² I)⁻¹ e``.
+
+    .. math:: \Delta q = \arg\min_x \|J x - e\|^2 + \lambda^2 \|x\|^2
+
+    Its norm is at most ``‖e‖ / (2λ)`` for ``λ > 0`` whatever the rank of J, so it
+    is bounded and finite at a singularity. With ``λ = 0`` it is the minimum-norm
+    least-squares step ``J⁺ e`` (pseudo-inverse).
+
+    Args:
+        J: (m, n) Jacobian (rows are task coordinates, e.g. ``[v; ω]``).
+        e: (m,) task error (same rows as J).
+        lam: damping factor λ ≥ 0 (same units as J's singular values).
+
+    Returns:
+        (n,) joint step.
+
+    Raises:
+        InvalidArgument: J not 2-D, e of the wrong length, NaN/inf, or λ < 0.
+    """
+    J = np.asarray(J, dtype=float)
+    if J.ndim != 2 or not np.isfinite(J).all():
+        raise InvalidArgument(
+            f"J must be a finite 2-D array (m, n), got shape {J.shape}", argument="J"
+        )
+    e = as_vector(e, J.shape[0], "e")
+    lam = as_scalar(lam, "lam", nonnegative=True)
+    if lam == 0.0:
+        return np.linalg.pinv(J) @ e
+    m, n = J.shape
+    if n <= m:
+        A = J.T @ J + lam * lam * np.eye(n)
+        return np.linalg.solve(A, J.T @ e)
+    A = J @ J.T + lam * lam * np.eye(m)
+    return J.T @ np.linalg.solve(A, e)
+
+
+def adaptive_damping(
+    sigma: float, threshold: float = 0.05, lam_max: float = 0.1
+) -> float:
+    r"""Return the damping λ of Nakamura–Hanafusa / Chiaverini for a given σ_min.
+
+    .. math::
+        \lambda^2 = \begin{cases} 0 & \sigma \ge \varepsilon \\
+        \lambda_{max}^2 \left(1 - (\sigma/\varepsilon)^2\right) & \sigma < \varepsilon
+        \end{cases}
+
+    λ is continuous in σ, zero far from singularities and ``lam_max`` at one.
+
+    Args:
+        sigma: smallest singular value of the Jacobian (≥ 0).
+        threshold: ε, the σ_min below which damping starts (> 0).
+        lam_max: λ at σ = 0 (≥ 0).
+
+    Returns:
+        λ (≥ 0).
+
+    Raises:
+        InvalidArgument: negative or non-finite arguments.
+    """
+    sigma = as_scalar(sigma, "sigma", nonnegative=True)
+    threshold = as_scalar(threshold, "threshold", positive=True)
+    lam_max = as_scalar(lam_max, "lam_max", nonnegative=True)
+    if sigma >= threshold:
+        return 0.0
+    r = sigma / threshold
+    return lam_max * math.sqrt(1.0 - r * r)
+
+
+def sdls_step(J: Any, e: Any, gamma_max: float = math.pi / 4) -> Array:
+    """Return the selectively damped least-squares step of Buss & Kim (2005).
+
+    Each singular direction's joint change is clamped to
+    ``γ_i = min(1, N_i / M_i) γ_max`` (∞-norm), where ``N_i`` is the size of the
+    left singular vector's position and orientation blocks and ``M_i`` the joint
+    motion it needs per unit of that; the sum is clamped to ``γ_max``.
+
+    Args:
+        J: (6, n) Jacobian ``[linear; angular]`` (or (m, n) for masked tasks:
+            then each row counts as its own block).
+        e: (m,) task error.
+        gamma_max: largest joint change per step [rad].
+
+    Returns:
+        (n,) joint step with ``max |Δq_j| ≤ gamma_max``.
+    """
+    J = np.asarray(J, dtype=float)
+    e = np.asarray(e, dtype=float)
+    U, s, Vt = np.linalg.svd(J, full_matrices=False)
+    if J.shape[0] == 6:
+        col = np.linalg.norm(J[:3], axis=0) + np.linalg.norm(J[3:], axis=0)
+        Nrow = np.linalg.norm(U[:3], axis=0) + np.linalg.norm(U[3:], axis=0)
+    else:
+        col = np.abs(J).sum(axis=0)
+        Nrow = np.abs(U).sum(axis=0)
+    dq = np.zeros(J.shape[1])
+    tiny = 1e-12 * max(1.0, float(s[0]) if s.size else 1.0)
+    for i in range(s.size):
+        if s[i] <= tiny:
+            continue
+        v = Vt[i]
+        alpha = float(U[:, i] @ e)
+        Mi = float(np.abs(v) @ col) / s[i]
+        gamma = min(1.0, Nrow[i] / Mi) * gamma_max if Mi > 0 else gamma_max
+        phi = (alpha / s[i]) * v
+        big = float(np.abs(phi).max())
+        if big > gamma:
+            phi *= gamma / big
+        dq += phi
+    big = float(np.abs(dq).max()) if dq.size else 0.0
+    if big > gamma_max:
+        dq *= gamma_max / big
+    return dq
+
+
+# ---------------------------------------------------------------- internals
+def _fast_transform(T: Any, name: str) -> Array:
+    """Return T when it is a valid float64 4x4 rigid transform (cheap check).
+
+    Anything else goes through :func:`robots._validate.as_transform`, which
+    raises the documented error (or accepts it, e.g. a nested list). The checks
+    are the same: last row (0, 0, 0, 1), rotation orthonormal with det +1 (1e-6).
+    """
+    if type(T) is _ndarray and T.dtype is _f64 and T.shape == (4, 4):
+        (a, b, c, x), (d, e, f, y), (g, h, i, z), last = T.tolist()
+        tol = 1e-6
+        if (
+            math.isfinite(a + b + c + d + e + f + g + h + i + x + y + z)
+            and abs(last[0]) <= tol
+            and abs(last[1]) <= tol
+            and abs(last[2]) <= tol
+            and abs(last[3] - 1.0) <= tol
+            and abs(a * a + d * d + g * g - 1.0) <= tol
+            and abs(b * b + e * e + h * h - 1.0) <= tol
+            and abs(c * c + f * f + i * i - 1.0) <= tol
+            and abs(a * b + d * e + g * h) <= tol
+            and abs(a * c + d * f + g * i) <= tol
+            and abs(b * c + e * f + h * i) <= tol
+            and a * (e * i - f * h) - b * (d * i - f * g) + c * (d * h - e * g) > 0
+        ):
+            return T
+    return as_transform(T, name)
+
+
+class _Joints:
+    """Per-robot joint data of the Newton loop, cached while the limits hold."""
+
+    __slots__ = ("lo", "hi", "wrap", "clip_idx", "key")
+
+    def __init__(self, robot: Any, lo: Array, hi: Array) -> None:
+        self.key = (lo.tobytes(), hi.tobytes())
+        revolute = np.array([t == "revolute" for t in robot.joint_types])
+        span = hi - lo
+        # unlimited revolute joints are kept in [-π, π]
+        unl = revolute & ~np.isfinite(span)
+        self.lo = np.where(unl, -math.pi, lo)
+        self.hi = np.where(unl, math.pi, hi)
+        self.wrap = revolute & (self.hi - self.lo >= _TWO_PI - 1e-12)
+        limited = ~self.wrap & (np.isfinite(self.lo) | np.isfinite(self.hi))
+        self.clip_idx = np.flatnonzero(limited) if limited.any() else None
+
+
+_JOINT_CACHE: dict[int, tuple[Any, _Joints]] = {}
+
+
+def _joints(robot: Any) -> _Joints:
+    model = robot.model
+    lo = model.lowerPositionLimit
+    hi = model.upperPositionLimit
+    hit = _JOINT_CACHE.get(id(model))
+    if hit is not None and hit[0] is model:
+        info = hit[1]
+        if info.key == (lo.tobytes(), hi.tobytes()):
+            return info
+    info = _Joints(robot, np.array(lo, dtype=float), np.array(hi, dtype=float))
+    if len(_JOINT_CACHE) > 64:
+        _JOINT_CACHE.clear()
+    _JOINT_CACHE[id(model)] = (model, info)
+    return info
+
+
+class _Problem:
+    """Everything the Newton loop needs, validated once (internal)."""
+
+    __slots__ = (
+        "model", "data", "fid", "n", "p_t", "R_t", "rows", "pos_rows", "rot_rows",
+        "k", "lo", "hi", "wrap", "clip_idx", "clip_lo", "clip_hi", "joint_form",
+        "eye",
+    )
+
+    def __init__(self, robot: Any, T: Array, rows: tuple[int, ...]) -> None:
+        self.model = robot.model
+        self.data = robot.data
+        self.fid = robot.tool_frame_id
+        self.n = n = robot.n
+        self.p_t = np.ascontiguousarray(T[:3, 3])
+        self.R_t = np.ascontiguousarray(T[:3, :3])
+        if len(rows) == 6:
+            self.rows = None
+            self.pos_rows = self.rot_rows = None
+        else:
+            self.rows = np.array(rows, dtype=np.intp)
+            self.pos_rows = [i for i, r in enumerate(rows) if r < 3]
+            self.rot_rows = [i for i, r in enumerate(rows) if r >= 3]
+        self.k = k = len(rows)
+        info = _joints(robot)
+        self.lo, self.hi, self.wrap = info.lo, info.hi, info.wrap
+        self.clip_idx = info.clip_idx
+        if info.clip_idx is not None:
+            self.clip_lo = info.lo[info.clip_idx]
+            self.clip_hi = info.hi[info.clip_idx]
+        self.joint_form = n <= k
+        self.eye = _EYE[n] if self.joint_form else _EYE[k]
+
+    def clip(self, q: Array) -> None:
+        """Clip the limited joints of q in place (inside the loop)."""
+        idx = self.clip_idx
+        if idx is not None:
+            q[idx] = np.minimum(np.maximum(q[idx], self.clip_lo), self.clip_hi)
+
+    def project(self, q: Array) -> bool:
+        """Project q in place onto the limits (wrap full-turn joints, clip others).
+
+        Joints whose range spans 2π or more are shifted by whole turns (the same
+        pose); the others are clipped. Returns True when q was changed.
+        """
+        lo, hi = self.lo, self.hi
+        over = np.maximum(lo - q, q - hi)
+        if not over.max() > 0.0:
+            return False
+        w = (over > 0.0) & self.wrap
+        if w.any():
+            turns = np.where(q > hi, -np.ceil((q - hi) / _TWO_PI),
+                             np.ceil((lo - q) / _TWO_PI))
+            q[w] += _TWO_PI * turns[w]
+        np.minimum(np.maximum(q, lo, out=q), hi, out=q)
+        return True
+
+    def error(self, q: Array) -> tuple[Array, Array]:
+        """Return (task error (k,), task Jacobian (k, n)) at q."""
+        J = _computeFrameJacobian(self.model, self.data, q, self.fid, _LWA)
+        M = _updateFramePlacement(self.model, self.data, self.fid)
+        e = np.empty(6)
+        e[:3] = self.p_t - M.translation
+        e[3:] = _log3(self.R_t @ M.rotation.T)
+        if self.rows is not None:
+            return e[self.rows], J[self.rows]
+        return e, J
+
+    def norms(self, e: Array) -> tuple[float, float]:
+        """Return (position error [m], rotation error [rad]) of a task error."""
+        if self.rows is None:
+            return math.sqrt(e[:3].dot(e[:3])), math.sqrt(e[3:].dot(e[3:]))
+        ep = e[self.pos_rows]
+        er = e[self.rot_rows]
+        return math.sqrt(ep.dot(ep)), math.sqrt(er.dot(er))
+
+
+_EYE = [np.eye(i) for i in range(64)]
+
+
+def _sigma_min_gram(G: Array) -> float:
+    w = _dsyev(G, compute_v=0)[0]
+    s2 = float(w[0])
+    return math.sqrt(s2) if s2 > 0.0 else 0.0
+
+
+def _newton(
+    P: _Problem,
+    q: Array,
+    max_iter: int,
+    tol_pos: float,
+    tol_rot: float,
+    policy: str,
+    lam: float,
+    threshold: float,
+    min_damping: float,
+    max_step: float,
+    deadline: float,
+) -> tuple[Array, int, float, float, float, bool, bool]:
+    """Run one Newton attempt from q. Returns (q, it, pe, re, smin, ok, moved).
+
+    ``moved`` says whether q was changed after its last FK evaluation (then the
+    errors must be recomputed for the returned q).
+
+    Inside the loop only the limited joints are clipped; full-turn joints are
+    wrapped by the caller's final projection (FK is 2π-periodic in them).
+    """
+    q = q.copy()
+    P.project(q)
+    check_step = policy != "error" or max_step < 0.7072
+    tp2 = tol_pos * tol_pos
+    tr2 = tol_rot * tol_rot
+    joint_form = P.joint_form
+    eye = P.eye
+    smin_seen = math.inf
+    full = P.rows is None
+    lam2_fixed = lam * lam
+    it = 0
+    prev = math.inf
+    stall = 0
+    while True:
+        e, J = P.error(q)
+        if full:
+            pe2 = e[0] * e[0] + e[1] * e[1] + e[2] * e[2]
+            re2 = e[3] * e[3] + e[4] * e[4] + e[5] * e[5]
+        else:
+            pe, re = P.norms(e)
+            pe2, re2 = pe * pe, re * re
+        G = J.T @ J if joint_form else J @ J.T
+        smin = _sigma_min_gram(G)
+        if smin < smin_seen:
+            smin_seen = smin
+        if pe2 <= tp2 and re2 <= tr2:
+            moved = P.project(q)
+            return q, it, math.sqrt(pe2), math.sqrt(re2), smin_seen, True, moved
+        if it >= max_iter or (it & 7 == 7 and time.perf_counter() > deadline):
+            break
+        E = pe2 + re2
+        # give up early on an attempt that has stopped improving (local minimum
+        # or pinned at a limit): a restart is cheaper than more iterations
+        if E > 0.999 * prev:
+            stall += 1
+            if stall >= 4:
+                break
+        else:
+            stall = 0
+        prev = E
+        it += 1
+        if policy == "selective":
+            dq = sdls_step(J, e, max_step)
+        else:
+            if policy == "error":
+                lam2 = 0.5 * E + min_damping
+            elif policy == "adaptive":
+                if smin >= threshold:
+                    lam2 = 0.0
+                else:
+                    r = smin / threshold
+                    lam2 = lam2_fixed * (1.0 - r * r)
+                lam2 += 1e-12
+            else:
+                lam2 = lam2_fixed + 1e-12
+            A = G + lam2 * eye
+            if joint_form:
+                _, dq, info = _dposv(A, J.T @ e)
+            else:
+                _, x, info = _dposv(A, e)
+                dq = J.T @ x
+            if info != 0:  # numerically not PD: fall back to the pseudo-inverse
+                dq = np.linalg.lstsq(J, e, rcond=1e-10)[0]
+            # with "error" damping ‖Δq‖ ≤ ‖e‖ / (2λ) ≤ 1/√2: no cap needed
+            if check_step:
+                big = float(np.abs(dq).max())
+                if big > max_step:
+                    dq *= max_step / big
+            if not math.isfinite(dq.dot(dq)):
+                break
+        q += dq
+        P.clip(q)
+    pe, re = P.norms(e)
+    return q, it, pe, re, smin_seen, False, True
+
+
+def _reach(robot: Any) -> float:
+    """Return an upper bound of the tool's distance from the first joint [m]."""
+    model = robot.model
+    total = 0.0
+    for j in range(2, model.njoints):
+        total += float(np.linalg.norm(model.jointPlacements[j].translation))
+    lo, hi = robot.sampling_bounds()
+    for j, kind in enumerate(robot.joint_types):
+        if kind == "prismatic":
+            total += max(abs(lo[j]), abs(hi[j]))
+    total += float(np.linalg.norm(model.frames[robot.tool_frame_id].placement.translation))
+    return total
+
+
+def _rows_of(robot: Any, mask: Any, position_only: bool) -> tuple[int, ...]:
+    rows = robot.task_rows if robot.task_rows is not None else (0, 1, 2, 3, 4, 5)
+    rows = tuple(int(r) for r in rows)
+    if mask is not None:
+        m = np.asarray(mask)
+        if m.shape != (6,) or not np.isin(m, (0, 1, True, False)).all():
+            raise InvalidArgument(
+                "mask must be 6 booleans (or 0/1) selecting [x, y, z, rx, ry, rz], got "
+                f"{mask!r}",
+                argument="mask",
+            )
+        rows = tuple(r for r in rows if m[r])
+    if position_only:
+        rows = tuple(r for r in rows if r < 3)
+    if not rows:
+        raise InvalidArgument(
+            "mask/position_only leave no task rows to solve for; keep at least one of "
+            "[x, y, z, rx, ry, rz]",
+            argument="mask",
+        )
+    return rows
+
+
+def ik(
+    robot: Any,
+    target: Any,
+    q0: Any = None,
+    *,
+    tol_pos: float = 1e-6,
+    tol_rot: float = 1e-6,
+    max_iter: int = 30,
+    restarts: int = 10,
+    seed: int | np.random.Generator | None = None,
+    singular_threshold: float = 0.05,
+    damping: Damping = "error",
+    lam: float = 0.1,
+    min_damping: float = 1e-9,
+    max_step: float = 1.0,
+    mask: Sequence[bool] | None = None,
+    position_only: bool = False,
+    time_budget: float | None = None,
+    analytic_seed: bool = True,
+) -> IKResult:
+    """Solve ``robot.fk(q) = target`` by damped Newton steps with restarts.
+
+    Args:
+        robot: a :class:`robots.Robot`.
+        target: 4x4 rigid transform ``T_world_tool`` (world = robot base frame).
+        q0: (n,) initial guess [rad or m]; default: an analytic solution nearest
+            ``robot.default_q`` where the structure has one, else ``default_q``.
+        tol_pos: position tolerance [m] (> 0).
+        tol_rot: rotation tolerance [rad] (> 0).
+        max_iter: Newton iterations per attempt (≥ 1).
+        restarts: extra attempts from random configurations uniform in
+            ``robot.sampling_bounds()`` (≥ 0).
+        seed: seed (or Generator) of the restart configurations.
+        singular_threshold: ε of the adaptive damping, the σ_min below which the
+            ``"adaptive"`` policy damps; also reported in failure messages.
+        damping: ``"error"`` (default, Sugihara LM), ``"adaptive"``
+            (Nakamura–Hanafusa/Chiaverini), ``"fixed"`` or ``"selective"`` (SDLS).
+        lam: λ of ``"fixed"`` and λ_max of ``"adaptive"``.
+        min_damping: the constant ``w`` of ``"error"`` damping (λ² = ½‖e‖² + w).
+        max_step: cap of one joint step (∞-norm) [rad or m].
+        mask: 6 booleans selecting the task rows ``[x, y, z, rx, ry, rz]`` to
+            solve for (intersected with ``robot.task_rows``).
+        position_only: solve for the tool position only.
+        time_budget: wall-time budget of the call [s] (None = unlimited); checked
+            every few iterations.
+        analytic_seed: use the closed-form solutions of known structures
+            (``"elbow_spherical_wrist"``, ``"planar"`` 2R) as the first guesses.
+
+    Returns:
+        :class:`IKResult`. An unreachable target is not an error: ``success`` is
+        False and ``message`` says why.
+
+    Raises:
+        InvalidArgument: target not a 4x4 rigid transform, q0 of the wrong shape or
+            not finite, an unknown damping policy, or bad tolerances/counts.
+    """
+    t_start = time.perf_counter()
+    T = _fast_transform(target, "target")
+    n = robot.n
+    if type(tol_pos) is not float or not 0.0 < tol_pos < math.inf:
+        tol_pos = as_scalar(tol_pos, "tol_pos", positive=True)
+    if type(tol_rot) is not float or not 0.0 < tol_rot < math.inf:
+        tol_rot = as_scalar(tol_rot, "tol_rot", positive=True)
+    if damping not in _POLICIES:
+        raise InvalidArgument(
+            f"damping must be one of {_POLICIES}, got {damping!r}", argument="damping"
+        )
+    if type(max_iter) is not int or max_iter < 1:
+        raise InvalidArgument(
+            f"max_iter must be an integer >= 1, got {max_iter!r}", argument="max_iter"
+        )
+    if type(restarts) is not int or restarts < 0:
+        raise InvalidArgument(
+            f"restarts must be an integer >= 0, got {restarts!r}", argument="restarts"
+        )
+    for value, name in ((lam, "lam"), (min_damping, "min_damping")):
+        if type(value) is not float or not 0.0 <= value < math.inf:
+            as_scalar(value, name, nonnegative=True)
+    lam = float(lam)
+    min_damping = float(min_damping)
+    if type(max_step) is not float or not 0.0 < max_step < math.inf:
+        max_step = as_scalar(max_step, "max_step", positive=True)
+    if type(singular_threshold) is not float or not 0.0 < singular_threshold < math.inf:
+        singular_threshold = as_scalar(
+            singular_threshold, "singular_threshold", positive=True
+        )
+    if time_budget is None:
+        deadline = math.inf
+    else:
+        deadline = t_start + as_scalar(time_budget, "time_budget", positive=True)
+    if mask is None and not position_only and robot.task_rows is None:
+        rows: tuple[int, ...] = (0, 1, 2, 3, 4, 5)
+    else:
+        rows = _rows_of(robot, mask, position_only)
+    P = _Problem(robot, T, rows)
+
+    seeds: list[Array] = []
+    if q0 is not None:
+        seeds.append(as_vector(q0, n, "q0").copy())
+    if analytic_seed and robot.structure in ("elbow_spherical_wrist", "planar", "ur"):
+        from ._analytic import analytic_seeds
+
+        ref = seeds[0] if seeds else robot.default_q
+        seeds = analytic_seeds(robot, T, ref, P.lo, P.hi) + seeds
+    if not seeds:
+        seeds.append(np.array(robot.default_q, dtype=float))
+
+    rng: np.random.Generator | None = None
+    total_it = 0
+    best: tuple[float, Array, float, float, float, bool] | None = None
+    attempts = 0
+    n_seeds = len(seeds)
+    for attempt in range(n_seeds + restarts):
+        if attempt < n_seeds:
+            q = seeds[attempt]
+        else:
+            if rng is None:
+                rng = np.random.default_rng(seed)
+                slo, shi = robot.sampling_bounds()
+            q = rng.uniform(slo, shi)
+        attempts += 1
+        q, it, pe, re, smin, ok, moved = _newton(
+            P, q, max_iter, tol_pos, tol_rot, damping, lam, singular_threshold,
+            min_damping, max_step, deadline,
+        )
+        total_it += it
+        score = pe / tol_pos + re / tol_rot
+        if best is None or score < best[0]:
+            best = (score, q, pe, re, smin, moved)
+        if ok:
+            break
+        if time.perf_counter() > deadline:
+            break
+    assert best is not None
+    _, q, pe, re, smin, moved = best
+    if moved:
+        # FK check of the returned configuration (wrapped/clipped after its
+        # last evaluation); otherwise pe, re are already FK errors of this q
+        P.project(q)
+        e, _ = P.error(q)
+        pe, re = P.norms(e)
+    success = pe <= tol_pos and re <= tol_rot
+    if success:
+        msg = f"converged in {total_it} iterations ({attempts} attempt(s))"
+    else:
+        msg = _failure_message(robot, T, pe, re, tol_pos, tol_rot, smin,
+                               singular_threshold, attempts, total_it,
+                               time.perf_counter() > deadline, rows)
+    return IKResult(q=q, success=success, iterations=total_it, pos_error=pe,
+                    rot_error=re, sigma_min=smin, message=msg, attempts=attempts,
+                    elapsed=time.perf_counter() - t_start)
+
+
+def _failure_message(
+    robot: Any, T: Array, pe: float, re: float, tol_pos: float, tol_rot: float,
+    smin: float, threshold: float, attempts: int, iters: int, timed_out: bool,
+    rows: tuple[int, ...],
+) -> str:
+    base = np.asarray(robot.model.jointPlacements[1].translation)
+    T0 = np.asarray(getattr(robot, "base", np.eye(4)))
+    origin = T0[:3, :3] @ base + T0[:3, 3]
+    dist = float(np.linalg.norm(T[:3, 3] - origin))
+    reach = _reach(robot)
+    if any(r < 3 for r in rows) and dist > reach + tol_pos:
+        return (
+            f"target unreachable: it is {dist:.4f} m from the first joint, "
+            f"{dist - reach:.4f} m beyond the arm's reach bound of {reach:.4f} m"
+        )
+    why = "time budget exhausted" if timed_out else "no attempt converged"
+    text = (
+        f"{why} after {attempts} attempt(s), {iters} iterations: best pose error "
+        f"{pe:.3e} m (tol {tol_pos:.1e}), {re:.3e} rad (tol {tol_rot:.1e})"
+    )
+    if smin < threshold:
+        text += f"; met sigma_min {smin:.2e} < {threshold:.2e} (near a singularity)"
+    text += "; the target may be outside the workspace or the joint limits"
+    return text
