@@ -120,7 +120,10 @@ class ViewerServerError(ArmtrackError, RuntimeError):
 def _meshcat() -> ModuleType:
     """Import meshcat on first use (and say what to install when it is missing)."""
     try:
-        import meshcat
+        with warnings.catch_warnings():
+            # meshcat 0.3.2 imports pyzmq's deprecated zmq.eventloop.ioloop
+            warnings.simplefilter("ignore", DeprecationWarning)
+            import meshcat
         import meshcat.animation
         import meshcat.commands
         import meshcat.geometry
