@@ -6,6 +6,7 @@ singularity; the rank of J cannot (J keeps full rank arbitrarily close to one).
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 from typing import TYPE_CHECKING, Any
 
@@ -104,6 +105,78 @@ def singularity_report(
     )
 
 
+def singular_factors(robot: Robot, q: Array) -> dict[str, float] | None:
+    r"""Return the normalized factors of det J whose zeros are the singularities.
+
+    For a 6-DOF arm, J is singular exactly where ``det J = 0``. Moving the
+    reference point of J multiplies it by a unit-determinant block matrix, so
+    det J may be taken at the wrist centre, where the structure factors it:
+
+    * ``"elbow_spherical_wrist"`` (Spong's elbow arm): J at the wrist centre is
+      block lower-triangular, ``det J = det J11 · det J22`` with
+      ``det J22 = det[z3 z4 z5] = s5`` and ``det J11 = a2 a3 s3 (a2 c2 + a3 c23)``:
+      ``det J = a2 a3 s3 s5 (a2 c2 + a3 c23)``.
+    * ``"puma"``: the wrist centre in frame 1 is
+      ``X x1 + Y y1 + d3 z1`` with ``X = a2 c2 + a3 c23 − d4 s23``; the d3 offset
+      drops out of ``det J11 = −X · a2 (a3 s3 + d4 c3)``, and ``det J22 = ±s5``.
+    * ``"ur"``: ``det J = a2 a3 s3 s5 (a2 c2 + a3 c23 + d5 s234)``.
+
+    (each verified against ``numpy.linalg.det`` of the Jacobian in the tests).
+    Factors, normalized to [0, 1] and dimensionless:
+
+    * ``wrist = |s5|`` (axes z3 and z5 aligned);
+    * ``elbow = |s3|`` (arm stretched or folded; PUMA:
+      ``|a3 s3 + d4 c3| / √(a3² + d4²)``);
+    * ``shoulder`` = distance of the wrist centre (UR: of the term
+      ``a2 c2 + a3 c23 + d5 s234``) from the first joint axis over the arm's
+      length — the wrist centre on z0 (PUMA: on the shoulder-offset cylinder).
+
+    Args:
+        robot: a Robot whose ``structure`` is one of the above, with a DH table.
+        q: configuration (n,) [rad].
+
+    Returns:
+        ``{"wrist": f, "elbow": f, "shoulder": f}`` or None for other structures.
+    """
+    links = getattr(robot, "links", None)
+    structure = getattr(robot, "structure", None)
+    if links is None or len(links) != 6 or structure not in ("elbow_spherical_wrist",
+                                                              "puma", "ur"):
+        return None
+    t = [float(q[i]) + links[i].theta + links[i].offset for i in range(6)]
+    s3, c3 = math.sin(t[2]), math.cos(t[2])
+    c2, c23, s23 = math.cos(t[1]), math.cos(t[1] + t[2]), math.sin(t[1] + t[2])
+    a2, a3 = links[1].a, links[2].a
+    wrist = abs(math.sin(t[4]))
+    if structure == "elbow_spherical_wrist":
+        elbow = abs(s3)
+        shoulder = abs(a2 * c2 + a3 * c23) / (abs(a2) + abs(a3))
+    elif structure == "puma":
+        d4 = links[3].d
+        arm = math.hypot(a3, d4)
+        elbow = abs(a3 * s3 + d4 * c3) / arm
+        shoulder = abs(a2 * c2 + a3 * c23 - d4 * s23) / (abs(a2) + arm)
+    else:
+        d5 = links[4].d
+        s234 = math.sin(t[1] + t[2] + t[3])
+        elbow = abs(s3)
+        shoulder = abs(a2 * c2 + a3 * c23 + d5 * s234) / (abs(a2) + abs(a3) + abs(d5))
+    return {"wrist": wrist, "elbow": elbow, "shoulder": shoulder}
+
+
 def _kind(robot: Robot, q: Array, J: Array, threshold: float) -> Any:
-    """Name the singularity for known structures (filled in by the IK work)."""
+    """Name the singularity for known structures, else None.
+
+    The kind is the smallest factor of :func:`singular_factors`, reported when
+    that factor is below ``threshold`` or σ_min is (the configuration is
+    singular, and det J vanishes through that factor); None on regular
+    configurations and for structures without a known factorization.
+    """
+    factors = singular_factors(robot, q)
+    if factors is None:
+        return None
+    name = min(factors, key=factors.__getitem__)
+    smin = float(np.linalg.svd(J, compute_uv=False)[-1])
+    if factors[name] < threshold or smin < threshold:
+        return name
     return None
