@@ -2,3 +2,4 @@
 
 from .errors import InfeasibleTrajectory, PlanningError, SingularPath
 from .limits import Limits
+from .ik import IKResult, ik, ik_step
