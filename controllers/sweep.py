@@ -96,6 +96,10 @@ def expand_grid(
     """
     if isinstance(grid, Mapping):
         names = list(grid)
+        if not names:
+            raise InvalidArgument(
+                "grid must contain at least one gain set", argument="grid"
+            )
         values = [list(grid[k]) for k in names]
         combos = [dict(zip(names, c, strict=True)) for c in itertools.product(*values)]
     elif isinstance(grid, Sequence) and not isinstance(grid, (str, bytes)):
