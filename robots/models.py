@@ -20,6 +20,7 @@ import numpy as np
 
 from ._validate import as_scalar
 from .dh import DHLink
+from .drives import five_bar, remote_2link
 from .robot import Robot, from_dh
 
 PI = math.pi
@@ -445,6 +446,8 @@ def panda() -> Robot:
 CATALOG = {
     "planar_2r": planar_2r,
     "planar_3r": planar_3r,
+    "remote_2link": remote_2link,
+    "five_bar": five_bar,
     "cartesian_ppp": cartesian_ppp,
     "elbow_6dof": elbow_6dof,
     "ur5": ur5,

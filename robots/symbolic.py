@@ -53,6 +53,7 @@ if TYPE_CHECKING:
 
 __all__ = [
     "CompiledDynamics",
+    "bodies_energy",
     "EquationsOfMotion",
     "compile_dynamics",
     "derive",
@@ -101,15 +102,21 @@ class EquationsOfMotion:
         return self.christoffel[i - 1, j - 1, k - 1]
 
     def symbol_names(self) -> dict[sp.Symbol, str]:
-        r"""Return LaTeX names for the state symbols (``\dot{q}_{1}``, ...)."""
+        r"""Return LaTeX names: ``\dot{q}_{1}`` for rates, ``l_{c1}`` for ``lc1``."""
         names: dict[sp.Symbol, str] = {}
         for group, fmt in (
-            (self.q, "{}"),
-            (self.qd, r"\dot{{{}}}"),
-            (self.qdd, r"\ddot{{{}}}"),
+            (self.q, "{}_{{{}}}"),
+            (self.qd, r"\dot{{{}}}_{{{}}}"),
+            (self.qdd, r"\ddot{{{}}}_{{{}}}"),
         ):
             for s, base in zip(group, self.q, strict=True):
-                names[s] = fmt.format(_latex_base(base))
+                m = re.fullmatch(r"([A-Za-z]+?)_?(\d+)", base.name)
+                if m:
+                    names[s] = fmt.format(m.group(1), m.group(2))
+        for p in self.params:
+            m = re.fullmatch(r"lc_?(\d+)", p.name)
+            if m:
+                names[p] = f"l_{{c{m.group(1)}}}"
         return names
 
     def latex(self, *, christoffel: bool = True) -> str:
@@ -186,11 +193,6 @@ class EquationsOfMotion:
         from .lagrangian import LagrangianModel
 
         return LagrangianModel.from_equations(self, params=params, **kwargs)
-
-
-def _latex_base(s: sp.Symbol) -> str:
-    m = re.fullmatch(r"([A-Za-z]+)_?(\d+)", s.name)
-    return f"{m.group(1)}_{{{m.group(2)}}}" if m else sp.latex(s)
 
 
 def _param_map(params: Sequence[sp.Symbol], values: Mapping[Any, Any]) -> dict:
@@ -408,6 +410,57 @@ def _finish(
         K=K,
         params=params,
     )
+
+
+def bodies_energy(
+    q: Sequence[sp.Symbol],
+    bodies: Sequence[tuple[Any, Sequence[Any], Any, Sequence[Any]]],
+    gravity: Sequence[Any],
+) -> tuple[sp.Matrix, sp.Expr]:
+    r"""Return ``(D, V)`` of rigid bodies given by their COM positions in q.
+
+    For body ``(m, p_c, I, J_ω)``: translational velocity ``v = (∂p_c/∂q) q̇``,
+    angular velocity ``ω = J_ω q̇`` (a scalar about the plane normal for planar
+    mechanisms, or a 3-vector per column as a ``(3, n)`` nested sequence), so
+
+    .. math::
+        D = \sum m\, J_v^T J_v + J_\omega^T I J_\omega, \qquad
+        V = -\sum m\, g^T p_c .
+
+    Args:
+        q: the n coordinate symbols.
+        bodies: ``(mass, com_position (2 or 3 expressions), inertia (scalar about
+            the normal, or 3x3 in the base frame), J_ω (n coefficients, or 3 rows
+            of n))``.
+        gravity: gravity vector of the same length as the positions [m/s²].
+
+    Returns:
+        D (n, n) sympy Matrix and V (scalar expression).
+    """
+    qv = sp.Matrix(list(q))
+    n = len(qv)
+    D = sp.zeros(n, n)
+    V = sp.Integer(0)
+    gv = sp.Matrix(list(gravity))
+    for m, p_c, inertia, Jw in bodies:
+        p = sp.Matrix(list(p_c))
+        if p.shape[0] != gv.shape[0]:
+            raise InvalidArgument(
+                f"bodies: a COM position has {p.shape[0]} components but gravity "
+                f"has {gv.shape[0]}",
+                argument="bodies",
+            )
+        Jv = p.jacobian(qv)
+        Jw_m = sp.Matrix(Jw)
+        if Jw_m.shape == (n, 1):
+            Jw_m = Jw_m.T
+        I_m = sp.Matrix(inertia) if not isinstance(inertia, sp.Expr) else inertia
+        if isinstance(I_m, sp.MatrixBase):
+            D += m * Jv.T * Jv + Jw_m.T * I_m * Jw_m
+        else:
+            D += m * Jv.T * Jv + I_m * Jw_m.T * Jw_m
+        V += -m * (gv.T * p)[0, 0]
+    return D.applyfunc(_tidy), _tidy(V)
 
 
 # ------------------------------------------------------------------------- derive
