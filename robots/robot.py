@@ -103,6 +103,7 @@ class Robot:
         structure: str | None = None,
         default_q: Array | None = None,
         task_rows: Sequence[int] | None = None,
+        package_dirs: list[str] | None = None,
     ) -> None:
         self.model: pin.Model = model
         self.data: pin.Data = model.createData()
@@ -120,6 +121,7 @@ class Robot:
         self.base = np.eye(4) if base is None else np.array(base, dtype=float)
         self.tool = np.eye(4) if tool is None else np.array(tool, dtype=float)
         self.urdf_path = urdf_path
+        self.package_dirs = package_dirs
         self.structure = structure
         self._tool_id = int(tool_frame_id)
         self._link_ids = [int(i) for i in link_frame_ids]

@@ -162,6 +162,7 @@ def from_urdf(
         links=None,
         convention="urdf",
         urdf_path=file_path,
+        package_dirs=list(package_dirs) if package_dirs else None,
     )
 
 
