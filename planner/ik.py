@@ -826,7 +826,7 @@ def ik_step(
     problem = qpsolvers.Problem(P, c, lb=lb, ub=ub)
     opts: dict[str, Any] = {}
     if solver == "osqp":
-        opts = {"polish": True, "eps_abs": 1e-10, "eps_rel": 1e-10, "max_iter": 20000,
+        opts = {"polishing": True, "raise_error": False, "eps_abs": 1e-10, "eps_rel": 1e-10, "max_iter": 20000,
                 "verbose": False}
     try:
         sol = qpsolvers.solve_problem(problem, solver=solver, **opts)
