@@ -3,3 +3,5 @@
 from .errors import InfeasibleTrajectory, PlanningError, SingularPath
 from .limits import Limits
 from .ik import IKResult, ik, ik_step
+from .trajectory import Trajectory
+from .timing import ptp, through

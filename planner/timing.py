@@ -1,0 +1,1120 @@
+r"""Time parameterisation: ruckig point to point and TOPP-RA along a joint path.
+
+This is the only module that imports ruckig. Only single-segment offline
+``Ruckig(n).calculate(input, trajectory)`` calls are made — never intermediate
+waypoints (the community edition sends those to a cloud service).
+
+**Point to point** (:func:`ptp`): ruckig's time-optimal, jerk-limited, time-
+synchronised profile; its duration is returned unchanged. The per-DoF phase data
+(constant jerk per phase, plus the brake pre-phase when starting outside the
+limits) are converted to a piecewise cubic lazily, on the first sample.
+Infinite jerk gives ruckig's second-order (trapezoidal-velocity) profile, infinite
+acceleration and jerk its first-order one; all three infinite is rejected.
+
+**Along a path** (:func:`through`, :func:`topp`): TOPP-RA (Pham & Pham, "A new
+approach to time-optimal path parameterization based on reachability analysis",
+IEEE T-RO 2018). On a grid ``0 = s_0 < ... < s_N`` with ``x_i = ṡ_i²`` and
+``u_i = s̈`` constant on ``[s_i, s_{i+1}]`` (so ``x_{i+1} = x_i + 2 Δ_i u_i`` and
+``s(t)`` is exactly quadratic in time there):
+
+* joint velocity ``|q′_j| ṡ ≤ v_j`` bounds ``x``;
+* joint acceleration ``q̈ = q′ u + q″ x`` with ``|q̈_j| ≤ a_j``;
+* joint torque ``τ = D(q)(q′ u + q″ x) + C(q, q′) q′ x + g(q) = a(s) u + b(s) x +
+  c(s)`` with ``a = D q′ = rnea(q, 0, q′) − g``, ``b = D q″ + C(q, q′) q′ =
+  rnea(q, q′, q″) − g``, ``c = g = rnea(q, 0, 0)``, and ``|τ_j| ≤ τ_max,j``.
+
+Each stage imposes these at both ends of its interval (TOPP-RA's "interpolation"
+discretisation: the end point is written with ``x + 2Δu``). A stage's constraints
+are linear in ``(u, x)``; every one of them is a two-sided bound ``lo ≤ A u + B x ≤
+hi`` that gives one lower and one upper line ``u ≷ α + β x``. The feasible ``x`` of a
+stage is the set where the largest lower line is below the smallest upper line: an
+interval obtained in closed form from all (lower, upper) pairs. The backward pass
+computes the controllable sets ``K_i`` (intervals), the forward pass takes the
+greedy largest ``u`` that stays controllable. Because all constraints are 2-D
+linear, this closed form covers the torque stages too; ``stage_solver="osqp"``
+solves the torque stages' LPs with osqp through qpsolvers instead (slower, and
+accurate only to osqp's tolerance) and is kept as a cross-check.
+
+**Continuous limits.** After parameterising, the motion is checked between grid
+points: joint acceleration is a quadratic in ``s`` on each interval, so its
+maximum is found exactly (ends and vertex); velocity and torque are sampled
+densely per interval. Intervals that overshoot get their limits scaled down and
+the problem is re-solved, until the overshoot is below ``tol`` (relative).
+"""
+
+from __future__ import annotations
+
+import math
+import threading
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+import ruckig
+from numpy.typing import NDArray
+
+from robots._validate import as_array, as_scalar, as_vector
+from robots.errors import InvalidArgument
+
+from .errors import InfeasibleTrajectory, PlanningError
+from .limits import Limits, ResolvedLimits, resolve
+from .path import JointPath
+from .trajectory import Segment, Trajectory
+
+Array = NDArray[np.float64]
+
+_local = threading.local()
+_OK = (ruckig.Result.Working, ruckig.Result.Finished)
+
+
+def _ruckig_objects(n: int) -> tuple[Any, Any]:
+    cache = getattr(_local, "cache", None)
+    if cache is None:
+        cache = _local.cache = {}
+    objs = cache.get(n)
+    if objs is None:
+        objs = cache[n] = (ruckig.Ruckig(n), ruckig.InputParameter(n))
+    return objs
+
+
+# ====================================================================== ruckig
+def _ruckig_pieces(tr: Any, n: int, duration: float) -> tuple[Array, Array]:
+    """Convert a ruckig Trajectory into piecewise-cubic (breaks, coeffs)."""
+    profiles = tr.profiles[0]
+    starts, states = [], []
+    for k in range(n):
+        pr = profiles[k]
+        br = pr.brake
+        t_list: list[float] = []
+        st: list[tuple[float, float, float, float]] = []
+        t0 = 0.0
+        if br.duration > 0:
+            for i in range(2):
+                if br.t[i] > 0:
+                    t_list.append(t0)
+                    st.append((br.p[i], br.v[i], br.a[i], br.j[i]))
+                    t0 += br.t[i]
+        p, v, a, j, ts = pr.p, pr.v, pr.a, pr.j, pr.t
+        for i in range(7):
+            if ts[i] > 0:
+                t_list.append(t0)
+                st.append((p[i], v[i], a[i], j[i]))
+                t0 += ts[i]
+        # after the profile: continue from the final state with zero jerk
+        t_list.append(t0)
+        st.append((p[7], v[7], a[7], 0.0))
+        starts.append(np.array(t_list))
+        states.append(np.array(st))
+    cuts = np.unique(np.concatenate(starts + [np.array([0.0, duration])]))
+    cuts = cuts[(cuts >= 0) & (cuts <= duration)]
+    keep = np.concatenate([[True], np.diff(cuts) > 1e-12 * max(duration, 1.0)])
+    cuts = cuts[keep]
+    cuts[-1] = duration
+    if cuts.size < 2:
+        cuts = np.array([0.0, duration])
+    K = cuts.size - 1
+    mids = 0.5 * (cuts[:-1] + cuts[1:])
+    coeffs = np.empty((K, 4, n))
+    for k in range(n):
+        ph = np.clip(np.searchsorted(starts[k], mids, side="right") - 1, 0, None)
+        p0, v0, a0, j0 = states[k][ph].T
+        d = cuts[:-1] - starts[k][ph]
+        coeffs[:, 0, k] = p0 + d * (v0 + d * (a0 / 2 + d * j0 / 6))
+        coeffs[:, 1, k] = v0 + d * (a0 + d * j0 / 2)
+        coeffs[:, 2, k] = (a0 + d * j0) / 2
+        coeffs[:, 3, k] = j0 / 6
+    return cuts, coeffs
+
+
+def _resolved(limits: Limits | None, robot: Any) -> ResolvedLimits:
+    return resolve(limits, robot)
+
+
+def _check_q(q: Array, robot: Any, name: str) -> None:
+    ql = getattr(robot, "qlim", None)
+    if ql is None:
+        return
+    lo, hi = ql[:, 0], ql[:, 1]
+    if (q < lo).any() or (q > hi).any():
+        j = int(np.flatnonzero((q < lo) | (q > hi))[0])
+        raise InvalidArgument(
+            f"{name} must lie within robot.qlim; joint {j} is {q[j]:.6g}, "
+            f"outside [{lo[j]:.6g}, {hi[j]:.6g}]",
+            argument=name,
+            index=j,
+        )
+
+
+def ruckig_segment(
+    q0: Array,
+    q1: Array,
+    vmax: Array,
+    amax: Array,
+    jmax: Array,
+    *,
+    v0: Array | None = None,
+    a0: Array | None = None,
+    v1: Array | None = None,
+    a1: Array | None = None,
+    label: str = "ptp",
+) -> Trajectory:
+    """Return ruckig's time-optimal synchronised motion q0 → q1 as a Trajectory.
+
+    No validation: callers pass finite (n,) float arrays (limits may be inf).
+
+    Raises:
+        InfeasibleTrajectory: ruckig rejects the input or fails (its message and
+            result code are attached).
+    """
+    n = q0.shape[0]
+    otg, inp = _ruckig_objects(n)
+    zeros = [0.0] * n
+    inp.current_position = q0
+    inp.current_velocity = zeros if v0 is None else v0
+    inp.current_acceleration = zeros if a0 is None else a0
+    inp.target_position = q1
+    inp.target_velocity = zeros if v1 is None else v1
+    inp.target_acceleration = zeros if a1 is None else a1
+    inp.max_velocity = vmax
+    inp.max_acceleration = amax
+    inp.max_jerk = jmax
+    tr = ruckig.Trajectory(n)
+    try:
+        result = otg.calculate(inp, tr)
+    except RuntimeError as err:  # ruckig.RuckigError: input validation
+        raise InfeasibleTrajectory(
+            f"limits: ruckig rejected the {label} input: {str(err).strip()}",
+            argument="limits",
+        ) from err
+    if result not in _OK:
+        raise InfeasibleTrajectory(
+            f"limits: ruckig could not compute the {label} motion ({result})",
+            argument="limits",
+            result=result,
+        )
+    duration = tr.duration
+    zn = np.zeros(n)
+    start = (
+        np.array(q0, dtype=float),
+        zn if v0 is None else np.array(v0, dtype=float),
+        zn if a0 is None else np.array(a0, dtype=float),
+    )
+    end = (
+        np.array(q1, dtype=float),
+        zn if v1 is None else np.array(v1, dtype=float),
+        zn if a1 is None else np.array(a1, dtype=float),
+    )
+    if duration <= 0.0:
+        # already at the target: a zero-length motion is represented by a
+        # 1 ns hold so that the Trajectory stays well formed
+        duration = 1e-9
+        c = np.zeros((1, 4, n))
+        c[0, 0] = q1
+        return Trajectory(
+            np.array([0.0, duration]),
+            c,
+            segments=[(label, 0.0, duration)],
+            start_state=start,
+            end_state=end,
+        )
+    seg = [Segment(label, 0.0, duration)]
+    out = Trajectory._lazy(
+        n, duration, lambda: _ruckig_pieces(tr, n, duration), start, end, seg
+    )
+    out._ruckig = tr
+    return out
+
+
+def ptp(
+    robot: Any,
+    q_start: Any,
+    q_goal: Any,
+    limits: Limits | None = None,
+    *,
+    v_start: Any = None,
+    a_start: Any = None,
+    v_goal: Any = None,
+    a_goal: Any = None,
+) -> Trajectory:
+    r"""Return the time-optimal jerk-limited point-to-point motion (ruckig).
+
+    All joints are time-synchronised (they start and finish together). The
+    duration is exactly ruckig's.
+
+    Args:
+        robot: a robot with ``n``, ``qlim``, ``vlim``, ``alim``, ``jlim``.
+        q_start: (n,) start configuration [rad or m], inside ``robot.qlim``.
+        q_goal: (n,) goal configuration, inside ``robot.qlim``.
+        limits: velocity/acceleration/jerk limits (None fields: the robot's).
+            Infinite jerk gives a trapezoidal-velocity profile; infinite jerk and
+            acceleration a velocity-only one. Torque limits are not used here.
+        v_start: (n,) initial velocity [rad/s] (default 0).
+        a_start: (n,) initial acceleration [rad/s²] (default 0).
+        v_goal: (n,) final velocity [rad/s] (default 0), within the limits.
+        a_goal: (n,) final acceleration [rad/s²] (default 0), within the limits.
+
+    Returns:
+        The trajectory, one segment labelled ``"ptp"``.
+
+    Raises:
+        InvalidArgument: bad shapes/NaN, a configuration outside ``robot.qlim``,
+            or limits that are all infinite for some joint.
+        InfeasibleTrajectory: ruckig rejects the state (e.g. ``v_goal`` above
+            the velocity limit), or a motion starting with ``v_start`` would
+            leave ``robot.qlim``.
+    """
+    n = robot.n
+    q0 = as_vector(q_start, n, "q_start")
+    q1 = as_vector(q_goal, n, "q_goal")
+    _check_q(q0, robot, "q_start")
+    _check_q(q1, robot, "q_goal")
+    lim = _resolved(limits, robot)
+    vmax, amax, jmax = lim.velocity, lim.acceleration, lim.jerk
+    if np.isinf(vmax).any():
+        bad = np.isinf(vmax) & np.isinf(amax) & np.isinf(jmax)
+        if bad.any():
+            j = int(np.flatnonzero(bad)[0])
+            raise InvalidArgument(
+                f"limits must bound velocity, acceleration or jerk of every joint; "
+                f"joint {j} has all three infinite",
+                argument="limits",
+                index=j,
+            )
+    extra = v_start is not None or a_start is not None
+    v0 = None if v_start is None else as_vector(v_start, n, "v_start")
+    a0 = None if a_start is None else as_vector(a_start, n, "a_start")
+    v1 = None if v_goal is None else as_vector(v_goal, n, "v_goal")
+    a1 = None if a_goal is None else as_vector(a_goal, n, "a_goal")
+    traj = ruckig_segment(q0, q1, vmax, amax, jmax, v0=v0, a0=a0, v1=v1, a1=a1)
+    if extra or v1 is not None or a1 is not None:
+        _check_extrema(traj, robot)
+    return traj
+
+
+def _check_extrema(traj: Trajectory, robot: Any) -> None:
+    tr = getattr(traj, "_ruckig", None)
+    ql = getattr(robot, "qlim", None)
+    if tr is None or ql is None:
+        return
+    for j, ext in enumerate(tr.position_extrema):
+        if ext.min < ql[j, 0] - 1e-12 or ext.max > ql[j, 1] + 1e-12:
+            t_bad = ext.t_min if ext.min < ql[j, 0] else ext.t_max
+            raise InfeasibleTrajectory(
+                f"v_start: the time-optimal motion leaves robot.qlim on joint {j} "
+                f"(reaches [{ext.min:.6g}, {ext.max:.6g}], limits "
+                f"[{ql[j, 0]:.6g}, {ql[j, 1]:.6g}]) at t = {t_bad:.6g} s",
+                argument="v_start",
+                joint=j,
+                time=t_bad,
+            )
+
+
+# ==================================================================== TOPP-RA
+@dataclass(frozen=True)
+class ToppResult:
+    """Result of :func:`topp` on a grid.
+
+    Attributes:
+        s: (N+1,) grid of the path parameter (``JointPath`` units).
+        x: (N+1,) ``ṡ²`` at the grid points.
+        u: (N,) ``s̈`` on each interval.
+        t: (N+1,) times of the grid points [s].
+        overshoot: largest relative limit violation found between grid points
+            after the tightening (≤ ``tol``).
+        iterations: number of TOPP-RA solves (1 + tightening rounds).
+    """
+
+    s: Array
+    x: Array
+    u: Array
+    t: Array
+    overshoot: float
+    iterations: int
+
+
+def _grid(path: JointPath, n_grid: int) -> Array:
+    """Grid containing every knot, with intervals of near-equal length."""
+    L = path.length
+    per = np.maximum(2, np.ceil(np.diff(path.knots) / L * n_grid).astype(int))
+    parts = [
+        np.linspace(path.knots[k], path.knots[k + 1], per[k] + 1)[:-1]
+        for k in range(per.size)
+    ]
+    parts.append(np.array([L]))
+    return np.concatenate(parts)
+
+
+def _dynamics_abc(
+    robot: Any, q: Array, dq: Array, ddq: Array
+) -> tuple[Array, Array, Array]:
+    """Return a(s), b(s), c(s) (each (m, n)) of τ = a s̈ + b ṡ² + c along a path."""
+    m, n = q.shape
+    a = np.empty((m, n))
+    b = np.empty((m, n))
+    c = np.empty((m, n))
+    zero = np.zeros(n)
+    for i in range(m):
+        g = robot.gravity(q[i])
+        c[i] = g
+        a[i] = robot.inverse_dynamics(q[i], zero, dq[i]) - g
+        b[i] = robot.inverse_dynamics(q[i], dq[i], ddq[i]) - g
+    return a, b, c
+
+
+class _Stages:
+    """Stage lines ``u ≥ il + sl x`` (lower) and ``u ≤ iu + su x`` (upper).
+
+    Built from two-sided rows ``lo ≤ A u + B x ≤ hi`` (arrays (N, r)); also holds
+    the stage-only feasible interval ``[xlo, xhi]`` of x (all lower/upper pairs)
+    and the per-stage coefficient lists of the backward and forward passes.
+    """
+
+    def __init__(
+        self, A: Array, B: Array, lo: Array, hi: Array, s: Array, xvel: Array
+    ) -> None:
+        eps = 1e-12 * max(1.0, float(np.abs(A).max(initial=0.0)))
+        pos = A > eps
+        neg = A < -eps
+        zer = ~(pos | neg)
+        inf = np.inf
+        with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
+            Ainv = np.where(zer, 0.0, 1.0 / np.where(zer, 1.0, A))
+            slope = np.where(zer, 0.0, -B * Ainv)
+            iu = np.where(pos, hi * Ainv, np.where(neg, lo * Ainv, inf))
+            il = np.where(pos, lo * Ainv, np.where(neg, hi * Ainv, -inf))
+            iu = np.where(np.isnan(iu), inf, iu)
+            il = np.where(np.isnan(il), -inf, il)
+            # x-only rows: lo <= B x <= hi
+            bp = zer & (B > 0)
+            bn = zer & (B < 0)
+            b0 = zer & (B == 0)
+            Bs = np.where(bp | bn, B, 1.0)
+            xlo = np.where(bp, lo / Bs, np.where(bn, hi / Bs, -inf))
+            xhi = np.where(bp, hi / Bs, np.where(bn, lo / Bs, inf))
+            xhi = np.where(b0 & ((lo > 0) | (hi < 0)), -inf, xhi)
+            xlo = np.where(np.isnan(xlo), -inf, xlo).max(axis=1)
+            xhi = np.where(np.isnan(xhi), inf, xhi).min(axis=1)
+            # drop lines that another single line dominates on [0, xvel] (sound:
+            # every controllable x lies there); keeps the Python passes short
+            x0 = np.maximum(xlo, 0.0)
+            x1 = np.minimum(xhi, xvel[:-1])
+            x1 = np.where(x1 < x0, x0, x1)
+            il, sl = _prune(il, slope, x0, x1, lower=True)
+            iu, su = _prune(iu, slope, x0, x1, lower=False)
+            # pairwise (lower k, upper m): (sl_k - su_m) x <= iu_m - il_k
+            d = sl[:, :, None] - su[:, None, :]
+            r = iu[:, None, :] - il[:, :, None]
+            ub = np.where(d > 0, r / np.where(d > 0, d, 1.0), inf)
+            lb = np.where(d < 0, r / np.where(d < 0, d, 1.0), -inf)
+            ub = np.where((d == 0) & (r < 0), -inf, ub)
+            ub = np.where(np.isnan(ub), inf, ub)
+            lb = np.where(np.isnan(lb), -inf, lb)
+            self.xlo = np.maximum(lb.max(axis=(1, 2), initial=-inf), xlo)
+            self.xhi = np.minimum(ub.min(axis=(1, 2), initial=inf), xhi)
+            h = (0.5 / np.diff(s))[:, None]
+            # backward: new upper line u <= (y_hi - x) h against the lower lines
+            d1 = sl + h
+            fin_l = np.isfinite(il)
+            a1 = h / d1
+            b1 = -il / d1
+            up1 = fin_l & (d1 > 0)
+            lw1 = fin_l & (d1 < 0)
+            # backward: new lower line u >= (y_lo - x) h against the upper lines
+            d2 = -h - su
+            fin_u = np.isfinite(iu)
+            a2 = -h / d2
+            b2 = iu / d2
+            up2 = fin_u & (d2 > 0)
+            lw2 = fin_u & (d2 < 0)
+            self.c2hi = np.where(up2, b2, inf).min(axis=1, initial=inf)
+            self.c2lo = np.where(lw2, b2, -inf).max(axis=1, initial=-inf)
+        self.h = h[:, 0].tolist()
+        self.up1 = (np.where(up1, a1, 0.0).tolist(), np.where(up1, b1, inf).tolist())
+        self.lw1 = (np.where(lw1, a1, 0.0).tolist(), np.where(lw1, b1, -inf).tolist())
+        self.up2 = (np.where(up2, a2, 0.0).tolist(), np.where(up2, b2, inf).tolist())
+        self.lw2 = (np.where(lw2, a2, 0.0).tolist(), np.where(lw2, b2, -inf).tolist())
+        self.upper = (np.where(fin_u, iu, inf).tolist(), su.tolist())
+        self.lower = (np.where(fin_l, il, -inf).tolist(), sl.tolist())
+        self.has_lw1 = lw1.any(axis=1).tolist()
+
+
+def _prune(
+    icpt: Array, slope: Array, x0: Array, x1: Array, *, lower: bool
+) -> tuple[Array, Array]:
+    """Keep the lines of each row not dominated by another one on [x0, x1].
+
+    ``lower``: lines bound u from below (the max matters); else from above (the
+    min matters). Rows are compacted to the widest kept count; padding is a
+    neutral line (intercept ∓inf, slope 0).
+    """
+    finite = np.isfinite(icpt)
+    sl = np.where(finite, slope, 0.0)
+    bounded = np.isfinite(x1)
+    x1b = np.where(bounded, x1, x0)
+    sign = 1.0 if lower else -1.0
+    v0 = sign * (icpt + sl * x0[:, None])
+    v1 = sign * (icpt + sl * x1b[:, None])
+    v0 = np.where(finite, v0, -np.inf)
+    v1 = np.where(finite, v1, -np.inf)
+    r = icpt.shape[1]
+    # dom[i, m, k]: line m dominates line k in row i
+    ge0 = v0[:, :, None] >= v0[:, None, :]
+    ge1 = v1[:, :, None] >= v1[:, None, :]
+    strict = (v0[:, :, None] > v0[:, None, :]) | (v1[:, :, None] > v1[:, None, :])
+    tie = np.tril(np.ones((r, r), bool), -1).T  # m < k
+    dom = ge0 & ge1 & (strict | tie[None]) & finite[:, :, None]
+    dominated = dom.any(axis=1) & bounded[:, None]
+    keep = finite & ~dominated
+    width = max(int(keep.sum(axis=1).max(initial=0)), 1)
+    order = np.argsort(~keep, axis=1, kind="stable")[:, :width]
+    kk = np.take_along_axis(keep, order, axis=1)
+    neutral = -np.inf if lower else np.inf
+    out_i = np.where(kk, np.take_along_axis(icpt, order, axis=1), neutral)
+    out_s = np.where(kk, np.take_along_axis(sl, order, axis=1), 0.0)
+    return out_i, out_s
+
+
+def _solve(
+    s: Array, st: _Stages, xvel: Array
+) -> tuple[Array, Array, Array, Array, int]:
+    """Backward controllable sets then greedy forward pass.
+
+    Returns ``(x, u, K_lo, K_hi, bad)`` with ``bad = -1`` on success, otherwise the
+    index of the grid point whose controllable set is empty.
+    """
+    N = s.size - 1
+    klo = [0.0] * (N + 1)
+    khi = [0.0] * (N + 1)  # K_N = {0}: at rest at the end
+    slo = np.maximum(st.xlo, 0.0).tolist()
+    shi = np.minimum(st.xhi, xvel[:-1]).tolist()
+    c2hi = st.c2hi.tolist()
+    c2lo = st.c2lo.tolist()
+    up1, lw1, up2, lw2 = st.up1, st.lw1, st.up2, st.lw2
+    has_lw1 = st.has_lw1
+    y_hi, y_lo = 0.0, 0.0
+    for i in range(N - 1, -1, -1):
+        hi_i = shi[i]
+        lo_i = slo[i]
+        v = min([a * y_hi + b for a, b in zip(up1[0][i], up1[1][i], strict=False)])
+        if v < hi_i:
+            hi_i = v
+        if has_lw1[i]:
+            v = max([a * y_hi + b for a, b in zip(lw1[0][i], lw1[1][i], strict=False)])
+            if v > lo_i:
+                lo_i = v
+        if y_lo == 0.0:
+            if c2hi[i] < hi_i:
+                hi_i = c2hi[i]
+            if c2lo[i] > lo_i:
+                lo_i = c2lo[i]
+        else:
+            hi_i = min(
+                hi_i,
+                min(
+                    [
+                        a * y_lo + b
+                        for a, b in zip(*(up2[0][i], up2[1][i]), strict=False)
+                    ]
+                ),
+            )
+            lo_i = max(
+                lo_i,
+                max([a * y_lo + b for a, b in zip(lw2[0][i], lw2[1][i], strict=False)]),
+            )
+        if not hi_i >= lo_i - 1e-12 * max(1.0, abs(hi_i)):
+            return np.zeros(0), np.zeros(0), np.array(klo), np.array(khi), i
+        if hi_i < lo_i:
+            hi_i = lo_i
+        klo[i] = lo_i
+        khi[i] = hi_i
+        y_hi, y_lo = hi_i, lo_i
+    if klo[0] > 1e-12:
+        return np.zeros(0), np.zeros(0), np.array(klo), np.array(khi), 0
+    x = [0.0] * (N + 1)
+    u = [0.0] * N
+    xi = 0.0
+    upper, lower, hs = st.upper, st.lower, st.h
+    for i in range(N):
+        hh = hs[i]
+        umax = (khi[i + 1] - xi) * hh
+        v = min([a + b * xi for a, b in zip(upper[0][i], upper[1][i], strict=False)])
+        if v < umax:
+            umax = v
+        umin = (klo[i + 1] - xi) * hh
+        v = max([a + b * xi for a, b in zip(lower[0][i], lower[1][i], strict=False)])
+        if v > umin:
+            umin = v
+        ui = umax if umax >= umin else umin
+        xn = xi + ui / hh
+        if xn < klo[i + 1]:
+            xn = klo[i + 1]
+        elif xn > khi[i + 1]:
+            xn = khi[i + 1]
+        if i == N - 1:
+            xn = 0.0
+        u[i] = (xn - xi) * hh
+        x[i + 1] = xn
+        xi = xn
+    return np.array(x), np.array(u), np.array(klo), np.array(khi), -1
+
+
+_FRACS = (0.0, 0.5, 1.0)
+_VFRACS = np.array([0.25, 0.5, 0.75])
+
+
+def _stage_rows(
+    pts: list[tuple[Array, Array]],
+    delta: Array,
+    acc: Array,
+    acc_scale: Array,
+    tau_pts: list[tuple[Array, Array, Array]] | None,
+    tau: Array,
+    tau_scale: Array,
+    xvel_mid: Array,
+) -> tuple[Array, Array, Array, Array]:
+    """Two-sided rows lo <= A u + B x <= hi of every stage.
+
+    Constraints at the fractions ``_FRACS`` of each interval, where
+    ``x(f) = x + 2 f Δ u``; ``pts[k] = (q′, q″)`` at fraction k, (N, n) each.
+    """
+    amax = acc[None, :] * acc_scale[:, None]
+    As, Bs, los, his = [], [], [], []
+    two_d = 2 * delta[:, None]
+    for f, (dq, ddq) in zip(_FRACS, pts, strict=False):
+        As.append(dq + f * two_d * ddq)
+        Bs.append(ddq)
+        los.append(-amax)
+        his.append(amax)
+    if tau_pts is not None:
+        tm = tau[None, :] * tau_scale[:, None]
+        for f, (a, b, c) in zip(_FRACS, tau_pts, strict=False):
+            As.append(a + f * two_d * b)
+            Bs.append(b)
+            los.append(-tm - c)
+            his.append(tm - c)
+    # velocity inside the interval: x + 2 f Δ u <= xvel(f)
+    k = xvel_mid.shape[1]
+    fr = np.arange(1, k + 1) / (k + 1)
+    As.append(2 * delta[:, None] * fr[None, :])
+    Bs.append(np.ones((delta.size, k)))
+    los.append(np.full((delta.size, k), -np.inf))
+    his.append(xvel_mid)
+    A = np.concatenate(As, axis=1)
+    B = np.concatenate(Bs, axis=1)
+    lo = np.concatenate(los, axis=1)
+    hi = np.concatenate(his, axis=1)
+    keep = np.isfinite(lo).any(axis=0) | np.isfinite(hi).any(axis=0)
+    return A[:, keep], B[:, keep], lo[:, keep], hi[:, keep]
+
+
+def _xvel(dq: Array, vel: Array, scale: Array) -> Array:
+    with np.errstate(divide="ignore"):
+        ratio = (vel[None, :] * scale[:, None]) / np.abs(dq)
+    return np.min(ratio, axis=1) ** 2
+
+
+def _times(s: Array, x: Array) -> Array:
+    sd = np.sqrt(np.maximum(x, 0.0))
+    denom = sd[:-1] + sd[1:]
+    dt = 2 * np.diff(s) / denom
+    return np.concatenate([[0.0], np.cumsum(dt)])
+
+
+def topp(
+    path: JointPath,
+    limits: ResolvedLimits,
+    *,
+    robot: Any = None,
+    n_grid: int = 400,
+    tol: float = 1e-6,
+    max_rounds: int = 30,
+    stage_solver: str = "closed_form",
+    margin: float = 3e-4,
+) -> ToppResult:
+    """Time-optimal parameterisation of ``path`` by reachability analysis.
+
+    Args:
+        path: the geometric path.
+        limits: resolved per-joint limits; ``torque`` is used when finite (needs
+            ``robot``).
+        robot: the dynamics model for torque limits.
+        n_grid: approximate number of grid intervals (each knot is a grid point).
+        tol: allowed relative overshoot of any limit between grid points.
+        max_rounds: limit on tightening rounds.
+        stage_solver: ``"closed_form"`` (default) or ``"osqp"`` (torque stages'
+            LPs through qpsolvers; a cross-check).
+        margin: relative margin of the first solve (tightening starts there).
+
+    Returns:
+        The :class:`ToppResult`.
+
+    Raises:
+        InfeasibleTrajectory: the limits admit no motion along the path (the
+            message gives s, normalised to [0, 1], and the path segment).
+        PlanningError: the tightening did not converge.
+    """
+    s = _grid(path, n_grid)
+    N = s.size - 1
+    delta = np.diff(s)
+    vel, acc, tau = limits.velocity, limits.acceleration, limits.torque
+    use_tau = robot is not None and np.isfinite(tau).any()
+    if np.isinf(acc).all() and not use_tau:
+        raise InvalidArgument(
+            "limits must give a finite acceleration (or torque) limit for at least "
+            "one joint to time-parameterise a path",
+            argument="limits",
+        )
+    if stage_solver not in ("closed_form", "osqp"):
+        raise InvalidArgument(
+            f"stage_solver must be 'closed_form' or 'osqp', got {stage_solver!r}",
+            argument="stage_solver",
+        )
+    # path derivatives at the grid points and the interval midpoints
+    q, dq, ddq = path.evaluate(s)
+    eps = 1e-12 * delta
+    _, dq0, ddq0 = path.evaluate(s[:-1] + eps)
+    qm, dqm, ddqm = path.evaluate(s[:-1] + 0.5 * delta)
+    _, dqv, _ = path.evaluate((s[:-1, None] + delta[:, None] * _VFRACS).ravel())
+    dqv = dqv.reshape(N, _VFRACS.size, -1)
+    _, dq1, ddq1 = path.evaluate(s[1:] - eps)
+    pts = [(dq0, ddq0), (dqm, ddqm), (dq1, ddq1)]
+    tau_pts = None
+    if use_tau:
+        abc = _dynamics_abc(robot, q, dq, ddq)
+        abc_m = _dynamics_abc(robot, qm, dqm, ddqm)
+        tau_pts = [
+            tuple(v[:-1] for v in abc),
+            abc_m,
+            tuple(v[1:] for v in abc),
+        ]
+    tau_abc = abc if use_tau else None
+    # first guess: a small margin (the typical in-interval overshoot at this grid
+    # density) so that one solve usually passes the check; the check then decides
+    acc_scale = np.full(N, 1.0 - margin)
+    vel_scale = np.full(N + 1, 1.0 - margin)
+    velm_scale = np.full(N, 1.0 - margin)
+    tau_scale = np.full(N, 1.0 - margin)
+    worst = math.inf
+    for rounds in range(1, max_rounds + 1):
+        xvel = _xvel(dq, vel, vel_scale)
+        xvel_mid = _xvel(
+            dqv.reshape(-1, dqv.shape[2]), vel, np.repeat(velm_scale, _VFRACS.size)
+        ).reshape(N, -1)
+        rows = _stage_rows(
+            pts, delta, acc, acc_scale, tau_pts, tau, tau_scale, xvel_mid
+        )
+        if stage_solver == "osqp" and use_tau:
+            x, u, bad = _solve_osqp(s, rows, xvel)
+        else:
+            stages = _Stages(*rows, s, xvel)
+            x, u, _, _, bad = _solve(s, stages, xvel)
+        if bad >= 0:
+            _raise_infeasible(path, s, bad, q, tau_abc, limits, rounds)
+        ra, rv, rt = _overshoot(
+            path, s, x, u, vel, acc, tau, robot if use_tau else None
+        )
+        worst = max(ra.max(initial=0.0), rv.max(initial=0.0), rt.max(initial=0.0))
+        if worst <= 1.0 + tol:
+            t = _times(s, x)
+            return ToppResult(s, x, u, t, max(worst - 1.0, 0.0), rounds)
+        # scale the offending intervals' limits by twice the overshoot (one
+        # round usually suffices; the duration cost is ~ the overshoot)
+        shrink = 1.0 / (1.0 + 2 * tol)
+        ia = ra > 1.0 + tol
+        acc_scale[ia] *= shrink / ra[ia] ** 2
+        it = rt > 1.0 + tol
+        tau_scale[it] *= shrink / rt[it] ** 2
+        iv = np.flatnonzero(rv > 1.0 + tol)
+        f = shrink / rv[iv] ** 2
+        vel_scale[iv] *= f
+        vel_scale[iv + 1] *= f
+        velm_scale[iv] *= f
+    raise PlanningError(
+        f"limits: TOPP-RA tightening did not bring the overshoot below tol={tol:g} "
+        f"in {max_rounds} rounds (worst ratio {worst:.6g}); raise n_grid",
+        argument="limits",
+    )
+
+
+def _interval_polys(path: JointPath, s: Array) -> tuple[Array, ...]:
+    """q′ and q″ on each grid interval as polynomials in the fraction f ∈ [0, 1].
+
+    Returns ``(α0, α1, α2, β0, β1)``, each (N, n): ``q′ = α0 + α1 f + α2 f²``,
+    ``q″ = β0 + β1 f``.
+    """
+    delta = np.diff(s)[:, None]
+    piece = path.piece(0.5 * (s[:-1] + s[1:]))
+    c = path.coeffs[piece]
+    d0 = (s[:-1] - path.knots[piece])[:, None]
+    c1, c2, c3 = c[:, 1], c[:, 2], c[:, 3]
+    a0 = c1 + d0 * (2 * c2 + 3 * c3 * d0)
+    a1 = (2 * c2 + 6 * c3 * d0) * delta
+    a2 = 3 * c3 * delta**2
+    b0 = 2 * c2 + 6 * c3 * d0
+    b1 = 6 * c3 * delta
+    return a0, a1, a2, b0, b1
+
+
+def _quad_absmax(k0: Array, k1: Array, k2: Array) -> Array:
+    """Max over f ∈ [0, 1] of |k0 + k1 f + k2 f²| (elementwise)."""
+    with np.errstate(divide="ignore", invalid="ignore"):
+        fv = np.where(k2 != 0, -k1 / (2 * np.where(k2 != 0, k2, 1.0)), 0.0)
+    fv = np.clip(fv, 0.0, 1.0)
+    return np.maximum.reduce(
+        [np.abs(k0), np.abs(k0 + k1 + k2), np.abs(k0 + fv * (k1 + fv * k2))]
+    )
+
+
+def _overshoot(
+    path: JointPath,
+    s: Array,
+    x: Array,
+    u: Array,
+    vel: Array,
+    acc: Array,
+    tau: Array,
+    robot: Any,
+    n_tau: int = 6,
+) -> tuple[Array, Array, Array]:
+    """Per-interval worst ratio |value| / limit on the continuous motion.
+
+    On interval i, ``x(f) = χ0 + χ1 f`` (f ∈ [0, 1]), ``q̈ = q′ u + q″ x`` is a
+    quadratic in f (maximum exact: ends and vertex) and ``q̇² = q′² x`` a quintic
+    whose interior critical points solve a quadratic (also exact). Torque is
+    sampled at ``n_tau`` interior points and the ends.
+    """
+    N = s.size - 1
+    delta = np.diff(s)[:, None]
+    a0, a1, a2, b0, b1 = _interval_polys(path, s)
+    chi0 = np.maximum(x[:-1], 0.0)[:, None]
+    chi1 = (2 * u)[:, None] * delta
+    uu = u[:, None]
+    # acceleration
+    amax = _quad_absmax(
+        a0 * uu + b0 * chi0, a1 * uu + b1 * chi0 + b0 * chi1, a2 * uu + b1 * chi1
+    )
+    with np.errstate(divide="ignore", invalid="ignore"):
+        ra = np.where(np.isfinite(acc), amax / acc, 0.0).max(axis=1)
+    # velocity: critical points of q'(f)^2 x(f): 5 α2 χ1 f² + (3 α1 χ1 + 4 α2 χ0) f
+    # + (2 α1 χ0 + α0 χ1) = 0
+    A = 5 * a2 * chi1
+    B = 3 * a1 * chi1 + 4 * a2 * chi0
+    C = 2 * a1 * chi0 + a0 * chi1
+    with np.errstate(divide="ignore", invalid="ignore"):
+        disc = np.sqrt(np.maximum(B * B - 4 * A * C, 0.0))
+        lin = np.abs(A) <= 1e-14 * (np.abs(B) + np.abs(C) + 1e-300)
+        r_lin = np.where(B != 0, -C / np.where(B != 0, B, 1.0), 0.0)
+        den = np.where(lin, 1.0, 2 * A)
+        r1 = np.where(lin, r_lin, (-B + disc) / den)
+        r2 = np.where(lin, r_lin, (-B - disc) / den)
+
+    def g(f: Array) -> Array:
+        qp = a0 + f * (a1 + f * a2)
+        return qp * qp * np.maximum(chi0 + chi1 * f, 0.0)
+
+    vmax2 = np.maximum.reduce(
+        [
+            g(np.zeros_like(a0)),
+            g(np.ones_like(a0)),
+            g(np.clip(r1, 0.0, 1.0)),
+            g(np.clip(r2, 0.0, 1.0)),
+        ]
+    )
+    with np.errstate(divide="ignore", invalid="ignore"):
+        rv = np.where(np.isfinite(vel), np.sqrt(vmax2) / vel, 0.0).max(axis=1)
+    rt = np.zeros(N)
+    if robot is not None:
+        ft = np.linspace(0.0, 1.0, n_tau + 2)
+        ft[0] = 1e-12
+        ft[-1] = 1.0 - 1e-12
+        st = (s[:-1, None] + delta * ft[None, :]).ravel()
+        qt, dqt, ddqt = path.evaluate(st)
+        a, b, c = _dynamics_abc(robot, qt, dqt, ddqt)
+        xt = np.maximum((chi0 + chi1 * ft[None, :]).ravel(), 0.0)
+        ut = np.repeat(u, ft.size)
+        tq = a * ut[:, None] + b * xt[:, None] + c
+        n = tq.shape[1]
+        with np.errstate(divide="ignore", invalid="ignore"):
+            rt = (np.abs(tq) / tau).reshape(N, ft.size, n).max(axis=(1, 2))
+    return ra, rv, rt
+
+
+def _raise_infeasible(
+    path: JointPath,
+    s: Array,
+    i: int,
+    q: Array,
+    tau_abc: tuple[Array, Array, Array] | None,
+    limits: ResolvedLimits,
+    rounds: int,
+) -> None:
+    si = float(s[i])
+    frac = si / path.length
+    seg = int(path.piece(np.array([si]))[0])
+    wp = path.waypoint_index
+    joint = None
+    detail = ""
+    if tau_abc is not None:
+        # torque cannot even hold the arm at rest (gravity) somewhere near here
+        c = tau_abc[2]
+        lo, hi = max(i - 1, 0), min(i + 2, c.shape[0])
+        over = np.abs(c[lo:hi]) / limits.torque
+        k, j = np.unravel_index(int(np.argmax(over)), over.shape)
+        if over[k, j] > 1.0:
+            joint = int(j)
+            detail = (
+                f"; gravity torque on joint {joint} is {c[lo + k, j]:.4g} N·m, above "
+                f"its limit {limits.torque[j]:.4g}"
+            )
+    raise InfeasibleTrajectory(
+        f"limits: no time parameterisation satisfies the limits at s = {frac:.4f} "
+        f"(path parameter {si:.4g}) on path segment {seg}, between waypoints "
+        f"{int(wp[seg])} and {int(wp[seg + 1])}{detail}",
+        argument="limits",
+        s=frac,
+        index=int(wp[seg]),
+        segment=seg,
+        joint=joint,
+        tightening_round=rounds,
+    )
+
+
+def _solve_osqp(
+    s: Array, rows: tuple[Array, Array, Array, Array], xvel: Array
+) -> tuple[Array, Array, int]:
+    """TOPP-RA passes with each stage's 2-variable LP solved by osqp (qpsolvers)."""
+    import qpsolvers
+    import scipy.sparse as sp
+
+    A, B, lo, hi = rows
+    N = s.size - 1
+    delta = np.diff(s)
+    klo = np.zeros(N + 1)
+    khi = np.zeros(N + 1)
+
+    def lp(i: int, c: Array, extra_lo: float, extra_hi: float, fix_x: float | None):
+        r = A.shape[1]
+        fin_lo = np.isfinite(lo[i])
+        fin_hi = np.isfinite(hi[i])
+        G = [
+            np.column_stack([A[i], B[i]])[fin_hi],
+            -np.column_stack([A[i], B[i]])[fin_lo],
+        ]
+        h = [hi[i][fin_hi], -lo[i][fin_lo]]
+        # next state x + 2 delta u within [extra_lo, extra_hi]
+        G.append(np.array([[2 * delta[i], 1.0], [-2 * delta[i], -1.0]]))
+        h.append(np.array([extra_hi, -extra_lo]))
+        G.append(np.array([[0.0, 1.0], [0.0, -1.0]]))
+        h.append(np.array([xvel[i], 0.0]))
+        Gm = np.concatenate(G)
+        hm = np.concatenate(h)
+        Aeq = beq = None
+        if fix_x is not None:
+            Aeq = np.array([[0.0, 1.0]])
+            beq = np.array([fix_x])
+        del r
+        sol = qpsolvers.solve_qp(
+            sp.csc_matrix(np.eye(2) * 1e-9),
+            c,
+            sp.csc_matrix(Gm),
+            hm,
+            None if Aeq is None else sp.csc_matrix(Aeq),
+            beq,
+            solver="osqp",
+            eps_abs=1e-9,
+            eps_rel=1e-9,
+            polish=True,
+            max_iter=20000,
+        )
+        return sol
+
+    hi_next, lo_next = 0.0, 0.0
+    for i in range(N - 1, -1, -1):
+        top = lp(i, np.array([0.0, -1.0]), lo_next, hi_next, None)
+        bot = lp(i, np.array([0.0, 1.0]), lo_next, hi_next, None)
+        if top is None or bot is None:
+            return np.zeros(0), np.zeros(0), i
+        klo[i], khi[i] = max(bot[1], 0.0), max(top[1], 0.0)
+        hi_next, lo_next = khi[i], klo[i]
+    x = np.zeros(N + 1)
+    u = np.zeros(N)
+    for i in range(N):
+        sol = lp(i, np.array([-1.0, 0.0]), klo[i + 1], khi[i + 1], x[i])
+        if sol is None:
+            return np.zeros(0), np.zeros(0), i
+        xn = (
+            0.0
+            if i == N - 1
+            else min(max(x[i] + 2 * delta[i] * sol[0], klo[i + 1]), khi[i + 1])
+        )
+        u[i] = (xn - x[i]) / (2 * delta[i])
+        x[i + 1] = xn
+    return x, u, -1
+
+
+# ------------------------------------------------------ trajectory assembly
+def _poly_mul(a: Array, b: Array) -> Array:
+    """Row-wise product of polynomials (K, p) x (K, r) -> (K, p + r - 1)."""
+    out = np.zeros((a.shape[0], a.shape[1] + b.shape[1] - 1))
+    for i in range(a.shape[1]):
+        out[:, i : i + b.shape[1]] += a[:, i : i + 1] * b
+    return out
+
+
+def path_trajectory(
+    path: JointPath, res: ToppResult, *, label: str = "through"
+) -> Trajectory:
+    """Compose ``q(s)`` with the TOPP ``s(t)`` into a piecewise degree-6 Trajectory."""
+    s, x, u, t = res.s, res.x, res.u, res.t
+    N = s.size - 1
+    mid = 0.5 * (s[:-1] + s[1:])
+    piece = path.piece(mid)
+    sd = np.sqrt(np.maximum(x[:-1], 0.0))
+    U1 = np.column_stack([s[:-1] - path.knots[piece], sd, 0.5 * u])
+    U2 = _poly_mul(U1, U1)
+    U3 = _poly_mul(U2, U1)
+    c = path.coeffs[piece]  # (N, 4, n)
+    n = c.shape[2]
+    coeffs = np.zeros((N, 7, n))
+    coeffs[:, 0] += c[:, 0]
+    coeffs[:, :3] += U1[:, :, None] * c[:, 1][:, None, :]
+    coeffs[:, :5] += U2[:, :, None] * c[:, 2][:, None, :]
+    coeffs[:, :7] += U3[:, :, None] * c[:, 3][:, None, :]
+    zn = np.zeros(n)
+    W = path.waypoints
+    return Trajectory(
+        t,
+        coeffs,
+        segments=[(label, 0.0, float(t[-1]))],
+        start_state=(W[0], zn, zn),
+        end_state=(W[-1], zn, zn),
+        metadata={
+            "topp": {
+                "grid_points": int(N + 1),
+                "overshoot": res.overshoot,
+                "rounds": res.iterations,
+            }
+        },
+    )
+
+
+def through(
+    robot: Any,
+    waypoints: Any,
+    limits: Limits | None = None,
+    *,
+    n_grid: int = 400,
+    tol: float = 1e-6,
+    torque: bool | None = None,
+    jerk_limited: bool = False,
+    stage_solver: str = "closed_form",
+    label: str = "through",
+) -> Trajectory:
+    r"""Return the time-optimal motion along a C² joint path through ``waypoints``.
+
+    The path is :class:`planner.path.JointPath` (clamped cubic spline in the
+    chord-length parameter, zero velocity at both ends), parameterised by TOPP-RA
+    under joint velocity, acceleration and (when finite) torque limits; see the
+    module docstring. The motion starts and ends at rest and passes exactly
+    through every waypoint. Limits hold on the continuous trajectory within the
+    relative ``tol``.
+
+    With ``jerk_limited=True`` the motion is instead a chain of ruckig segments
+    between consecutive waypoints, with the via velocities of the time-optimal
+    path profile (zero via accelerations): jerk-limited, it passes every waypoint
+    but deviates from the spline between them (torque limits are not enforced on
+    this variant).
+
+    Args:
+        robot: the robot (limits default to its own; dynamics for torques).
+        waypoints: (m, n) joint configurations, m ≥ 2, inside ``robot.qlim``.
+        limits: velocity/acceleration/jerk/torque limits (None: the robot's).
+        n_grid: approximate number of TOPP grid intervals.
+        tol: allowed relative overshoot of any limit between grid points.
+        torque: enforce torque limits (default: when any is finite).
+        jerk_limited: build the ruckig-chained jerk-limited variant.
+        stage_solver: ``"closed_form"`` or ``"osqp"`` (torque stages via osqp).
+        label: segment label.
+
+    Returns:
+        The trajectory; ``metadata["topp"]`` holds grid size and overshoot.
+
+    Raises:
+        InvalidArgument: bad waypoints (shape, NaN, outside qlim, fewer than two
+            distinct) or limits.
+        InfeasibleTrajectory: the limits admit no motion (names s and segment).
+    """
+    n = robot.n
+    W = as_array(waypoints, (None, n), "waypoints")
+    if W.shape[0] < 2:
+        raise InvalidArgument(
+            f"waypoints must be an array of shape (m, {n}) with m >= 2, got shape "
+            f"{W.shape}",
+            argument="waypoints",
+        )
+    for k in range(W.shape[0]):
+        _check_q(W[k], robot, f"waypoints[{k}]")
+    n_grid = int(as_scalar(n_grid, "n_grid", positive=True))
+    tol = as_scalar(tol, "tol", positive=True)
+    lim = resolve(limits, robot)
+    if torque is None:
+        torque = bool(np.isfinite(lim.torque).any())
+    path = JointPath(W)
+    res = topp(
+        path,
+        lim,
+        robot=robot if torque else None,
+        n_grid=n_grid,
+        tol=tol,
+        stage_solver=stage_solver,
+    )
+    traj = path_trajectory(path, res, label=label)
+    if not jerk_limited:
+        return traj
+    return _jerk_chain(path, res, lim, label)
+
+
+def _jerk_chain(
+    path: JointPath, res: ToppResult, lim: ResolvedLimits, label: str
+) -> Trajectory:
+    """Ruckig segments between waypoints with via velocities from the TOPP profile."""
+    W = path.waypoints
+    idx = np.searchsorted(res.s, path.knots)
+    idx = np.clip(idx, 0, res.s.size - 1)
+    _, dq, _ = path.evaluate(path.knots)
+    sd = np.sqrt(np.maximum(res.x[idx], 0.0))
+    V = dq * sd[:, None]
+    V[0] = 0.0
+    V[-1] = 0.0
+    vmax = lim.velocity
+    V = np.clip(V, -vmax * (1 - 1e-9), vmax * (1 - 1e-9))
+    parts = []
+    for k in range(W.shape[0] - 1):
+        try:
+            seg = ruckig_segment(
+                W[k],
+                W[k + 1],
+                lim.velocity,
+                lim.acceleration,
+                lim.jerk,
+                v0=V[k],
+                v1=V[k + 1],
+                label=f"{label}[{k}]",
+            )
+        except InfeasibleTrajectory as err:
+            raise InfeasibleTrajectory(
+                f"limits: jerk-limited segment {k} (waypoints "
+                f"{int(path.waypoint_index[k])} to {int(path.waypoint_index[k + 1])})"
+                f" failed: {err}",
+                argument="limits",
+                segment=k,
+            ) from err
+        parts.append(seg)
+    out = Trajectory.concatenate(parts)
+    return out.with_labels(
+        metadata={
+            "jerk_limited": True,
+            "via_velocities": V.tolist(),
+            "topp_duration": float(res.t[-1]),
+        }
+    )

@@ -1,0 +1,613 @@
+r"""The :class:`Trajectory`: a joint motion ``q(t)`` sampled exactly at any time.
+
+Representation: a piecewise polynomial in time. Breakpoints ``0 = t_0 < ... < t_K =
+duration`` and per-interval coefficients ``c[k, d, j]`` (ascending powers of the
+local time ``τ = t − t_k``) give ``q_j(t) = Σ_d c[k, d, j] τ^d``; velocity and
+acceleration are the exact derivatives. A ruckig segment is cubic in time (constant
+jerk per phase); a TOPP segment is the composition of a cubic path spline ``q(s)``
+with ``s(t)`` quadratic in time on each grid interval (constant ``s̈``), i.e. a
+degree-6 polynomial. Sampling is a ``searchsorted`` plus Horner's rule — no
+lookup table, no numerical differentiation.
+
+Start and end states are stored separately and returned *exactly* at ``t <= 0`` and
+``t >= duration`` (sampling clamps to ``[0, duration]``).
+
+Files: :meth:`Trajectory.save` writes a ``.npz`` of plain float arrays plus one JSON
+string of metadata; :meth:`Trajectory.load` reads it with ``allow_pickle=False``.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import zipfile
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+from numpy.typing import NDArray
+
+from robots.errors import InvalidArgument
+
+Array = NDArray[np.float64]
+
+_FORMAT = "armtrack.trajectory/1"
+
+
+class TrajectoryFileError(InvalidArgument):
+    """A trajectory file is missing, corrupted, pickled, or of an unknown format."""
+
+
+@dataclass(frozen=True)
+class Segment:
+    """A labelled time span of a trajectory.
+
+    Attributes:
+        label: e.g. ``"approach"``, ``"transfer"``.
+        start: start time [s].
+        end: end time [s].
+    """
+
+    label: str
+    start: float
+    end: float
+
+
+@dataclass(frozen=True)
+class Event:
+    """A named instant of a trajectory (e.g. ``"grasp"``, ``"release"``).
+
+    Attributes:
+        name: event name.
+        time: time [s].
+    """
+
+    name: str
+    time: float
+
+
+@dataclass(frozen=True)
+class SigmaProfile:
+    """σ_min of the tool Jacobian along a Cartesian motion.
+
+    Attributes:
+        t: (m,) times [s].
+        s: (m,) Cartesian path parameter in [0, 1] (per Cartesian segment).
+        sigma_min: (m,) smallest singular value of the task Jacobian.
+    """
+
+    t: Array
+    s: Array
+    sigma_min: Array
+
+
+def _deriv(c: Array) -> Array:
+    """Coefficients (K, D, n) of the τ-derivative of (K, D+1, n) coefficients."""
+    D = c.shape[1] - 1
+    if D == 0:
+        return np.zeros_like(c)
+    return c[:, 1:] * np.arange(1, D + 1, dtype=float)[None, :, None]
+
+
+def _horner(c: Array, idx: Array, tau: Array) -> Array:
+    out = c[idx, -1].copy()
+    for d in range(c.shape[1] - 2, -1, -1):
+        out *= tau[:, None]
+        out += c[idx, d]
+    return out
+
+
+def _pad(c: Array, degree: int) -> Array:
+    if c.shape[1] == degree + 1:
+        return c
+    out = np.zeros((c.shape[0], degree + 1, c.shape[2]))
+    out[:, : c.shape[1]] = c
+    return out
+
+
+class Trajectory:
+    """A joint trajectory ``q(t)``, ``t ∈ [0, duration]`` (seconds, radians/metres).
+
+    Build one with :func:`planner.ptp`, :func:`planner.through`, :func:`planner.lin`,
+    :func:`planner.circ`, :func:`planner.pick_and_place`, or directly from a
+    piecewise polynomial.
+
+    Args:
+        breaks: (K+1,) strictly increasing times [s], ``breaks[0] == 0``.
+        coeffs: (K, D+1, n) ascending-power coefficients in local time
+            ``τ = t − breaks[k]``.
+        segments: labelled spans (``Segment`` or ``(label, start, end)`` tuples).
+        events: named instants (``Event`` or ``(name, time)`` tuples).
+        sigma: optional σ_min profile along Cartesian motion.
+        metadata: JSON-serialisable dict (e.g. the tool deviation of ``"damp"``).
+        start_state: optional exact ``(q, qd, qdd)`` at t = 0 (default: the
+            polynomial's value there).
+        end_state: optional exact ``(q, qd, qdd)`` at t = duration.
+
+    Raises:
+        InvalidArgument: bad shapes, non-finite values, non-increasing breaks.
+    """
+
+    __slots__ = (
+        "_breaks",
+        "_coeffs",
+        "_dcoeffs",
+        "_ddcoeffs",
+        "_builder",
+        "n",
+        "duration",
+        "segments",
+        "events",
+        "sigma",
+        "metadata",
+        "_start",
+        "_end",
+        "_ruckig",
+    )
+
+    def __init__(
+        self,
+        breaks: Any,
+        coeffs: Any,
+        *,
+        segments: Sequence[Any] = (),
+        events: Sequence[Any] = (),
+        sigma: SigmaProfile | None = None,
+        metadata: dict[str, Any] | None = None,
+        start_state: tuple[Any, Any, Any] | None = None,
+        end_state: tuple[Any, Any, Any] | None = None,
+    ) -> None:
+        b = np.asarray(breaks, dtype=float)
+        c = np.asarray(coeffs, dtype=float)
+        if b.ndim != 1 or b.size < 2:
+            raise InvalidArgument(
+                f"breaks must be an array of shape (K+1,) with K >= 1, got shape "
+                f"{b.shape}",
+                argument="breaks",
+            )
+        if c.ndim != 3 or c.shape[0] != b.size - 1 or c.shape[1] < 1:
+            raise InvalidArgument(
+                f"coeffs must be an array of shape (K, D+1, n) with K = "
+                f"{b.size - 1}, got shape {c.shape}",
+                argument="coeffs",
+            )
+        if not (np.isfinite(b).all() and np.isfinite(c).all()):
+            raise InvalidArgument(
+                "breaks and coeffs must be finite (no NaN or inf)", argument="coeffs"
+            )
+        if b[0] != 0.0 or not (np.diff(b) > 0).all():
+            raise InvalidArgument(
+                "breaks must start at 0 and increase strictly", argument="breaks"
+            )
+        self._set(b, c)
+        self.n = int(c.shape[2])
+        self.duration = float(b[-1])
+        self.segments = [_as_segment(x) for x in segments]
+        self.events = [_as_event(x) for x in events]
+        self.sigma = sigma
+        self.metadata = dict(metadata or {})
+        self._builder = None
+        self._ruckig = None
+        self._start = self._state(start_state, 0.0, "start_state")
+        self._end = self._state(end_state, self.duration, "end_state")
+
+    # ----------------------------------------------------------- construction
+    @classmethod
+    def _lazy(
+        cls,
+        n: int,
+        duration: float,
+        builder: Callable[[], tuple[Array, Array]],
+        start: tuple[Array, Array, Array],
+        end: tuple[Array, Array, Array],
+        segments: Sequence[Any] = (),
+    ) -> Trajectory:
+        """Return a trajectory whose polynomial pieces are built on first use."""
+        self = cls.__new__(cls)
+        self._breaks = None
+        self._coeffs = self._dcoeffs = self._ddcoeffs = None
+        self._builder = builder
+        self.n = n
+        self.duration = duration
+        self.segments = list(segments)
+        self.events = []
+        self.sigma = None
+        self.metadata = {}
+        self._start = start
+        self._end = end
+        self._ruckig = None
+        return self
+
+    def _set(self, b: Array, c: Array) -> None:
+        self._breaks = b
+        self._coeffs = c
+        self._dcoeffs = _deriv(c)
+        self._ddcoeffs = _deriv(self._dcoeffs)
+
+    def _ensure(self) -> None:
+        if self._breaks is None:
+            b, c = self._builder()  # type: ignore[misc]
+            self._set(np.asarray(b, float), np.asarray(c, float))
+            self._builder = None
+
+    def _state(self, state: Any, t: float, name: str) -> tuple[Array, Array, Array]:
+        if state is None:
+            q, qd, qdd = self._eval(np.array([t]))
+            return q[0], qd[0], qdd[0]
+        if len(state) != 3:
+            raise InvalidArgument(
+                f"{name} must be a tuple (q, qd, qdd) of vectors of length {self.n}",
+                argument=name,
+            )
+        out = []
+        for x, nm in zip(state, ("q", "qd", "qdd"), strict=False):
+            v = np.array(x, dtype=float).reshape(-1)
+            if v.shape != (self.n,) or not np.isfinite(v).all():
+                raise InvalidArgument(
+                    f"{name}.{nm} must be a finite vector of length {self.n}",
+                    argument=name,
+                )
+            out.append(v)
+        return out[0], out[1], out[2]
+
+    # ---------------------------------------------------------------- access
+    @property
+    def breaks(self) -> Array:
+        """(K+1,) breakpoints [s]."""
+        self._ensure()
+        return self._breaks  # type: ignore[return-value]
+
+    @property
+    def coeffs(self) -> Array:
+        """(K, D+1, n) ascending-power coefficients in local time."""
+        self._ensure()
+        return self._coeffs  # type: ignore[return-value]
+
+    @property
+    def start_state(self) -> tuple[Array, Array, Array]:
+        """Exact ``(q, qd, qdd)`` at t = 0, each (n,)."""
+        return tuple(v.copy() for v in self._start)  # type: ignore[return-value]
+
+    @property
+    def end_state(self) -> tuple[Array, Array, Array]:
+        """Exact ``(q, qd, qdd)`` at t = duration, each (n,)."""
+        return tuple(v.copy() for v in self._end)  # type: ignore[return-value]
+
+    def segment(self, label: str) -> Segment:
+        """Return the first segment called ``label``.
+
+        Raises:
+            InvalidArgument: no segment has that label (the message lists them).
+        """
+        for seg in self.segments:
+            if seg.label == label:
+                return seg
+        names = [s.label for s in self.segments]
+        raise InvalidArgument(
+            f"label must be one of {names}, got {label!r}", argument="label"
+        )
+
+    def _eval(self, t: Array) -> tuple[Array, Array, Array]:
+        self._ensure()
+        b = self._breaks
+        idx = np.searchsorted(b, t, side="right") - 1  # type: ignore[arg-type]
+        np.clip(idx, 0, b.size - 2, out=idx)  # type: ignore[union-attr]
+        tau = t - b[idx]  # type: ignore[index]
+        return (
+            _horner(self._coeffs, idx, tau),  # type: ignore[arg-type]
+            _horner(self._dcoeffs, idx, tau),  # type: ignore[arg-type]
+            _horner(self._ddcoeffs, idx, tau),  # type: ignore[arg-type]
+        )
+
+    def sample(self, t: Any) -> tuple[Array, Array, Array]:
+        """Return ``(q, qd, qdd)`` at time(s) ``t`` [s].
+
+        Times outside ``[0, duration]`` are clamped: before the start the start
+        state, after the end the end state (zero velocity and acceleration when the
+        motion ends at rest). ``t = 0`` and ``t = duration`` return the stored
+        boundary states exactly.
+
+        Args:
+            t: a scalar or an (m,) array of times [s].
+
+        Returns:
+            ``q, qd, qdd``: (n,) each for scalar ``t``, (m, n) each for an array.
+
+        Raises:
+            InvalidArgument: ``t`` is not a finite scalar or 1-D array.
+        """
+        if isinstance(t, (float, int)) and not isinstance(t, bool):
+            tf = float(t)
+            if not math.isfinite(tf):
+                raise InvalidArgument(f"t must be finite, got {tf}", argument="t")
+            if tf <= 0.0:
+                return self.start_state
+            if tf >= self.duration:
+                return self.end_state
+            q, qd, qdd = self._eval(np.array([tf]))
+            return q[0], qd[0], qdd[0]
+        try:
+            ta = np.asarray(t, dtype=float)
+        except (TypeError, ValueError) as err:
+            raise InvalidArgument(
+                f"t must be a number or a 1-D array of times, got {type(t).__name__}",
+                argument="t",
+            ) from err
+        if ta.ndim == 0:
+            return self.sample(float(ta))
+        if ta.ndim != 1 or not np.isfinite(ta).all():
+            raise InvalidArgument(
+                f"t must be a finite scalar or an array of shape (m,), got shape "
+                f"{ta.shape}",
+                argument="t",
+            )
+        q, qd, qdd = self._eval(ta)
+        lo = ta <= 0.0
+        hi = ta >= self.duration
+        if lo.any():
+            q[lo], qd[lo], qdd[lo] = self._start
+        if hi.any():
+            q[hi], qd[hi], qdd[hi] = self._end
+        return q, qd, qdd
+
+    def jerk(self, t: Any) -> Array:
+        """Return the jerk ``q⃛`` at time(s) ``t`` [rad/s³], (n,) or (m, n)."""
+        ta = np.atleast_1d(np.asarray(t, dtype=float))
+        self._ensure()
+        c3 = _deriv(self._ddcoeffs)  # type: ignore[arg-type]
+        b = self._breaks
+        idx = np.clip(np.searchsorted(b, ta, side="right") - 1, 0, b.size - 2)
+        tau = np.clip(ta, 0.0, self.duration) - b[idx]
+        out = _horner(c3, idx, tau)
+        return out[0] if np.ndim(t) == 0 else out
+
+    def __repr__(self) -> str:
+        labels = [s.label for s in self.segments]
+        return (
+            f"Trajectory(n={self.n}, duration={self.duration:.6g} s, "
+            f"segments={labels}, events={[e.name for e in self.events]})"
+        )
+
+    # ---------------------------------------------------------- composition
+    def shifted_labels(self, offset: float) -> tuple[list[Segment], list[Event]]:
+        """Return segments and events with times shifted by ``offset`` [s]."""
+        return (
+            [Segment(s.label, s.start + offset, s.end + offset) for s in self.segments],
+            [Event(e.name, e.time + offset) for e in self.events],
+        )
+
+    @staticmethod
+    def concatenate(
+        trajectories: Sequence[Trajectory],
+        *,
+        atol: float = 1e-6,
+    ) -> Trajectory:
+        """Join trajectories end to start into one.
+
+        Segments, events and σ_min profiles are kept, shifted in time; metadata
+        dicts are merged (later ones win) and the per-part metadata are kept in
+        ``metadata["parts"]``.
+
+        Args:
+            trajectories: two or more trajectories with the same ``n``.
+            atol: allowed mismatch of position [rad or m], velocity and acceleration
+                between the end of one and the start of the next.
+
+        Raises:
+            InvalidArgument: fewer than one trajectory, different ``n``, or a
+                discontinuity (the message names the pair and the quantity).
+        """
+        trajs = list(trajectories)
+        if not trajs or not all(isinstance(x, Trajectory) for x in trajs):
+            raise InvalidArgument(
+                "trajectories must be a non-empty sequence of Trajectory",
+                argument="trajectories",
+            )
+        n = trajs[0].n
+        for k, tr in enumerate(trajs[1:], start=1):
+            if tr.n != n:
+                raise InvalidArgument(
+                    f"trajectories must all have n = {n}; trajectory {k} has "
+                    f"n = {tr.n}",
+                    argument="trajectories",
+                )
+            prev = trajs[k - 1]
+            for name, a, b in zip(
+                ("q", "qd", "qdd"), prev._end, tr._start, strict=False
+            ):
+                gap = float(np.abs(a - b).max())
+                if gap > atol:
+                    raise InvalidArgument(
+                        f"trajectories must be continuous: the end {name} of "
+                        f"trajectory {k - 1} differs from the start {name} of "
+                        f"trajectory {k} by {gap:.3g} (> atol = {atol:g})",
+                        argument="trajectories",
+                        index=k,
+                    )
+        if len(trajs) == 1:
+            return trajs[0]
+        degree = max(tr.coeffs.shape[1] for tr in trajs) - 1
+        breaks = [np.zeros(1)]
+        coeffs = []
+        segments: list[Segment] = []
+        events: list[Event] = []
+        sig_t, sig_s, sig_v = [], [], []
+        metadata: dict[str, Any] = {}
+        parts = []
+        offset = 0.0
+        for tr in trajs:
+            breaks.append(tr.breaks[1:] + offset)
+            coeffs.append(_pad(tr.coeffs, degree))
+            segs, evs = tr.shifted_labels(offset)
+            segments += segs
+            events += evs
+            if tr.sigma is not None:
+                sig_t.append(tr.sigma.t + offset)
+                sig_s.append(tr.sigma.s)
+                sig_v.append(tr.sigma.sigma_min)
+            parts.append(tr.metadata)
+            metadata.update({k: v for k, v in tr.metadata.items() if k != "parts"})
+            offset += tr.duration
+        metadata["parts"] = parts
+        sigma = (
+            SigmaProfile(
+                np.concatenate(sig_t), np.concatenate(sig_s), np.concatenate(sig_v)
+            )
+            if sig_t
+            else None
+        )
+        return Trajectory(
+            np.concatenate(breaks),
+            np.concatenate(coeffs),
+            segments=segments,
+            events=events,
+            sigma=sigma,
+            metadata=metadata,
+            start_state=trajs[0]._start,
+            end_state=trajs[-1]._end,
+        )
+
+    def __add__(self, other: Trajectory) -> Trajectory:
+        """Return ``Trajectory.concatenate([self, other])``."""
+        if not isinstance(other, Trajectory):
+            return NotImplemented
+        return Trajectory.concatenate([self, other])
+
+    def with_labels(
+        self,
+        *,
+        segments: Sequence[Any] | None = None,
+        events: Sequence[Any] | None = None,
+        metadata: dict[str, Any] | None = None,
+    ) -> Trajectory:
+        """Return a copy with segments/events/metadata replaced where given."""
+        return Trajectory(
+            self.breaks,
+            self.coeffs,
+            segments=self.segments if segments is None else segments,
+            events=self.events if events is None else events,
+            sigma=self.sigma,
+            metadata=self.metadata if metadata is None else metadata,
+            start_state=self._start,
+            end_state=self._end,
+        )
+
+    # ------------------------------------------------------------------- files
+    def save(self, path: str | Path) -> None:
+        """Write the trajectory to ``path`` (``.npz``: float arrays + JSON metadata).
+
+        Raises:
+            InvalidArgument: the metadata is not JSON-serialisable.
+        """
+        meta = {
+            "format": _FORMAT,
+            "segments": [[s.label, s.start, s.end] for s in self.segments],
+            "events": [[e.name, e.time] for e in self.events],
+            "metadata": self.metadata,
+        }
+        try:
+            text = json.dumps(meta)
+        except (TypeError, ValueError) as err:
+            raise InvalidArgument(
+                f"metadata must be JSON-serialisable to save a trajectory: {err}",
+                argument="metadata",
+            ) from err
+        arrays: dict[str, Any] = {
+            "breaks": self.breaks,
+            "coeffs": self.coeffs,
+            "start": np.stack(self._start),
+            "end": np.stack(self._end),
+            "meta": np.array(text),
+        }
+        if self.sigma is not None:
+            arrays["sigma"] = np.stack(
+                [self.sigma.t, self.sigma.s, self.sigma.sigma_min]
+            )
+        with open(path, "wb") as fh:
+            np.savez(fh, **arrays)
+
+    @classmethod
+    def load(cls, path: str | Path) -> Trajectory:
+        """Read a trajectory written by :meth:`save` (``allow_pickle=False``).
+
+        Raises:
+            TrajectoryFileError: the file is missing, not an ``.npz``, pickled,
+                corrupted or of another format.
+        """
+        try:
+            with np.load(path, allow_pickle=False) as data:
+                breaks = np.array(data["breaks"], dtype=float)
+                coeffs = np.array(data["coeffs"], dtype=float)
+                start = np.array(data["start"], dtype=float)
+                end = np.array(data["end"], dtype=float)
+                meta = json.loads(str(data["meta"]))
+                sig = (
+                    np.array(data["sigma"], dtype=float)
+                    if "sigma" in data.files
+                    else None
+                )
+        except (
+            OSError,
+            ValueError,
+            KeyError,
+            EOFError,
+            zipfile.BadZipFile,
+            TypeError,
+        ) as err:
+            raise TrajectoryFileError(
+                f"path must name an armtrack trajectory .npz file (saved by "
+                f"Trajectory.save, readable without pickle); {str(path)!r} is not: "
+                f"{err}",
+                argument="path",
+            ) from err
+        if not isinstance(meta, dict) or meta.get("format") != _FORMAT:
+            raise TrajectoryFileError(
+                f"path must name an armtrack trajectory file of format {_FORMAT!r}",
+                argument="path",
+            )
+        try:
+            sigma = None if sig is None else SigmaProfile(sig[0], sig[1], sig[2])
+            return cls(
+                breaks,
+                coeffs,
+                segments=[tuple(s) for s in meta["segments"]],
+                events=[tuple(e) for e in meta["events"]],
+                sigma=sigma,
+                metadata=meta["metadata"],
+                start_state=(start[0], start[1], start[2]),
+                end_state=(end[0], end[1], end[2]),
+            )
+        except (InvalidArgument, KeyError, IndexError, TypeError) as err:
+            raise TrajectoryFileError(
+                f"path must name a valid armtrack trajectory file; {str(path)!r} "
+                f"has inconsistent contents: {err}",
+                argument="path",
+            ) from err
+
+
+def _as_segment(x: Any) -> Segment:
+    if isinstance(x, Segment):
+        return x
+    try:
+        label, start, end = x
+        return Segment(str(label), float(start), float(end))
+    except (TypeError, ValueError) as err:
+        raise InvalidArgument(
+            f"segments must be Segment or (label, start, end) tuples, got {x!r}",
+            argument="segments",
+        ) from err
+
+
+def _as_event(x: Any) -> Event:
+    if isinstance(x, Event):
+        return x
+    try:
+        name, time = x
+        return Event(str(name), float(time))
+    except (TypeError, ValueError) as err:
+        raise InvalidArgument(
+            f"events must be Event or (name, time) tuples, got {x!r}",
+            argument="events",
+        ) from err
