@@ -43,10 +43,22 @@ Array = NDArray[np.float64]
 _HALF_PI = 0.5 * math.pi
 _TOL = 1e-9
 _I4_BYTES = np.eye(4).tobytes()
-_ELBOW = ((0.0, _HALF_PI, None), (None, 0.0, 0.0), (None, 0.0, 0.0),
-          (0.0, -_HALF_PI, 0.0), (0.0, _HALF_PI, 0.0), (0.0, 0.0, None))
-_UR = ((0.0, _HALF_PI, None), (None, 0.0, 0.0), (None, 0.0, 0.0),
-       (0.0, _HALF_PI, None), (0.0, -_HALF_PI, None), (0.0, 0.0, None))
+_ELBOW = (
+    (0.0, _HALF_PI, None),
+    (None, 0.0, 0.0),
+    (None, 0.0, 0.0),
+    (0.0, -_HALF_PI, 0.0),
+    (0.0, _HALF_PI, 0.0),
+    (0.0, 0.0, None),
+)
+_UR = (
+    (0.0, _HALF_PI, None),
+    (None, 0.0, 0.0),
+    (None, 0.0, 0.0),
+    (0.0, _HALF_PI, None),
+    (0.0, -_HALF_PI, None),
+    (0.0, 0.0, None),
+)
 
 
 def _wrap(x: float) -> float:
@@ -57,8 +69,10 @@ def planar_2r_ik(l1: float, l2: float, x: float, y: float) -> list[tuple[float, 
     """Return the (θ1, θ2) branches of a planar 2R arm reaching (x, y) [rad].
 
     Args:
-        l1, l2: link lengths [m] (> 0).
-        x, y: tool position in the base frame [m].
+        l1: length of link 1 [m] (> 0).
+        l2: length of link 2 [m] (> 0).
+        x: tool x in the base frame [m].
+        y: tool y in the base frame [m].
 
     Returns:
         ``[(θ1, θ2) elbow with θ2 ≥ 0, (θ1, θ2) with θ2 ≤ 0]`` (one entry when
@@ -70,7 +84,7 @@ def planar_2r_ik(l1: float, l2: float, x: float, y: float) -> list[tuple[float, 
     c2 = min(1.0, max(-1.0, c2))
     t2 = math.acos(c2)
     out = []
-    for th2 in ((t2, -t2) if t2 > 1e-12 else (t2,)):
+    for th2 in (t2, -t2) if t2 > 1e-12 else (t2,):
         th1 = math.atan2(y, x) - math.atan2(l2 * math.sin(th2), l1 + l2 * math.cos(th2))
         out.append((_wrap(th1), th2))
     return out
@@ -92,12 +106,18 @@ def _matches(robot: Any, pattern: tuple[tuple[float | None, ...], ...]) -> bool:
     return ok
 
 
-def _matches_uncached(robot: Any, pattern: tuple[tuple[float | None, ...], ...]) -> bool:
+def _matches_uncached(
+    robot: Any, pattern: tuple[tuple[float | None, ...], ...]
+) -> bool:
     links = getattr(robot, "links", None)
-    if (links is None or len(links) != len(pattern) or robot.convention != "standard"
-            or any(L.joint != "revolute" for L in links)):
+    if (
+        links is None
+        or len(links) != len(pattern)
+        or robot.convention != "standard"
+        or any(L.joint != "revolute" for L in links)
+    ):
         return False
-    for L, (a, alpha, d) in zip(links, pattern):
+    for L, (a, alpha, d) in zip(links, pattern, strict=True):
         if a is not None and abs(L.a - a) > _TOL:
             return False
         if abs(_wrap(L.alpha - alpha)) > _TOL:
@@ -165,8 +185,11 @@ def _elbow(robot: Any, T: Array) -> Array:
     out: list[list[float]] = []
     for th1, sgn in ((phi, 1.0), (phi + math.pi, -1.0)):
         for th2, th3 in _planar_signed(a2, a3, sgn * rho, zc):
-            A = (dh_standard(L[0].a, L[0].alpha, d1, th1)
-                 @ dh_standard(a2, 0.0, 0.0, th2) @ dh_standard(a3, 0.0, 0.0, th3))
+            A = (
+                dh_standard(L[0].a, L[0].alpha, d1, th1)
+                @ dh_standard(a2, 0.0, 0.0, th2)
+                @ dh_standard(a3, 0.0, 0.0, th3)
+            )
             R36 = A[:3, :3].T @ R
             c5 = max(-1.0, min(1.0, float(R36[2, 2])))
             s5 = math.sqrt(max(0.0, 1.0 - c5 * c5))
@@ -216,7 +239,7 @@ def _ur(robot: Any, T: Array) -> Array:
         zx = x6x * s1 - x6y * c1
         zy = y6x * s1 - y6y * c1
         s5abs = math.sqrt(max(0.0, 1.0 - c5 * c5))
-        for s5 in ((s5abs, -s5abs) if s5abs > 1e-9 else (0.0,)):
+        for s5 in (s5abs, -s5abs) if s5abs > 1e-9 else (0.0,):
             th5 = math.atan2(s5, c5)
             th6 = math.atan2(-zy / s5, zx / s5) if s5 != 0.0 else 0.0
             s6, c6 = math.sin(th6), math.cos(th6)
@@ -227,7 +250,11 @@ def _ur(robot: Any, T: Array) -> Array:
             o4x, o4y, o4z = p5x - d5 * z4x, p5y - d5 * z4y, p5z - d5 * z4z
             x = o4x * c1 + o4y * s1
             y = o4z - d1
-            x5x, x5y, x5z = c6 * x6x - s6 * y6x, c6 * x6y - s6 * y6y, c6 * x6z - s6 * y6z
+            x5x, x5y, x5z = (
+                c6 * x6x - s6 * y6x,
+                c6 * x6y - s6 * y6y,
+                c6 * x6z - s6 * y6z,
+            )
             x4x = c5 * x5x - s5 * z6x
             x4y = c5 * x5y - s5 * z6y
             x4z = c5 * x5z - s5 * z6z
@@ -238,7 +265,9 @@ def _ur(robot: Any, T: Array) -> Array:
     return _to_q(robot, out)
 
 
-def _planar_signed(a2: float, a3: float, x: float, y: float) -> list[tuple[float, float]]:
+def _planar_signed(
+    a2: float, a3: float, x: float, y: float
+) -> list[tuple[float, float]]:
     """Planar 2R branches for link lengths of either sign (UR has a2, a3 < 0)."""
     c3 = (x * x + y * y - a2 * a2 - a3 * a3) / (2.0 * a2 * a3)
     if c3 > 1.0 + 1e-12 or c3 < -1.0 - 1e-12:
@@ -246,7 +275,7 @@ def _planar_signed(a2: float, a3: float, x: float, y: float) -> list[tuple[float
     c3 = min(1.0, max(-1.0, c3))
     t3 = math.acos(c3)
     out = []
-    for th3 in ((t3, -t3) if t3 > 1e-12 else (t3,)):
+    for th3 in (t3, -t3) if t3 > 1e-12 else (t3,):
         th2 = math.atan2(y, x) - math.atan2(a3 * math.sin(th3), a2 + a3 * math.cos(th3))
         out.append((th2, th3))
     return out
@@ -255,13 +284,28 @@ def _planar_signed(a2: float, a3: float, x: float, y: float) -> list[tuple[float
 def planar_robot_ik(robot: Any, T: Array) -> list[Array]:
     """Return the closed-form branches of a planar 2R Robot (tool x, y only)."""
     links = getattr(robot, "links", None)
-    if (links is None or len(links) != 2 or robot.convention != "standard"
-            or any(Lk.joint != "revolute" or abs(Lk.alpha) > _TOL or abs(Lk.d) > _TOL
-                   for Lk in links)):
+    if (
+        links is None
+        or len(links) != 2
+        or robot.convention != "standard"
+        or any(
+            Lk.joint != "revolute" or abs(Lk.alpha) > _TOL or abs(Lk.d) > _TOL
+            for Lk in links
+        )
+    ):
         return []
     M = _flange_target(robot, T)
-    return _wrapped(_to_q(robot, [list(b) for b in _planar_signed(
-        links[0].a, links[1].a, float(M[0, 3]), float(M[1, 3]))]))
+    return _wrapped(
+        _to_q(
+            robot,
+            [
+                list(b)
+                for b in _planar_signed(
+                    links[0].a, links[1].a, float(M[0, 3]), float(M[1, 3])
+                )
+            ],
+        )
+    )
 
 
 def analytic_solutions(robot: Any, T: Array) -> list[Array]:

@@ -289,8 +289,23 @@ class _Problem:
     """Everything the Newton loop needs, validated once (internal)."""
 
     __slots__ = (
-        "model", "data", "fid", "n", "p_t", "R_t", "rows", "pos_rows", "rot_rows",
-        "k", "lo", "hi", "wrap", "clip_idx", "clip_lo", "clip_hi", "joint_form",
+        "model",
+        "data",
+        "fid",
+        "n",
+        "p_t",
+        "R_t",
+        "rows",
+        "pos_rows",
+        "rot_rows",
+        "k",
+        "lo",
+        "hi",
+        "wrap",
+        "clip_idx",
+        "clip_lo",
+        "clip_hi",
+        "joint_form",
         "eye",
     )
 
@@ -336,8 +351,9 @@ class _Problem:
             return False
         w = (over > 0.0) & self.wrap
         if w.any():
-            turns = np.where(q > hi, -np.ceil((q - hi) / _TWO_PI),
-                             np.ceil((lo - q) / _TWO_PI))
+            turns = np.where(
+                q > hi, -np.ceil((q - hi) / _TWO_PI), np.ceil((lo - q) / _TWO_PI)
+            )
             q[w] += _TWO_PI * turns[w]
         np.minimum(np.maximum(q, lo, out=q), hi, out=q)
         return True
@@ -628,8 +644,17 @@ def ik(
             q = rng.uniform(slo, shi)
         attempts += 1
         q, it, pe, re, smin, ok, moved = _newton(
-            P, q, max_iter, tol_pos, tol_rot, damping, lam, singular_threshold,
-            min_damping, max_step, deadline,
+            P,
+            q,
+            max_iter,
+            tol_pos,
+            tol_rot,
+            damping,
+            lam,
+            singular_threshold,
+            min_damping,
+            max_step,
+            deadline,
         )
         total_it += it
         score = pe / tol_pos + re / tol_rot
@@ -651,17 +676,45 @@ def ik(
     if success:
         msg = f"converged in {total_it} iterations ({attempts} attempt(s))"
     else:
-        msg = _failure_message(robot, T, pe, re, tol_pos, tol_rot, smin,
-                               singular_threshold, attempts, total_it,
-                               time.perf_counter() > deadline, rows)
-    return IKResult(q=q, success=success, iterations=total_it, pos_error=pe,
-                    rot_error=re, sigma_min=smin, message=msg, attempts=attempts,
-                    elapsed=time.perf_counter() - t_start)
+        msg = _failure_message(
+            robot,
+            T,
+            pe,
+            re,
+            tol_pos,
+            tol_rot,
+            smin,
+            singular_threshold,
+            attempts,
+            total_it,
+            time.perf_counter() > deadline,
+            rows,
+        )
+    return IKResult(
+        q=q,
+        success=success,
+        iterations=total_it,
+        pos_error=pe,
+        rot_error=re,
+        sigma_min=smin,
+        message=msg,
+        attempts=attempts,
+        elapsed=time.perf_counter() - t_start,
+    )
 
 
 def _failure_message(
-    robot: Any, T: Array, pe: float, re: float, tol_pos: float, tol_rot: float,
-    smin: float, threshold: float, attempts: int, iters: int, timed_out: bool,
+    robot: Any,
+    T: Array,
+    pe: float,
+    re: float,
+    tol_pos: float,
+    tol_rot: float,
+    smin: float,
+    threshold: float,
+    attempts: int,
+    iters: int,
+    timed_out: bool,
     rows: tuple[int, ...],
 ) -> str:
     base = np.asarray(robot.model.jointPlacements[1].translation)
@@ -714,9 +767,7 @@ class IKStepResult:
     status: str
 
 
-def _manipulability_gradient(
-    robot: Any, q: Array, rows: Any, h: float = 1e-6
-) -> Array:
+def _manipulability_gradient(robot: Any, q: Array, rows: Any, h: float = 1e-6) -> Array:
     """Central-difference gradient of ``sqrt(det(J Jᵀ))`` (task rows) [per rad]."""
     n = robot.n
     g = np.empty(n)
@@ -826,19 +877,27 @@ def ik_step(
     problem = qpsolvers.Problem(P, c, lb=lb, ub=ub)
     opts: dict[str, Any] = {}
     if solver == "osqp":
-        opts = {"polishing": True, "raise_error": False, "eps_abs": 1e-10, "eps_rel": 1e-10, "max_iter": 20000,
-                "verbose": False}
+        opts = {
+            "polishing": True,
+            "raise_error": False,
+            "eps_abs": 1e-10,
+            "eps_rel": 1e-10,
+            "max_iter": 20000,
+            "verbose": False,
+        }
     try:
         sol = qpsolvers.solve_problem(problem, solver=solver, **opts)
     except Exception as err:  # a backend error: wrap with the problem attached
         raise QPStepFailure(
             f"ik_step: solver {solver!r} raised {type(err).__name__}: {err}",
-            argument="solver", problem=problem,
+            argument="solver",
+            problem=problem,
         ) from err
     if not sol.found or sol.x is None or not np.isfinite(sol.x).all():
         raise QPStepFailure(
             f"ik_step: solver {solver!r} found no solution of the differential-IK QP",
-            argument="solver", problem=problem,
+            argument="solver",
+            problem=problem,
         )
     dq = np.asarray(sol.x, dtype=float)
     dq_c = np.minimum(np.maximum(dq, lb), ub)
@@ -849,5 +908,11 @@ def ik_step(
     dq_c = q_next - q
     Jfull = robot.jacobian(q)
     status = f"{solver}: solved" + (" (step clipped to the bounds)" if clipped else "")
-    return IKStepResult(dq=dq_c, q_next=q_next, twist=Jfull @ dq_c / dt,
-                        sigma_min=smin, clipped=clipped, status=status)
+    return IKStepResult(
+        dq=dq_c,
+        q_next=q_next,
+        twist=Jfull @ dq_c / dt,
+        sigma_min=smin,
+        clipped=clipped,
+        status=status,
+    )

@@ -56,8 +56,15 @@ def test_2r_ik_finds_both_elbow_branches_of_the_closed_form(x, y):
 
 
 # --------------------------------------------------------------- round trips
-SERIAL = ["planar_2r", "planar_3r", "cartesian_ppp", "elbow_6dof", "ur5", "puma560",
-          "panda"]
+SERIAL = [
+    "planar_2r",
+    "planar_3r",
+    "cartesian_ppp",
+    "elbow_6dof",
+    "ur5",
+    "puma560",
+    "panda",
+]
 
 
 @pytest.mark.parametrize("name", SERIAL)
@@ -69,8 +76,14 @@ def test_round_trip_fk_ik_fk(name, analytic):
     restarts = 40 if name == "puma560" else 10
     for i in range(12):
         T = robot.fk(robot.random_q(rng))
-        res = ik(robot, T, robot.random_q(rng), seed=i, analytic_seed=analytic,
-                 restarts=restarts)
+        res = ik(
+            robot,
+            T,
+            robot.random_q(rng),
+            seed=i,
+            analytic_seed=analytic,
+            restarts=restarts,
+        )
         assert res.success, res.message
         pe, re = _fk_errors(robot, res.q, T)
         assert pe <= TOL_POS * 1.01 and re <= TOL_ROT * 1.01 + 1e-9
@@ -85,8 +98,15 @@ def test_every_damping_policy_solves_local_targets(damping):
     for i in range(6):
         q = robot.random_q(rng)
         T = robot.fk(q)
-        res = ik(robot, T, q + rng.normal(0, 0.1, 6), damping=damping, seed=i,
-                 analytic_seed=False, max_iter=100)
+        res = ik(
+            robot,
+            T,
+            q + rng.normal(0, 0.1, 6),
+            damping=damping,
+            seed=i,
+            analytic_seed=False,
+            max_iter=100,
+        )
         assert res.success, res.message
         assert _fk_errors(robot, res.q, T)[0] <= TOL_POS * 1.01
 

@@ -24,11 +24,20 @@ def _det_factor(name, t, robot):
         return a2 * a3 * s3 * math.sin(t[4]) * (a2 * c2 + a3 * c23)
     if name == "ur5":
         d5 = L[4].d
-        return a2 * a3 * s3 * math.sin(t[4]) * (a2 * c2 + a3 * c23
-                                                + d5 * math.sin(t[1] + t[2] + t[3]))
+        return (
+            a2
+            * a3
+            * s3
+            * math.sin(t[4])
+            * (a2 * c2 + a3 * c23 + d5 * math.sin(t[1] + t[2] + t[3]))
+        )
     d4 = L[3].d
-    return a2 * math.sin(t[4]) * (a3 * s3 + d4 * math.cos(t[2])) * (
-        a2 * c2 + a3 * c23 - d4 * s23)
+    return (
+        a2
+        * math.sin(t[4])
+        * (a3 * s3 + d4 * math.cos(t[2]))
+        * (a2 * c2 + a3 * c23 - d4 * s23)
+    )
 
 
 @pytest.mark.parametrize("name", ARMS)
@@ -109,12 +118,14 @@ def test_measures_match_svd_and_yoshikawa():
     rep = robot.singularity(q)
     s = np.linalg.svd(J, compute_uv=False)
     np.testing.assert_allclose(rep.sigma_min, s[-1], rtol=1e-12)
-    np.testing.assert_allclose(rep.manipulability, math.sqrt(np.linalg.det(J @ J.T)),
-                               rtol=1e-9)
+    np.testing.assert_allclose(
+        rep.manipulability, math.sqrt(np.linalg.det(J @ J.T)), rtol=1e-9
+    )
     np.testing.assert_allclose(rep.condition, s[0] / s[-1], rtol=1e-12)
     # the lost direction is the left singular vector: |J^T u| = sigma_min
-    np.testing.assert_allclose(np.linalg.norm(J.T @ rep.lost_direction), s[-1],
-                               rtol=1e-9)
+    np.testing.assert_allclose(
+        np.linalg.norm(J.T @ rep.lost_direction), s[-1], rtol=1e-9
+    )
 
 
 def test_unknown_structure_has_no_kind():
