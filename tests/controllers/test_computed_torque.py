@@ -166,3 +166,27 @@ def test_bad_model_is_refused():
         ArmtrackError, match="model must be a robots.Robot or a DynamicsModel"
     ):
         ComputedTorque(object(), 1.0, 1.0)
+
+
+@pytest.mark.parametrize("factory", [models.remote_2link, models.five_bar])
+def test_exact_model_computed_torque_on_lagrangian_models(factory):
+    arm = factory()
+    ref = Quintic([0.0, 0.5], [1.0, 1.8], 1.0)
+    res = simulate(arm, ComputedTorque(arm, 100.0, 20.0), ref)
+    assert res.rms_error <= 1e-3
+    # what is left is integration error: first order in dt
+    fine = simulate(arm, ComputedTorque(arm, 100.0, 20.0), ref, dt=5e-4)
+    assert 1.6 < res.rms_error / fine.rms_error < 2.4
+    mism = simulate(arm, ComputedTorque(perturb(arm, mass=1.2), 100.0, 20.0), ref)
+    assert res.rms_error < mism.rms_error <= 0.05
+
+
+def test_remote_arm_has_no_coriolis_cross_term_unlike_the_direct_drive_arm():
+    # c121 = c211 = 0 for the belt drive (d11, d22 constant); nonzero for the 2R
+    q = np.array([0.3, 1.1])
+    c_remote = models.remote_2link().christoffel(q)
+    c_direct = models.planar_2r().christoffel(q)
+    np.testing.assert_allclose(c_remote[0, 1, :], 0.0, atol=1e-12)
+    np.testing.assert_allclose(c_remote[1, 0, :], 0.0, atol=1e-12)
+    # Spong: 2R c121 = c211 = -m2 l1 lc2 sin q2 (the q1' q2' term of joint 1)
+    assert c_direct[0, 1, 0] == pytest.approx(-0.5 * np.sin(q[1]), rel=1e-10)

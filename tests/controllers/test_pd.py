@@ -2,10 +2,11 @@
 
 import math
 
+import control
 import numpy as np
 import pytest
 
-from controllers import PD, ComputedTorque, PDGravity, simulate
+from controllers import PD, ComputedTorque, PDGravity, simulate, tuning
 from robots import ArmtrackError, models
 
 G0 = 9.81
@@ -155,3 +156,56 @@ def test_torque_limit_clips_pd_output():
     np.testing.assert_allclose(tau, [1.0, -2.0])
     with pytest.raises(ArmtrackError, match="tau_limit must be > 0"):
         PD(1.0, 1.0, tau_limit=[1.0, 0.0])
+
+
+def _independent_joint_run(arm, ref, wn=10.0, zeta=1.0, dt=1e-3):
+    d = tuning.design_pd(arm, ref, wn=wn, zeta=zeta)
+    return d, simulate(arm, PDGravity(arm, d.kp, d.kd), ref, dt=dt)
+
+
+def test_decoupled_five_bar_follows_the_linear_prediction_exactly():
+    # D = diag(J), C = 0, g_i(q_i): with PD + gravity, J e'' + Kd e' + Kp e = J q''_ref
+    arm = models.five_bar(decoupled=True)
+    ref = Quintic([0.0, 0.5], [1.2, 2.0], 1.0)
+    # the simulation's zero-order hold and Euler step add O(wn dt) = 1e-3 relative
+    d, res = _independent_joint_run(arm, ref, dt=1e-4)
+    for j in range(2):
+        J = d.inertia_max[j]
+        sys = control.tf([J], [J, d.kd[j], d.kp[j]])
+        pred = control.forced_response(sys, T=res.t, U=res.qdd_ref[:, j]).outputs
+        np.testing.assert_allclose(
+            res.error[:, j], pred, atol=2e-3 * np.abs(pred).max()
+        )
+
+
+def test_same_independent_joint_pd_design_tracks_better_on_the_five_bar_than_on_2r():
+    # the source's point on drive arrangements: decoupled dynamics suit per-joint PD
+    ref = Quintic([0.0, 0.5], [1.2, 2.0], 1.0)
+    _, five = _independent_joint_run(models.five_bar(decoupled=True), ref)
+    _, direct = _independent_joint_run(models.planar_2r(), ref)
+    assert five.rms_error < 0.6 * direct.rms_error
+    # and with literally the same gains on both arms
+    ctrl = dict(kp=100.0, kd=20.0)
+    five_same = simulate(
+        models.five_bar(decoupled=True),
+        PDGravity(models.five_bar(decoupled=True), **ctrl),
+        ref,
+    )
+    direct_same = simulate(
+        models.planar_2r(), PDGravity(models.planar_2r(), **ctrl), ref
+    )
+    assert five_same.rms_error < direct_same.rms_error
+
+
+@pytest.mark.parametrize("factory", [models.remote_2link, models.five_bar])
+def test_pd_gravity_settles_on_lagrangian_models(factory):
+    arm = factory()
+    qr = np.array([0.4, 1.3])
+    res = simulate(
+        arm,
+        PDGravity(arm, 150.0, 30.0),
+        Quintic(qr, qr, 3.0),
+        q0=[0.2, 1.0],
+        qd0=[0.0, 0.0],
+    )
+    assert np.abs(res.final_error).max() <= 1e-3
