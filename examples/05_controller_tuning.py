@@ -3,8 +3,10 @@
 Shows: computed-torque gains from (wn, zeta) via control.place and control.lqr;
 the predicted step response confirmed in `simulate` on a UR5; PD + gravity gains
 from the worst-case joint inertia along a trajectory, with phase margins; the
-effect of a +10 % mass error; a small gain sweep run serially and on a Dask
-LocalCluster (if `distributed` is installed). Writes a PNG unless --no-viz.
+effect of a +10 % mass error; drive arrangements (the belt-driven arm has no
+Coriolis cross term, the decoupled five-bar suits per-joint PD); a small gain
+sweep run serially and on a Dask LocalCluster (if `distributed` is installed).
+Writes a PNG unless --no-viz.
 
     python examples/05_controller_tuning.py [--no-viz] [--seconds 1.5]
 """
@@ -116,6 +118,25 @@ def main() -> None:
             dask = sweep(grid, make, robot, traj, executor=c.get_executor())
         same = [e.params for e in dask.entries] == [e.params for e in serial.entries]
         print(f"sweep (Dask, {time.perf_counter() - t0:.2f} s), same ranking: {same}")
+
+    # 5. drive arrangements: same independent-joint PD + gravity design on each arm
+    q = np.array([0.3, 1.1])
+    c_remote = models.remote_2link().christoffel(q)[0, 1, 0]
+    c_direct = models.planar_2r().christoffel(q)[0, 1, 0]
+    print(
+        f"Coriolis cross term c121: remote (belt) {c_remote:.3g}, "
+        f"direct drive {c_direct:.3g}"
+    )
+    ref2 = Quintic([0.0, 0.5], [1.2, 2.0], 1.0)
+    for name in ("planar_2r", "remote_2link", "five_bar"):
+        arm = (
+            models.five_bar(decoupled=True)
+            if name == "five_bar"
+            else (getattr(models, name)())
+        )
+        d = tuning.design_pd(arm, ref2, wn=10.0, zeta=1.0)
+        r = simulate(arm, PDGravity(arm, d.kp, d.kd), ref2)
+        print(f"  PD+gravity RMS on {name:<13} {r.rms_error:.3e} rad")
 
     if not args.no_viz:
         path = os.path.join(tempfile.gettempdir(), "armtrack_05_tracking.png")
