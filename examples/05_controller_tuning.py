@@ -76,8 +76,9 @@ def main() -> None:
     # 2. PD + gravity from the worst-case inertia along the trajectory
     pd = tuning.design_pd(robot, traj, wn=12.0, zeta=1.0)
     pms = [m.phase_margin for m in pd.margins_at_min]
+    kps = " ".join(f"{k:.3g}" for k in pd.kp)
     print(
-        f"PD+g kp = {np.round(pd.kp, 2)}; phase margin at the lightest "
+        f"PD+g kp = [{kps}]; phase margin at the lightest "
         f"configuration {min(pms):.1f}..{max(pms):.1f} deg"
     )
 
