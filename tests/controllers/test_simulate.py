@@ -37,6 +37,10 @@ class Hold:
         return np.broadcast_to(self.q, shape).copy(), np.zeros(shape), np.zeros(shape)
 
 
+def trapezoid(y, t):
+    return float(np.sum(0.5 * (y[1:] + y[:-1]) * np.diff(t)))
+
+
 def energy(robot, q, qd):
     return np.array(
         [
@@ -76,7 +80,7 @@ def test_gravity_compensation_plus_damping_never_raises_kinetic_energy(ur5):
     )
     K = np.array([ur5.kinetic_energy(a, b) for a, b in zip(res.q, res.qd, strict=True)])
     assert np.all(np.diff(K) <= 1e-9)
-    dissipated = np.trapezoid(np.einsum("ij,j,ij->i", res.qd, kd, res.qd), res.t)
+    dissipated = trapezoid(np.einsum("ij,j,ij->i", res.qd, kd, res.qd), res.t)
     assert K[0] - K[-1] == pytest.approx(dissipated, rel=2e-3)
 
 
@@ -95,7 +99,7 @@ def test_viscous_friction_dissipates_what_the_power_balance_says():
         integrator="rk4",
     )
     K = np.array([arm.kinetic_energy(a, b) for a, b in zip(res.q, res.qd, strict=True)])
-    dissipated = np.trapezoid(np.einsum("ij,j,ij->i", res.qd, fv, res.qd), res.t)
+    dissipated = trapezoid(np.einsum("ij,j,ij->i", res.qd, fv, res.qd), res.t)
     assert K[0] - K[-1] == pytest.approx(dissipated, rel=2e-3)
     assert np.all(np.diff(K) <= 1e-12)
 
