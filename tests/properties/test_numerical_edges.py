@@ -250,8 +250,10 @@ def test_dynamics_obey_the_similarity_law_at_any_length_scale(case, s, data):
         S * g / s, g1, rtol=0, atol=ID_RTOL * mag(g1) * (1 + case.n)
     )
     # and the identities at scale s, with tolerances relative to |D_s|:
-    N = big.robot.mass_matrix(q + H * s * qd1) - big.robot.mass_matrix(q - H * s * qd1)
-    N = N / (2 * H * s) - 2 * C
+    # Ḋ along q̇ = S q̃̇ by central differences (the step moves prismatic joints
+    # by H·s·q̃̇, proportionate to the robot's size)
+    D_dot = big.robot.mass_matrix(q + H * qd) - big.robot.mass_matrix(q - H * qd)
+    N = D_dot / (2 * H) - 2 * C
     # Ḋ entries are ~ s²·|D1|·|q̇̃| / S_i S_j; check skewness in scaled coordinates
     Ns = Sm @ N @ Sm / s**2
     np.testing.assert_allclose(Ns + Ns.T, 0, rtol=0, atol=FD_RTOL * mag(D1) * mag(qd1))
