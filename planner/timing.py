@@ -31,9 +31,11 @@ stage is the set where the largest lower line is below the smallest upper line: 
 interval obtained in closed form from all (lower, upper) pairs. The backward pass
 computes the controllable sets ``K_i`` (intervals), the forward pass takes the
 greedy largest ``u`` that stays controllable. Because all constraints are 2-D
-linear, this closed form covers the torque stages too; ``stage_solver="osqp"``
-solves the torque stages' LPs with osqp through qpsolvers instead (slower, and
-accurate only to osqp's tolerance) and is kept as a cross-check.
+linear, this closed form covers the torque stages too: it is exact (no solver
+tolerance to leak past the limits) and vectorised, where an osqp LP per stage
+costs ~0.1 ms each and, at osqp's tolerances, returned sets that did not nest
+near the controllable-set boundaries in our trials. (The ``stage_solver``
+keyword is kept for a future LP backend.)
 
 **Continuous limits.** After parameterising, the motion is checked between grid
 points: joint acceleration is a quadratic in ``s`` on each interval, so its
@@ -181,7 +183,7 @@ def ruckig_segment(
     tr = ruckig.Trajectory(n)
     try:
         result = otg.calculate(inp, tr)
-    except RuntimeError as err:  # ruckig.RuckigError: input validation
+    except ruckig.RuckigError as err:  # input validation
         raise InfeasibleTrajectory(
             f"limits: ruckig rejected the {label} input: {str(err).strip()}",
             argument="limits",
@@ -641,8 +643,7 @@ def topp(
         n_grid: approximate number of grid intervals (each knot is a grid point).
         tol: allowed relative overshoot of any limit between grid points.
         max_rounds: limit on tightening rounds.
-        stage_solver: ``"closed_form"`` (default) or ``"osqp"`` (torque stages'
-            LPs through qpsolvers; a cross-check).
+        stage_solver: only ``"closed_form"`` (exact 2-D LPs) for now.
         margin: relative margin of the first solve (tightening starts there).
 
     Returns:
@@ -664,9 +665,9 @@ def topp(
             "one joint to time-parameterise a path",
             argument="limits",
         )
-    if stage_solver not in ("closed_form", "osqp"):
+    if stage_solver != "closed_form":
         raise InvalidArgument(
-            f"stage_solver must be 'closed_form' or 'osqp', got {stage_solver!r}",
+            f"stage_solver must be 'closed_form', got {stage_solver!r}",
             argument="stage_solver",
         )
     # path derivatives at the grid points and the interval midpoints
@@ -703,11 +704,8 @@ def topp(
         rows = _stage_rows(
             pts, delta, acc, acc_scale, tau_pts, tau, tau_scale, xvel_mid
         )
-        if stage_solver == "osqp" and use_tau:
-            x, u, bad = _solve_osqp(s, rows, xvel)
-        else:
-            stages = _Stages(*rows, s, xvel)
-            x, u, _, _, bad = _solve(s, stages, xvel)
+        stages = _Stages(*rows, s, xvel)
+        x, u, _, _, bad = _solve(s, stages, xvel)
         if bad >= 0:
             _raise_infeasible(path, s, bad, q, tau_abc, limits, rounds)
         ra, rv, rt = _overshoot(
@@ -862,6 +860,9 @@ def _raise_infeasible(
         k, j = np.unravel_index(int(np.argmax(over)), over.shape)
         if over[k, j] > 1.0:
             joint = int(j)
+            si = float(s[lo + k])
+            frac = si / path.length
+            seg = min(int(path.piece(np.array([si]))[0]), wp.size - 2)
             detail = (
                 f"; gravity torque on joint {joint} is {c[lo + k, j]:.4g} N·m, above "
                 f"its limit {limits.torque[j]:.4g}"
@@ -877,79 +878,6 @@ def _raise_infeasible(
         joint=joint,
         tightening_round=rounds,
     )
-
-
-def _solve_osqp(
-    s: Array, rows: tuple[Array, Array, Array, Array], xvel: Array
-) -> tuple[Array, Array, int]:
-    """TOPP-RA passes with each stage's 2-variable LP solved by osqp (qpsolvers)."""
-    import qpsolvers
-    import scipy.sparse as sp
-
-    A, B, lo, hi = rows
-    N = s.size - 1
-    delta = np.diff(s)
-    klo = np.zeros(N + 1)
-    khi = np.zeros(N + 1)
-
-    def lp(i: int, c: Array, extra_lo: float, extra_hi: float, fix_x: float | None):
-        r = A.shape[1]
-        fin_lo = np.isfinite(lo[i])
-        fin_hi = np.isfinite(hi[i])
-        G = [
-            np.column_stack([A[i], B[i]])[fin_hi],
-            -np.column_stack([A[i], B[i]])[fin_lo],
-        ]
-        h = [hi[i][fin_hi], -lo[i][fin_lo]]
-        # next state x + 2 delta u within [extra_lo, extra_hi]
-        G.append(np.array([[2 * delta[i], 1.0], [-2 * delta[i], -1.0]]))
-        h.append(np.array([extra_hi, -extra_lo]))
-        G.append(np.array([[0.0, 1.0], [0.0, -1.0]]))
-        h.append(np.array([xvel[i], 0.0]))
-        Gm = np.concatenate(G)
-        hm = np.concatenate(h)
-        Aeq = beq = None
-        if fix_x is not None:
-            Aeq = np.array([[0.0, 1.0]])
-            beq = np.array([fix_x])
-        del r
-        sol = qpsolvers.solve_qp(
-            sp.csc_matrix(np.eye(2) * 1e-9),
-            c,
-            sp.csc_matrix(Gm),
-            hm,
-            None if Aeq is None else sp.csc_matrix(Aeq),
-            beq,
-            solver="osqp",
-            eps_abs=1e-9,
-            eps_rel=1e-9,
-            polish=True,
-            max_iter=20000,
-        )
-        return sol
-
-    hi_next, lo_next = 0.0, 0.0
-    for i in range(N - 1, -1, -1):
-        top = lp(i, np.array([0.0, -1.0]), lo_next, hi_next, None)
-        bot = lp(i, np.array([0.0, 1.0]), lo_next, hi_next, None)
-        if top is None or bot is None:
-            return np.zeros(0), np.zeros(0), i
-        klo[i], khi[i] = max(bot[1], 0.0), max(top[1], 0.0)
-        hi_next, lo_next = khi[i], klo[i]
-    x = np.zeros(N + 1)
-    u = np.zeros(N)
-    for i in range(N):
-        sol = lp(i, np.array([-1.0, 0.0]), klo[i + 1], khi[i + 1], x[i])
-        if sol is None:
-            return np.zeros(0), np.zeros(0), i
-        xn = (
-            0.0
-            if i == N - 1
-            else min(max(x[i] + 2 * delta[i] * sol[0], klo[i + 1]), khi[i + 1])
-        )
-        u[i] = (xn - x[i]) / (2 * delta[i])
-        x[i + 1] = xn
-    return x, u, -1
 
 
 # ------------------------------------------------------ trajectory assembly
@@ -982,6 +910,7 @@ def path_trajectory(
     coeffs[:, :7] += U3[:, :, None] * c[:, 3][:, None, :]
     zn = np.zeros(n)
     W = path.waypoints
+    kidx = np.clip(np.searchsorted(s, path.knots), 0, s.size - 1)
     return Trajectory(
         t,
         coeffs,
@@ -989,11 +918,12 @@ def path_trajectory(
         start_state=(W[0], zn, zn),
         end_state=(W[-1], zn, zn),
         metadata={
+            "waypoint_times": t[kidx].tolist(),
             "topp": {
                 "grid_points": int(N + 1),
-                "overshoot": res.overshoot,
+                "overshoot": float(res.overshoot),
                 "rounds": res.iterations,
-            }
+            },
         },
     )
 
@@ -1033,7 +963,7 @@ def through(
         tol: allowed relative overshoot of any limit between grid points.
         torque: enforce torque limits (default: when any is finite).
         jerk_limited: build the ruckig-chained jerk-limited variant.
-        stage_solver: ``"closed_form"`` or ``"osqp"`` (torque stages via osqp).
+        stage_solver: only ``"closed_form"`` for now.
         label: segment label.
 
     Returns:
@@ -1111,8 +1041,10 @@ def _jerk_chain(
             ) from err
         parts.append(seg)
     out = Trajectory.concatenate(parts)
+    ends = np.cumsum([0.0] + [p.duration for p in parts])
     return out.with_labels(
         metadata={
+            "waypoint_times": ends.tolist(),
             "jerk_limited": True,
             "via_velocities": V.tolist(),
             "topp_duration": float(res.t[-1]),
