@@ -5,3 +5,5 @@ from .ik import IKResult, ik, ik_step
 from .limits import Limits
 from .timing import ptp, through
 from .trajectory import Trajectory
+from .path import circ, lin
+from .tasks import Task, pick_and_place

@@ -202,3 +202,448 @@ def arc_poses(T0: Array, Tv: Array, T1: Array, s: Array) -> Array:
         np.cos(phi)[:, None] * E[0] + np.sin(phi)[:, None] * E[1]
     )
     return out
+
+
+def _unwrap(q: Array, ref: Array, robot: Any) -> Array:
+    """Shift revolute joints by multiples of 2π toward ``ref`` when within qlim."""
+    out = q.copy()
+    types = getattr(robot, "joint_types", ("revolute",) * q.size)
+    ql = robot.qlim
+    for j in range(q.size):
+        if types[j] != "revolute":
+            continue
+        k = round((ref[j] - q[j]) / (2 * math.pi))
+        if k:
+            cand = q[j] + 2 * math.pi * k
+            if ql[j, 0] <= cand <= ql[j, 1]:
+                out[j] = cand
+    return out
+
+
+def _task_rows(robot: Any) -> list[int]:
+    rows = getattr(robot, "task_rows", None)
+    return list(range(6)) if rows is None else list(rows)
+
+
+def _pose_error(T: Array, Td: Array) -> Array:
+    import pinocchio as pin
+
+    e = np.empty(6)
+    e[:3] = Td[:3, 3] - T[:3, 3]
+    e[3:] = pin.log3(Td[:3, :3] @ T[:3, :3].T)
+    return e
+
+
+def solve_cartesian(
+    robot: Any,
+    q_start: Array,
+    poses: Array,
+    s: Array,
+    *,
+    on_singularity: str = "raise",
+    singular_threshold: float = 0.01,
+    max_deviation: float = 1e-3,
+    tol_pos: float = 1e-6,
+    tol_rot: float = 1e-6,
+    jump_factor: float = 4.0,
+    max_bisect: int = 6,
+) -> CartesianSamples:
+    """Solve warm-started IK at every pose of a finely sampled Cartesian path.
+
+    Each sample starts from the previous solution. The joint step to the next
+    sample is predicted to first order (``Δq ≈ J⁺ e``); a solution farther than
+    ``jump_factor`` times that prediction (plus 1 mrad) is an IK branch flip or
+    a ±π wrap and is never accepted: the step is bisected (up to ``max_bisect``
+    levels, extra samples are inserted) and, if that does not help, the path is
+    rejected. Revolute joints are unwrapped by 2π toward the previous sample.
+
+    Args:
+        robot: the robot.
+        q_start: (n,) start configuration; ``fk(q_start)`` must equal ``poses[0]``.
+        poses: (m, 4, 4) tool poses along the path.
+        s: (m,) path parameter of the poses in [0, 1].
+        on_singularity: ``"raise"``, ``"slow"`` or ``"damp"`` (see :func:`lin`).
+        singular_threshold: σ_min of the task Jacobian below which a sample is
+            singular.
+        max_deviation: largest tool position deviation [m] (and rotation [rad])
+            that ``"damp"`` may accept.
+        tol_pos: IK position tolerance [m].
+        tol_rot: IK rotation tolerance [rad].
+        jump_factor: allowed ratio of the joint step to its first-order prediction.
+        max_bisect: bisection depth of a rejected step.
+
+    Returns:
+        The :class:`CartesianSamples` (possibly with inserted samples).
+
+    Raises:
+        SingularPath: ``"raise"`` and σ_min < threshold at some sample, or
+            ``"slow"``/``"damp"`` could not follow the path there.
+        PlanningError: an IK branch flip that bisection could not avoid, or IK
+            failing away from singularities (names s and the pose).
+    """
+    from .errors import PlanningError, SingularPath
+    from .ik import ik
+
+    rows = _task_rows(robot)
+    qs = [q_start.copy()]
+    ss = [float(s[0])]
+    Ts = [poses[0]]
+    sig = [robot.singularity(q_start, singular_threshold).sigma_min]
+    perr = [0.0]
+    rerr = [0.0]
+    dev = 0.0
+
+    def singular_error(sk: float, T: Array, q: Array, sigma: float) -> SingularPath:
+        kind = robot.singularity(q, singular_threshold).kind
+        return SingularPath(
+            f"the Cartesian path passes a singularity at s = {sk:.4f}: σ_min = "
+            f"{sigma:.3g} < singular_threshold = {singular_threshold:g}"
+            + (f" ({kind} singularity)" if kind else "")
+            + f", tool position {np.round(T[:3, 3], 4).tolist()}; use "
+            "on_singularity='slow' or 'damp', or re-plan around it",
+            argument="target",
+            s=sk,
+            pose=T.copy(),
+            sigma_min=sigma,
+            threshold=singular_threshold,
+            kind=kind,
+        )
+
+    def accept_damped(q_prev: Array, T: Array, sk: float, sigma: float) -> None:
+        # damped step: bounded joint motion, bounded tool deviation
+        nonlocal dev
+        q = _damped_step(robot, q_prev, T, rows, singular_threshold)
+        err = _pose_error(robot.fk(q), T)
+        d = max(float(np.linalg.norm(err[:3])), float(np.linalg.norm(err[3:])))
+        if d > max_deviation:
+            raise singular_error(sk, T, q, sigma)
+        dev = max(dev, d)
+        qs.append(q)
+        ss.append(sk)
+        Ts.append(T)
+        sig.append(robot.singularity(q, singular_threshold).sigma_min)
+        perr.append(float(np.linalg.norm(err[:3])))
+        rerr.append(float(np.linalg.norm(err[3:])))
+
+    def step(q_prev: Array, T: Array, sk: float, depth: int) -> None:
+        Tc, J = robot.fk_and_jacobian(q_prev)
+        Jt = J[rows]
+        e = _pose_error(Tc, T)[rows]
+        pred = float(np.abs(np.linalg.lstsq(Jt, e, rcond=1e-10)[0]).max())
+        res = ik(
+            robot,
+            T,
+            q_prev,
+            tol_pos=tol_pos,
+            tol_rot=tol_rot,
+            restarts=0,
+            analytic_seed=False,
+            singular_threshold=singular_threshold,
+        )
+        q = _unwrap(res.q, q_prev, robot)
+        sigma = robot.singularity(q, singular_threshold).sigma_min
+        jump = float(np.abs(q - q_prev).max())
+        ok = res.success and jump <= jump_factor * pred + 1e-3
+        if sigma < singular_threshold and on_singularity == "raise":
+            raise singular_error(sk, T, q, sigma)
+        if sigma < singular_threshold and on_singularity == "damp":
+            accept_damped(q_prev, T, sk, sigma)
+            return
+        if not ok and depth < max_bisect:
+            # bisect: an intermediate pose, then this one
+            s_prev = ss[-1]
+            sm = 0.5 * (s_prev + sk)
+            Tm = _interp_pose(Ts[-1], T)
+            step(q_prev, Tm, sm, depth + 1)
+            step(qs[-1], T, sk, depth + 1)
+            return
+        if not ok:
+            if on_singularity == "damp" and sigma < 2 * singular_threshold:
+                accept_damped(q_prev, T, sk, sigma)
+                return
+            if sigma < 2 * singular_threshold or res.sigma_min < singular_threshold:
+                raise singular_error(sk, T, q, min(sigma, res.sigma_min))
+            why = (
+                res.message
+                if not res.success
+                else (
+                    f"joint jump {jump:.3g} rad where {pred:.3g} was predicted "
+                    "(IK branch flip or wrap)"
+                )
+            )
+            raise PlanningError(
+                f"target: the Cartesian path cannot be followed at s = {sk:.4f} "
+                f"(tool position {np.round(T[:3, 3], 4).tolist()}): {why}",
+                argument="target",
+                s=sk,
+                pose=T.copy(),
+            )
+        qs.append(q)
+        ss.append(sk)
+        Ts.append(T)
+        sig.append(sigma)
+        perr.append(res.pos_error)
+        rerr.append(res.rot_error)
+
+    for k in range(1, s.size):
+        step(qs[-1], poses[k], float(s[k]), 0)
+    Q = np.array(qs)
+    sigma_arr = np.array(sig)
+    return CartesianSamples(
+        s=np.array(ss),
+        poses=np.array(Ts),
+        q=Q,
+        sigma_min=sigma_arr,
+        pos_error=np.array(perr),
+        rot_error=np.array(rerr),
+        deviation=dev,
+        singular=sigma_arr < singular_threshold,
+    )
+
+
+def _interp_pose(T0: Array, T1: Array) -> Array:
+    return line_poses(T0, T1, np.array([0.5]))[0]
+
+
+def _damped_step(
+    robot: Any, q: Array, T: Array, rows: list[int], threshold: float, iters: int = 5
+) -> Array:
+    """A few damped least-squares steps toward T with adaptive damping."""
+    q = q.copy()
+    for _ in range(iters):
+        Tc, J = robot.fk_and_jacobian(q)
+        Jt = J[rows]
+        e = _pose_error(Tc, T)[rows]
+        sv = np.linalg.svd(Jt, compute_uv=False)
+        smin = float(sv[-1])
+        lam2 = (threshold**2) * max(0.0, 1.0 - (smin / threshold) ** 2) + 1e-9
+        dq = Jt.T @ np.linalg.solve(Jt @ Jt.T + lam2 * np.eye(len(rows)), e)
+        q = q + dq
+        ql = robot.qlim
+        q = np.clip(q, ql[:, 0], ql[:, 1])
+    return q
+
+
+_MODES = ("raise", "slow", "damp")
+
+
+def _cartesian(
+    robot: Any,
+    q_start: Any,
+    poses_fn: Any,
+    length: float,
+    limits: Any,
+    *,
+    on_singularity: str,
+    singular_threshold: float,
+    step: float,
+    max_deviation: float,
+    n_grid: int | None,
+    label: str,
+) -> Any:
+    from robots._validate import as_scalar, as_vector
+
+    from .timing import _check_q, path_trajectory, resolve, topp
+    from .trajectory import SigmaProfile
+
+    n = robot.n
+    q0 = as_vector(q_start, n, "q_start")
+    _check_q(q0, robot, "q_start")
+    if on_singularity not in _MODES:
+        raise InvalidArgument(
+            f"on_singularity must be one of {list(_MODES)}, got {on_singularity!r}",
+            argument="on_singularity",
+        )
+    singular_threshold = as_scalar(
+        singular_threshold, "singular_threshold", nonnegative=True
+    )
+    step = as_scalar(step, "step", positive=True)
+    max_deviation = as_scalar(max_deviation, "max_deviation", positive=True)
+    lim = resolve(limits, robot)
+    m = max(int(math.ceil(length / step)), 4) + 1
+    s = np.linspace(0.0, 1.0, m)
+    poses = poses_fn(s)
+    samples = solve_cartesian(
+        robot,
+        q0,
+        poses,
+        s,
+        on_singularity=on_singularity,
+        singular_threshold=singular_threshold,
+        max_deviation=max_deviation,
+    )
+    path = JointPath(samples.q)
+    keep = path.waypoint_index
+    grid = n_grid if n_grid is not None else max(400, 3 * keep.size)
+    use_tau = bool(np.isfinite(lim.torque).any())
+    res = topp(path, lim, robot=robot if use_tau else None, n_grid=grid)
+    traj = path_trajectory(path, res, label=label)
+    t_knots = np.array(traj.metadata["waypoint_times"])
+    traj.sigma = SigmaProfile(t_knots, samples.s[keep], samples.sigma_min[keep])
+    traj.metadata.update(
+        {
+            "cartesian": label,
+            "on_singularity": on_singularity,
+            "singular_threshold": singular_threshold,
+            "min_sigma": float(samples.sigma_min.min()),
+            "deviation": float(samples.deviation),
+            "max_pos_error": float(samples.pos_error.max()),
+            "max_rot_error": float(samples.rot_error.max()),
+            "n_samples": int(samples.q.shape[0]),
+        }
+    )
+    return traj
+
+
+def _check_start_pose(robot: Any, q0: Array) -> Array:
+    return robot.fk(q0)
+
+
+def lin(
+    robot: Any,
+    q_start: Any,
+    target: Any,
+    limits: Any = None,
+    *,
+    on_singularity: str = "raise",
+    singular_threshold: float = 0.01,
+    step: float = 0.005,
+    rot_scale: float = 0.1,
+    max_deviation: float = 5e-3,
+    n_grid: int | None = None,
+    label: str = "lin",
+) -> Any:
+    r"""Return a time-optimal straight-line tool motion from ``fk(q_start)``.
+
+    The tool position moves on the segment to ``target``'s, the orientation by
+    slerp, both with the same parameter s ∈ [0, 1]. The path is sampled every
+    ``step`` (of ``‖Δp‖ + rot_scale·Δθ``), solved by warm-started IK with σ_min
+    watched and branch flips rejected (:func:`solve_cartesian`), interpolated by a
+    C² joint spline through the samples and time-parameterised like
+    :func:`planner.through` (joint velocity/acceleration/torque limits).
+
+    Near a singularity (σ_min < ``singular_threshold``):
+
+    * ``"raise"`` (default): :class:`planner.SingularPath` with ``s``, ``pose``,
+      ``sigma_min`` and ``kind``;
+    * ``"slow"``: follow the line exactly; the time parameterisation slows the
+      motion so the (large) joint rates stay within the limits;
+    * ``"damp"``: damped least-squares steps there, accepting a tool deviation of
+      at most ``max_deviation``; the largest one is ``metadata["deviation"]``.
+
+    Args:
+        robot: the robot.
+        q_start: (n,) start configuration inside ``robot.qlim``.
+        target: 4x4 tool pose at the end.
+        limits: joint limits (None: the robot's).
+        on_singularity: ``"raise"``, ``"slow"`` or ``"damp"``.
+        singular_threshold: σ_min threshold (units of the task Jacobian).
+        step: Cartesian sampling step [m].
+        rot_scale: metres per radian of rotation in the step measure [m/rad].
+        max_deviation: bound of the ``"damp"`` deviation [m and rad].
+        n_grid: TOPP grid intervals (default max(400, 3 × samples)).
+        label: segment label.
+
+    Returns:
+        The trajectory, with ``sigma`` (σ_min at the samples) and metadata.
+
+    Raises:
+        InvalidArgument: bad shapes, a non-rigid target, an unknown mode.
+        SingularPath: see above.
+        PlanningError: IK cannot follow the line (unreachable, branch flip).
+    """
+    from robots._validate import as_scalar, as_transform, as_vector
+
+    T1 = as_transform(target, "target")
+    q0 = as_vector(q_start, robot.n, "q_start")
+    rot_scale = as_scalar(rot_scale, "rot_scale", nonnegative=True)
+    T0 = robot.fk(q0)
+    ang = float(np.linalg.norm(_rotvec_from_matrix(T1[:3, :3] @ T0[:3, :3].T)))
+    length = float(np.linalg.norm(T1[:3, 3] - T0[:3, 3])) + rot_scale * ang
+    if length < 1e-9:
+        raise InvalidArgument(
+            "target must differ from the start pose fk(q_start)", argument="target"
+        )
+    return _cartesian(
+        robot,
+        q0,
+        lambda s: line_poses(T0, T1, s),
+        length,
+        limits,
+        on_singularity=on_singularity,
+        singular_threshold=singular_threshold,
+        step=step,
+        max_deviation=max_deviation,
+        n_grid=n_grid,
+        label=label,
+    )
+
+
+def circ(
+    robot: Any,
+    q_start: Any,
+    via: Any,
+    target: Any,
+    limits: Any = None,
+    *,
+    on_singularity: str = "raise",
+    singular_threshold: float = 0.01,
+    step: float = 0.005,
+    rot_scale: float = 0.1,
+    max_deviation: float = 5e-3,
+    n_grid: int | None = None,
+    label: str = "circ",
+) -> Any:
+    r"""Return a time-optimal circular-arc tool motion through ``via`` to ``target``.
+
+    The tool position follows the circle through ``fk(q_start)``, ``via`` and
+    ``target`` (positions), from the start through the via point to the target;
+    the orientation is slerped from the start to ``target`` (the via pose's
+    orientation is not imposed). Sampling, singularity handling and timing are
+    as in :func:`lin`.
+
+    Args:
+        robot: the robot.
+        q_start: (n,) start configuration.
+        via: 4x4 pose whose position lies on the arc.
+        target: 4x4 tool pose at the end.
+        limits: joint limits (None: the robot's).
+        on_singularity: ``"raise"``, ``"slow"`` or ``"damp"``.
+        singular_threshold: σ_min threshold.
+        step: Cartesian sampling step [m].
+        rot_scale: metres per radian in the step measure [m/rad].
+        max_deviation: bound of the ``"damp"`` deviation [m and rad].
+        n_grid: TOPP grid intervals.
+        label: segment label.
+
+    Returns:
+        The trajectory (see :func:`lin`).
+
+    Raises:
+        InvalidArgument: bad input, or start, via and target collinear.
+        SingularPath: near a singularity with ``"raise"``.
+        PlanningError: IK cannot follow the arc.
+    """
+    from robots._validate import as_scalar, as_transform, as_vector
+
+    Tv = as_transform(via, "via")
+    T1 = as_transform(target, "target")
+    q0 = as_vector(q_start, robot.n, "q_start")
+    rot_scale = as_scalar(rot_scale, "rot_scale", nonnegative=True)
+    T0 = robot.fk(q0)
+    _, r, _, angs = arc_geometry(T0[:3, 3], Tv[:3, 3], T1[:3, 3])
+    ang = float(np.linalg.norm(_rotvec_from_matrix(T1[:3, :3] @ T0[:3, :3].T)))
+    length = r * float(angs[1]) + rot_scale * ang
+    return _cartesian(
+        robot,
+        q0,
+        lambda s: arc_poses(T0, Tv, T1, s),
+        length,
+        limits,
+        on_singularity=on_singularity,
+        singular_threshold=singular_threshold,
+        step=step,
+        max_deviation=max_deviation,
+        n_grid=n_grid,
+        label=label,
+    )
