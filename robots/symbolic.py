@@ -212,10 +212,9 @@ def _param_map(params: Sequence[sp.Symbol], values: Mapping[Any, Any]) -> dict:
 
 # ------------------------------------------------------------------ simplification
 def _tidy(e: sp.Expr) -> sp.Expr:
-    """Cheap trigonometric simplification: product-to-sum, expand, then trigsimp."""
+    """Trigonometric simplification (sums of angles), skipped for numbers."""
     if e.is_number:
         return e
-    e = sp.expand(sp.fu(e, measure=lambda x: sp.count_ops(x)))
     return sp.trigsimp(e)
 
 
@@ -478,6 +477,11 @@ def _rational(x: float) -> Fraction:
     return Fraction(x)
 
 
+def _is_short(x: float) -> bool:
+    """True when :func:`_rational` gives a short rational (denominator <= 1e6)."""
+    return _rational(x).denominator <= 10**6
+
+
 class _TrigRing:
     """Polynomials in ``c_i = cos q_i``, ``s_i = sin q_i`` (revolute) and ``q_i``.
 
@@ -625,8 +629,10 @@ def derive(
             robot's, or standard.
         base: 4x4 pose of DH frame 0 in the world frame (default the robot's, or I).
         simplify: trigonometric simplification of the printed forms (sums of
-            angles); default True for n <= 3 joints. The numbers are the same
-            either way.
+            angles); default True for n <= 3 joints whose table numbers are all
+            short decimals or simple fractions (simplifying expressions with
+            arbitrary binary fractions is slow and gains nothing). The numbers are
+            the same either way.
 
     Returns:
         The :class:`EquationsOfMotion` (D includes the reflected motor inertias).
@@ -672,7 +678,24 @@ def derive(
     T_base = np.eye(4) if base is None else as_transform(base, "base")
     n = len(rows)
     if simplify is None:
-        simplify = n <= SIMPLIFY_MAX_DOF
+        simplify = n <= SIMPLIFY_MAX_DOF and all(
+            _is_short(float(v))
+            for L in rows
+            for v in (
+                L.a,
+                L.d,
+                L.mass,
+                L.motor_inertia * L.gear_ratio**2,
+                *L.com,
+                *np.ravel(L.inertia),
+                *gv,
+                *(
+                    f(x)
+                    for x in (L.alpha, L.theta + L.offset)
+                    for f in (math.cos, math.sin)
+                ),
+            )
+        )
     ring = _TrigRing([L.is_revolute for L in rows])
     K = ring.const
     zero = ring.R.zero
