@@ -197,9 +197,8 @@ def test_lagrangian_from_closed_form_2r_matches_derive():
 def test_ddot_minus_two_c_is_skew_symbolically():
     _, eom, _ = _derived("planar_3r")
     Ddot = sp.zeros(3, 3)
-    for i, (q, qd) in enumerate(zip(eom.q, eom.qd, strict=True)):
+    for q, qd in zip(eom.q, eom.qd, strict=True):
         Ddot += eom.D.diff(q) * qd
-        del i
     N = Ddot - 2 * eom.C
     assert sp.simplify(sp.expand(N + N.T)) == sp.zeros(3, 3)
 
