@@ -341,9 +341,33 @@ def solve_cartesian(
             singular_threshold=singular_threshold,
         )
         q = _unwrap(res.q, q_prev, robot)
-        sigma = robot.singularity(q, singular_threshold).sigma_min
         jump = float(np.abs(q - q_prev).max())
-        ok = res.success and jump <= jump_factor * pred + 1e-3
+        if jump > jump_factor * pred + 1e-3 and len(qs) >= 2 and ss[-1] > ss[-2]:
+            # retry from the linear extrapolation of the last two samples: the
+            # continuation of the current branch (helps right past a singularity)
+            guess = q_prev + (q_prev - qs[-2]) * (sk - ss[-1]) / (ss[-1] - ss[-2])
+            guess = np.clip(guess, robot.qlim[:, 0], robot.qlim[:, 1])
+            res2 = ik(
+                robot,
+                T,
+                guess,
+                tol_pos=tol_pos,
+                tol_rot=tol_rot,
+                restarts=0,
+                analytic_seed=False,
+                singular_threshold=singular_threshold,
+            )
+            q2 = _unwrap(res2.q, q_prev, robot)
+            jump2 = float(np.abs(q2 - q_prev).max())
+            if res2.success and jump2 < jump:
+                res, q, jump = res2, q2, jump2
+        sigma = robot.singularity(q, singular_threshold).sigma_min
+        # a continuous motion shrinks with the step; a branch flip does not: after
+        # a few bisections a small step is accepted even where the first-order
+        # prediction is poor (near singularities)
+        ok = res.success and (
+            jump <= jump_factor * pred + 1e-3 or (depth >= 3 and jump <= 0.02)
+        )
         if sigma < singular_threshold and on_singularity == "raise":
             raise singular_error(sk, T, q, sigma)
         if sigma < singular_threshold and on_singularity == "damp":
@@ -440,6 +464,7 @@ def _cartesian(
     max_deviation: float,
     n_grid: int | None,
     label: str,
+    path_tol: float = 1e-5,
 ) -> Any:
     from robots._validate import as_scalar, as_vector
 
@@ -463,16 +488,36 @@ def _cartesian(
     m = max(int(math.ceil(length / step)), 4) + 1
     s = np.linspace(0.0, 1.0, m)
     poses = poses_fn(s)
-    samples = solve_cartesian(
-        robot,
-        q0,
-        poses,
-        s,
-        on_singularity=on_singularity,
-        singular_threshold=singular_threshold,
-        max_deviation=max_deviation,
-    )
-    path = JointPath(samples.q)
+    for _ in range(6):
+        samples = solve_cartesian(
+            robot,
+            q0,
+            poses,
+            s,
+            on_singularity=on_singularity,
+            singular_threshold=singular_threshold,
+            max_deviation=max_deviation,
+        )
+        # the joint spline between samples must keep the tool on the path too:
+        # where its midpoint leaves the path by more than path_tol (plus the
+        # accepted deviation at the ends), add samples there and solve again
+        path = JointPath(samples.q)
+        kk = path.waypoint_index
+        s_mid = 0.5 * (samples.s[kk][:-1] + samples.s[kk][1:])
+        q_mid, _, _ = path.evaluate(0.5 * (path.knots[:-1] + path.knots[1:]))
+        T_mid = poses_fn(s_mid)
+        err = np.array(
+            [
+                np.linalg.norm(robot.fk(qm)[:3, 3] - Tm[:3, 3])
+                for qm, Tm in zip(q_mid, T_mid, strict=True)
+            ]
+        )
+        slack = np.maximum(samples.pos_error[kk][:-1], samples.pos_error[kk][1:])
+        bad = err > path_tol + slack
+        if on_singularity == "damp" or not bad.any():
+            break
+        s = np.union1d(samples.s, s_mid[bad])
+        poses = poses_fn(s)
     keep = path.waypoint_index
     grid = n_grid if n_grid is not None else max(400, 3 * keep.size)
     use_tau = bool(np.isfinite(lim.torque).any())

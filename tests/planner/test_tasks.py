@@ -1,0 +1,116 @@
+"""pick_and_place and the Task builder on ur5."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from planner import SingularPath, Task, pick_and_place
+from planner.errors import IKFailure
+from robots import ArmtrackError, models
+
+STAGES = ["approach", "descend", "lift", "transfer", "lower", "retreat"]
+
+
+@pytest.fixture(scope="module")
+def ur5():
+    return models.ur5()
+
+
+def _poses(robot):
+    q = robot.default_q
+    pick = robot.fk(q + np.array([0.3, 0.2, -0.3, 0.1, 0.0, 0.2]))
+    place = robot.fk(q + np.array([-0.6, 0.1, -0.2, 0.1, 0.0, -0.3]))
+    return pick, place
+
+
+def test_pick_and_place_produces_every_stage(ur5) -> None:
+    pick, place = _poses(ur5)
+    traj = pick_and_place(ur5, pick, place, approach=0.1)
+    assert [s.label for s in traj.segments] == STAGES
+    segs = {s.label: s for s in traj.segments}
+    for a, b in zip(traj.segments[:-1], traj.segments[1:], strict=True):
+        assert b.start == pytest.approx(a.end, abs=1e-12)
+    assert traj.segments[-1].end == pytest.approx(traj.duration)
+    ev = {e.name: e.time for e in traj.events}
+    assert ev["grasp"] == pytest.approx(segs["descend"].end)
+    assert ev["release"] == pytest.approx(segs["lower"].end)
+    # the tool is at the pick/place poses at the events, 0.1 m back along the
+    # tool z axis before and after
+    np.testing.assert_allclose(ur5.fk(traj.sample(ev["grasp"])[0]), pick, atol=1e-6)
+    np.testing.assert_allclose(ur5.fk(traj.sample(ev["release"])[0]), place, atol=1e-6)
+    for T, t in (
+        (pick, segs["approach"].end),
+        (pick, segs["lift"].end),
+        (place, segs["transfer"].end),
+        (place, segs["retreat"].end),
+    ):
+        p = ur5.fk(traj.sample(t)[0])[:3, 3]
+        np.testing.assert_allclose(p, T[:3, 3] - 0.1 * T[:3, 2], atol=1e-6)
+    # at rest at the events, continuous and within limits on 1 kHz samples
+    _, qd, _ = traj.sample(ev["grasp"])
+    np.testing.assert_allclose(qd, 0.0, atol=1e-9)
+    t = np.arange(0.0, traj.duration, 1e-3)
+    q, qd, qdd = traj.sample(t)
+    assert (np.abs(qd) <= ur5.vlim * (1 + 1e-6)).all()
+    assert (np.abs(qdd) <= ur5.alim * (1 + 1e-6)).all()
+    assert (np.abs(np.diff(q, axis=0)) <= ur5.vlim * 1e-3 * (1 + 1e-6)).all()
+    # the descent is a straight tool line
+    tt = t[(t > segs["descend"].start) & (t < segs["descend"].end)]
+    P = np.array([ur5.fk(x)[:3, 3] for x in traj.sample(tt)[0]])
+    rel = P - pick[:3, 3]
+    z = pick[:3, 2]
+    assert np.linalg.norm(rel - np.outer(rel @ z, z), axis=1).max() <= 2e-5
+
+
+def test_task_builder_with_two_picks(ur5) -> None:
+    pick, place = _poses(ur5)
+    pick2 = pick.copy()
+    pick2[:3, 3] += [0.05, -0.05, 0.0]
+    back = lambda T: (
+        T
+        @ np.array(  # noqa: E731
+            [[1, 0, 0, 0], [0, 1, 0, 0], [0, 0, 1, -0.08], [0, 0, 0, 1.0]]
+        )
+    )
+    task = Task(ur5)
+    for k, P in enumerate((pick, pick2)):
+        task.move_to(back(P), f"approach{k}").lin(P, f"descend{k}").event("grasp")
+        task.lin(back(P), f"lift{k}").move_to(back(place), f"transfer{k}")
+        task.lin(place, f"lower{k}").event("release").lin(back(place), f"retreat{k}")
+    traj = task.build()
+    assert [e.name for e in traj.events] == ["grasp", "release"] * 2
+    assert len(traj.segments) == 12
+    np.testing.assert_allclose(
+        ur5.fk(traj.sample(traj.events[2].time)[0]), pick2, atol=1e-6
+    )
+
+
+def test_unreachable_stage_is_named(ur5) -> None:
+    pick, place = _poses(ur5)
+    far = place.copy()
+    far[:3, 3] = [3.0, 0.0, 0.5]
+    with pytest.raises(IKFailure, match="transfer: the pose is unreachable"):
+        pick_and_place(ur5, pick, far)
+
+
+def test_singular_stage_is_named() -> None:
+    robot = models.elbow_6dof()
+    qa = np.array([0.0, 0.6, -1.2, 0.2, 0.3, 0.1])
+    qb = qa.copy()
+    qb[4] = -0.3
+    with pytest.raises(SingularPath, match="descend: the Cartesian path passes") as err:
+        Task(robot, qa).lin(robot.fk(qb), "descend")
+    assert err.value.kind == "wrist"
+
+
+def test_bad_task_input(ur5) -> None:
+    pick, place = _poses(ur5)
+    with pytest.raises(ArmtrackError, match="approach must be > 0"):
+        pick_and_place(ur5, pick, place, approach=0.0)
+    with pytest.raises(ArmtrackError, match="pick must be a rigid transform"):
+        pick_and_place(ur5, np.eye(4) * 2, place)
+    with pytest.raises(ArmtrackError, match="transfer must be"):
+        Task(ur5, transfer="teleport")
+    with pytest.raises(ArmtrackError, match="no motion was added"):
+        Task(ur5).build()
