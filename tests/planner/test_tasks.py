@@ -67,12 +67,11 @@ def test_task_builder_with_two_picks(ur5) -> None:
     pick, place = _poses(ur5)
     pick2 = pick.copy()
     pick2[:3, 3] += [0.05, -0.05, 0.0]
-    back = lambda T: (
-        T
-        @ np.array(  # noqa: E731
+    def back(T):
+        return T @ np.array(
             [[1, 0, 0, 0], [0, 1, 0, 0], [0, 0, 1, -0.08], [0, 0, 0, 1.0]]
         )
-    )
+
     task = Task(ur5)
     for k, P in enumerate((pick, pick2)):
         task.move_to(back(P), f"approach{k}").lin(P, f"descend{k}").event("grasp")
