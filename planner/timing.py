@@ -128,16 +128,40 @@ def _ruckig_pieces(tr: Any, n: int, duration: float) -> tuple[Array, Array]:
     return cuts, coeffs
 
 
-def _resolved(limits: Limits | None, robot: Any) -> ResolvedLimits:
-    return resolve(limits, robot)
+_LIMIT_CACHE: dict[int, tuple[Any, Any, tuple[Array, Array, Array]]] = {}
+
+
+def _ptp_limits(limits: Limits | None, robot: Any) -> tuple[Array, Array, Array]:
+    """(velocity, acceleration, jerk) per joint; cached for fully given Limits."""
+    if limits is None and hasattr(robot, "model"):
+        # the robot's own limits (validated when the robot was built)
+        return robot.vlim, robot.alim, robot.jlim
+    if isinstance(limits, Limits) and not (
+        limits.velocity is None or limits.acceleration is None or limits.jerk is None
+    ):
+        hit = _LIMIT_CACHE.get(id(limits))
+        if hit is not None and hit[0] is limits and hit[1] == robot.n:
+            return hit[2]
+        lim = resolve(limits, robot)
+        out = (lim.velocity, lim.acceleration, lim.jerk)
+        if len(_LIMIT_CACHE) > 64:
+            _LIMIT_CACHE.clear()
+        _LIMIT_CACHE[id(limits)] = (limits, robot.n, out)
+        return out
+    lim = resolve(limits, robot)
+    return lim.velocity, lim.acceleration, lim.jerk
 
 
 def _check_q(q: Array, robot: Any, name: str) -> None:
-    ql = getattr(robot, "qlim", None)
-    if ql is None:
-        return
-    lo, hi = ql[:, 0], ql[:, 1]
-    if (q < lo).any() or (q > hi).any():
+    model = getattr(robot, "model", None)
+    if model is not None and hasattr(model, "lowerPositionLimit"):
+        lo, hi = model.lowerPositionLimit, model.upperPositionLimit
+    else:
+        ql = getattr(robot, "qlim", None)
+        if ql is None:
+            return
+        lo, hi = ql[:, 0], ql[:, 1]
+    if not ((q - lo).min() >= 0.0 and (hi - q).min() >= 0.0):
         j = int(np.flatnonzero((q < lo) | (q > hi))[0])
         raise InvalidArgument(
             f"{name} must lie within robot.qlim; joint {j} is {q[j]:.6g}, "
@@ -150,9 +174,9 @@ def _check_q(q: Array, robot: Any, name: str) -> None:
 def ruckig_segment(
     q0: Array,
     q1: Array,
-    vmax: Array,
-    amax: Array,
-    jmax: Array,
+    vmax: Any,
+    amax: Any,
+    jmax: Any,
     *,
     v0: Array | None = None,
     a0: Array | None = None,
@@ -171,10 +195,10 @@ def ruckig_segment(
     n = q0.shape[0]
     otg, inp = _ruckig_objects(n)
     zeros = [0.0] * n
-    inp.current_position = q0
+    inp.current_position = q0.tolist()
     inp.current_velocity = zeros if v0 is None else v0
     inp.current_acceleration = zeros if a0 is None else a0
-    inp.target_position = q1
+    inp.target_position = q1.tolist()
     inp.target_velocity = zeros if v1 is None else v1
     inp.target_acceleration = zeros if a1 is None else a1
     inp.max_velocity = vmax
@@ -268,11 +292,21 @@ def ptp(
     n = robot.n
     q0 = as_vector(q_start, n, "q_start")
     q1 = as_vector(q_goal, n, "q_goal")
-    _check_q(q0, robot, "q_start")
-    _check_q(q1, robot, "q_goal")
-    lim = _resolved(limits, robot)
-    vmax, amax, jmax = lim.velocity, lim.acceleration, lim.jerk
-    if np.isinf(vmax).any():
+    model = getattr(robot, "model", None)
+    if model is not None and hasattr(model, "lowerPositionLimit"):
+        # fast path (this call is meant to be cheap next to ruckig's ~2-8 us)
+        lo = model.lowerPositionLimit.tolist()
+        hi = model.upperPositionLimit.tolist()
+        l0, l1 = q0.tolist(), q1.tolist()
+        if not all(a <= x <= b for a, x, b in zip(lo, l0, hi, strict=True)):
+            _check_q(q0, robot, "q_start")
+        if not all(a <= x <= b for a, x, b in zip(lo, l1, hi, strict=True)):
+            _check_q(q1, robot, "q_goal")
+    else:
+        _check_q(q0, robot, "q_start")
+        _check_q(q1, robot, "q_goal")
+    vmax, amax, jmax = _ptp_limits(limits, robot)
+    if not np.isfinite(vmax.dot(vmax)):
         bad = np.isinf(vmax) & np.isinf(amax) & np.isinf(jmax)
         if bad.any():
             j = int(np.flatnonzero(bad)[0])
@@ -287,7 +321,17 @@ def ptp(
     a0 = None if a_start is None else as_vector(a_start, n, "a_start")
     v1 = None if v_goal is None else as_vector(v_goal, n, "v_goal")
     a1 = None if a_goal is None else as_vector(a_goal, n, "a_goal")
-    traj = ruckig_segment(q0, q1, vmax, amax, jmax, v0=v0, a0=a0, v1=v1, a1=a1)
+    traj = ruckig_segment(
+        q0,
+        q1,
+        vmax.tolist(),
+        amax.tolist(),
+        jmax.tolist(),
+        v0=v0,
+        a0=a0,
+        v1=v1,
+        a1=a1,
+    )
     if extra or v1 is not None or a1 is not None:
         _check_extrema(traj, robot)
     return traj
