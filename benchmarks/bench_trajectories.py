@@ -62,7 +62,9 @@ def overshoot(qd: np.ndarray, qdd: np.ndarray) -> float:
 
 
 def stop_and_go(robot, W: np.ndarray, lim: Limits) -> float:
-    return sum(ptp(robot, a, b, lim).duration for a, b in zip(W[:-1], W[1:]))
+    return sum(
+        ptp(robot, a, b, lim).duration for a, b in zip(W[:-1], W[1:], strict=False)
+    )
 
 
 def bench_through(n_paths: int, seed: int, reps: int) -> dict[str, np.ndarray]:
@@ -83,8 +85,8 @@ def bench_through(n_paths: int, seed: int, reps: int) -> dict[str, np.ndarray]:
         tt, ot = [], []
         jt = traj = None
         for _ in range(reps):
-            t_t, jt = median_time(lambda: run_toppra(W), 1)
-            t_o, traj = median_time(lambda: through(robot, W, lim), 1)
+            t_t, jt = median_time(lambda W=W: run_toppra(W), 1)
+            t_o, traj = median_time(lambda W=W: through(robot, W, lim), 1)
             tt.append(t_t)
             ot.append(t_o)
         t_top, t_our = float(np.median(tt)), float(np.median(ot))
@@ -96,9 +98,16 @@ def bench_through(n_paths: int, seed: int, reps: int) -> dict[str, np.ndarray]:
         jerk = through(robot, W, lim, jerk_limited=True)
         stop = stop_and_go(robot, W, lim)
         row = (
-            jt.duration, traj.duration, traj.duration / jt.duration,
-            t_top * 1e3, t_our * 1e3, t_our / t_top, over_t, over_o,
-            jerk.duration / jt.duration, stop / jt.duration,
+            jt.duration,
+            traj.duration,
+            traj.duration / jt.duration,
+            t_top * 1e3,
+            t_our * 1e3,
+            t_our / t_top,
+            over_t,
+            over_o,
+            jerk.duration / jt.duration,
+            stop / jt.duration,
         )
         rows.append(row)
         print(
@@ -109,19 +118,28 @@ def bench_through(n_paths: int, seed: int, reps: int) -> dict[str, np.ndarray]:
     R = np.array(rows)
     print()
     print("summary over", n_paths, "paths (median / worst):")
-    print(f"  through duration / toppra : {np.median(R[:, 2]):.4f} / "
-          f"{R[:, 2].max():.4f}   (floor <= 1.02)")
-    print(f"  through time / toppra     : {np.median(R[:, 5]):.3f} / "
-          f"{R[:, 5].max():.3f}   (floor <= 0.5)  "
-          f"[{np.median(R[:, 4]):.2f} ms vs {np.median(R[:, 3]):.2f} ms]")
-    print(f"  overshoot ours (10 kHz)   : {np.median(R[:, 7]):.2e} / "
-          f"{R[:, 7].max():.2e}   (floor <= 1e-3)")
-    print(f"  overshoot toppra (10 kHz) : {np.median(R[:, 6]):.2e} / "
-          f"{R[:, 6].max():.2e}")
-    print(f"  jerk-limited / toppra     : {np.median(R[:, 8]):.4f} / "
-          f"{R[:, 8].max():.4f}")
-    print(f"  stop at waypoints / toppra: {np.median(R[:, 9]):.4f} / "
-          f"{R[:, 9].max():.4f}")
+    print(
+        f"  through duration / toppra : {np.median(R[:, 2]):.4f} / "
+        f"{R[:, 2].max():.4f}   (floor <= 1.02)"
+    )
+    print(
+        f"  through time / toppra     : {np.median(R[:, 5]):.3f} / "
+        f"{R[:, 5].max():.3f}   (floor <= 0.5)  "
+        f"[{np.median(R[:, 4]):.2f} ms vs {np.median(R[:, 3]):.2f} ms]"
+    )
+    print(
+        f"  overshoot ours (10 kHz)   : {np.median(R[:, 7]):.2e} / "
+        f"{R[:, 7].max():.2e}   (floor <= 1e-3)"
+    )
+    print(
+        f"  overshoot toppra (10 kHz) : {np.median(R[:, 6]):.2e} / {R[:, 6].max():.2e}"
+    )
+    print(
+        f"  jerk-limited / toppra     : {np.median(R[:, 8]):.4f} / {R[:, 8].max():.4f}"
+    )
+    print(
+        f"  stop at waypoints / toppra: {np.median(R[:, 9]):.4f} / {R[:, 9].max():.4f}"
+    )
     return {"rows": R}
 
 
@@ -135,7 +153,7 @@ def bench_ptp(n_pairs: int, seed: int, reps: int) -> None:
     zeros = [0.0] * n
 
     def raw_fresh():
-        for a, b in zip(Q0, Q1):
+        for a, b in zip(Q0, Q1, strict=False):
             inp = ruckig.InputParameter(n)
             inp.current_position = a
             inp.current_velocity = zeros
@@ -152,7 +170,7 @@ def bench_ptp(n_pairs: int, seed: int, reps: int) -> None:
     otg, inp0 = ruckig.Ruckig(n), ruckig.InputParameter(n)
 
     def raw_reused():
-        for a, b in zip(Q0, Q1):
+        for a, b in zip(Q0, Q1, strict=False):
             inp0.current_position = a
             inp0.current_velocity = zeros
             inp0.current_acceleration = zeros
@@ -166,25 +184,34 @@ def bench_ptp(n_pairs: int, seed: int, reps: int) -> None:
             otg.calculate(inp0, tr)
 
     def ours():
-        for a, b in zip(Q0, Q1):
+        for a, b in zip(Q0, Q1, strict=False):
             ptp(robot, a, b)
 
     # duration equality on the same pairs
     same = all(
         ptp(robot, a, b).duration == _raw_duration(a, b, vl, al, jl)
-        for a, b in zip(Q0[:50], Q1[:50])
+        for a, b in zip(Q0[:50], Q1[:50], strict=False)
     )
     t_f = median_time(raw_fresh, reps)[0] / n_pairs
     t_r = median_time(raw_reused, reps)[0] / n_pairs
     t_o = median_time(ours, reps)[0] / n_pairs
-    t_s = median_time(lambda: [ptp(robot, a, b).sample(0.5) for a, b in
-                               zip(Q0, Q1)], reps)[0] / n_pairs
+    t_s = (
+        median_time(
+            lambda: [
+                ptp(robot, a, b).sample(0.5) for a, b in zip(Q0, Q1, strict=False)
+            ],
+            reps,
+        )[0]
+        / n_pairs
+    )
     print()
     print(f"ptp vs raw ruckig ({n_pairs} ur5 pairs, median of {reps} runs, per call):")
     print(f"  raw ruckig (fresh objects)  : {t_f * 1e6:7.2f} us")
     print(f"  raw ruckig (reused objects) : {t_r * 1e6:7.2f} us")
-    print(f"  planner.ptp                 : {t_o * 1e6:7.2f} us   overhead "
-          f"{t_o / t_f:.2f}x fresh, {t_o / t_r:.2f}x reused   (floor <= 2x)")
+    print(
+        f"  planner.ptp                 : {t_o * 1e6:7.2f} us   overhead "
+        f"{t_o / t_f:.2f}x fresh, {t_o / t_r:.2f}x reused   (floor <= 2x)"
+    )
     print(f"  planner.ptp + first sample  : {t_s * 1e6:7.2f} us")
     print(f"  durations identical to raw ruckig: {same}")
 
