@@ -8,7 +8,6 @@ float64 vector of the right length) because they guard hot calls such as
 from __future__ import annotations
 
 import math
-from collections.abc import Sequence
 from typing import Any
 
 import numpy as np
@@ -18,6 +17,11 @@ from .errors import InvalidArgument
 
 _ndarray = np.ndarray
 _f64 = np.dtype(np.float64)
+_hypot = math.hypot
+
+#: Largest accepted norm of a joint-space vector (SI units). Anything larger is
+#: unphysical and would overflow the dynamics (D grows with q² for prismatic joints).
+MAX_MAGNITUDE = 1e50
 
 
 def _describe(x: Any) -> str:
@@ -41,7 +45,8 @@ def as_vector(x: Any, n: int, name: str) -> NDArray[np.float64]:
         The vector (``x`` itself when it already is a float64 ndarray of shape (n,)).
 
     Raises:
-        InvalidArgument: wrong shape, non-numeric, NaN or inf.
+        InvalidArgument: wrong shape, non-numeric, NaN or inf, or a norm of
+            ``MAX_MAGNITUDE`` (1e50) or more.
     """
     if type(x) is _ndarray and x.dtype is _f64 and x.shape == (n,):
         v = x
@@ -54,15 +59,32 @@ def as_vector(x: Any, n: int, name: str) -> NDArray[np.float64]:
                 f"{name} must be a vector of length {n}, got {_describe(x)}",
                 argument=name,
             )
-    if not math.isfinite(v.dot(v)):
-        if not np.isfinite(v).all():
-            bad = int(np.flatnonzero(~np.isfinite(v))[0])
-            raise InvalidArgument(
-                f"{name} must be finite, got {v[bad]!r} at index {bad}",
-                argument=name,
-                index=bad,
-            )
+        v = np.ascontiguousarray(v)
+    # hypot never overflows: it is finite and below MAX_MAGNITUDE exactly when
+    # every entry is finite and no larger than MAX_MAGNITUDE / sqrt(n)
+    if not _hypot(*v.tolist()) < MAX_MAGNITUDE:
+        _raise_not_finite(v, name)
     return v
+
+
+def _raise_not_finite(v: NDArray[np.float64], name: str) -> None:
+    finite = np.isfinite(v)
+    if not finite.all():
+        bad = int(np.flatnonzero(~finite)[0])
+        raise InvalidArgument(
+            f"{name} must be finite, got {v[bad]!r} at index {bad}",
+            argument=name,
+            index=bad,
+        )
+    big = np.abs(v) >= MAX_MAGNITUDE / math.sqrt(max(v.size, 1))
+    if big.any():
+        bad = int(np.flatnonzero(big)[0])
+        raise InvalidArgument(
+            f"{name} must have entries of magnitude below {MAX_MAGNITUDE:.0e} "
+            f"(SI units), got {v[bad]!r} at index {bad}",
+            argument=name,
+            index=bad,
+        )
 
 
 def _slow_array(x: Any, name: str, form: str) -> NDArray[np.float64]:
@@ -231,5 +253,5 @@ __all__ = [
     "as_transform",
     "check_bounds",
     "as_limit_vector",
-    "Sequence",
+    "MAX_MAGNITUDE",
 ]

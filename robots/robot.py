@@ -25,7 +25,7 @@ import numpy as np
 import pinocchio as pin
 from numpy.typing import NDArray
 
-from ._validate import as_transform, as_vector
+from ._validate import MAX_MAGNITUDE, as_transform, as_vector
 from .dh import DHLink, as_links
 from .errors import InvalidArgument, SingularMassMatrix
 from .singularity import SingularityReport, singularity_report
@@ -41,6 +41,9 @@ _coriolis = pin.computeCoriolisMatrix
 _gravity = pin.computeGeneralizedGravity
 _sum = sum
 _isfinite = math.isfinite
+_hypot = math.hypot
+_f64 = np.dtype(np.float64)
+_BIG = MAX_MAGNITUDE
 
 
 def _se3(T: Array) -> pin.SE3:
@@ -139,6 +142,7 @@ class Robot:
         self._shape = (n,)
         self._singular_threshold = 1e-3
         self._eye = np.eye(n)
+        self._n_gt1 = n > 1
         self.task_rows: tuple[int, ...] | None = (
             None if task_rows is None else tuple(int(r) for r in task_rows)
         )
@@ -225,19 +229,20 @@ class Robot:
         frame: ``[v; ω] = J(q) q̇``.
         """
         try:
-            if _isfinite(_sum(q.tolist())):
+            if self._n_gt1 and q.dtype is _f64 and _hypot(*q.tolist()) < _BIG:
                 return _frame_jacobian(self.model, self.data, q, self._tool_id, _LWA)
         except Exception:  # noqa: BLE001 - validate properly below
             pass
         q = as_vector(q, self.n, "q")
-        return _frame_jacobian(self.model, self.data, q, self._tool_id, _LWA)
+        J = _frame_jacobian(self.model, self.data, q, self._tool_id, _LWA)
+        return J.reshape(6, self.n)  # pinocchio returns (6,) for a 1-joint arm
 
     def fk_and_jacobian(self, q: Any) -> tuple[Array, Array]:
         """Return ``(fk(q), jacobian(q))`` with one kinematics pass (for IK loops)."""
         q = as_vector(q, self.n, "q")
         J = pin.computeFrameJacobian(self.model, self.data, q, self._tool_id, _LWA)
         T = pin.updateFramePlacement(self.model, self.data, self._tool_id).homogeneous
-        return T, J
+        return T, J.reshape(6, self.n)
 
     def singularity(self, q: Any, threshold: float | None = None) -> SingularityReport:
         """Return singularity measures of the tool Jacobian at ``q``.
@@ -252,15 +257,17 @@ class Robot:
         return singularity_report(self, q, self.jacobian(q), thr)
 
     # ---------------------------------------------------------------- dynamics
-    # Hot calls use a fast path: ``sum(x.tolist())`` is finite only for a 1-D
-    # array of finite numbers (a 2-D array makes ``sum`` raise), and pinocchio
-    # raises ValueError on a wrong length. Anything unusual falls through to the
-    # full validation, which raises the ArmtrackError. This keeps the overhead
-    # over the raw pinocchio call at about 0.25 µs (benchmarks/bench_dynamics.py).
+    # Hot calls use a fast path: ``hypot(*x.tolist())`` (which never overflows) is
+    # below MAX_MAGNITUDE only for a 1-D array of finite, sane numbers (a 2-D
+    # array makes it raise); the dtype test rejects byte-swapped arrays, which
+    # pinocchio would misread; pinocchio raises ValueError on a wrong length.
+    # Anything unusual falls through to the full validation, which raises the
+    # ArmtrackError. This keeps the overhead over the raw pinocchio call small
+    # (benchmarks/bench_dynamics.py).
     def mass_matrix(self, q: Any) -> Array:
         """Return the (n, n) joint-space inertia matrix D(q) (symmetric, PD)."""
         try:
-            if _isfinite(_sum(q.tolist())):
+            if q.dtype is _f64 and _hypot(*q.tolist()) < _BIG:
                 return _crba(self.model, self.data, q)
         except Exception:  # noqa: BLE001 - any oddity: validate properly below
             pass
@@ -273,7 +280,11 @@ class Robot:
         ``C(q, q̇) @ q̇`` is the vector of Coriolis and centrifugal torques.
         """
         try:
-            if _isfinite(_sum(q.tolist()) + _sum(qd.tolist())):
+            if (
+                q.dtype is _f64
+                and qd.dtype is _f64
+                and _hypot(*q.tolist(), *qd.tolist()) < _BIG
+            ):
                 return _coriolis(self.model, self.data, q, qd)
         except Exception:  # noqa: BLE001
             pass
@@ -298,7 +309,7 @@ class Robot:
     def gravity(self, q: Any) -> Array:
         """Return the (n,) gravity torques g(q) = ∂P/∂q [N·m or N]."""
         try:
-            if _isfinite(_sum(q.tolist())):
+            if q.dtype is _f64 and _hypot(*q.tolist()) < _BIG:
                 return _gravity(self.model, self.data, q)
         except Exception:  # noqa: BLE001
             pass
@@ -307,13 +318,20 @@ class Robot:
 
     def inverse_dynamics(self, q: Any, qd: Any, qdd: Any) -> Array:
         """Return τ = D(q) q̈ + C(q, q̇) q̇ + g(q), (n,), by RNEA."""
-        # RNEA propagates any NaN/inf of its inputs into τ (NaN·0 = NaN), so one
+        # RNEA carries any NaN/inf of its inputs into τ (NaN·0 = NaN), so one
         # check of the output stands for three of the inputs on the fast path.
         shp = self._shape
         try:
-            if q.shape == shp and qd.shape == shp and qdd.shape == shp:
+            if (
+                q.dtype is _f64
+                and qd.dtype is _f64
+                and qdd.dtype is _f64
+                and q.shape == shp
+                and qd.shape == shp
+                and qdd.shape == shp
+            ):
                 tau = _rnea(self.model, self.data, q, qd, qdd)
-                if _isfinite(_sum(tau.tolist())):
+                if _hypot(*tau.tolist()) < _BIG:
                     return tau
         except Exception:  # noqa: BLE001
             pass
@@ -321,14 +339,9 @@ class Robot:
         q = as_vector(q, n, "q")
         qd = as_vector(qd, n, "qd")
         qdd = as_vector(qdd, n, "qdd")
-        tau = _rnea(self.model, self.data, q, qd, qdd)
-        if not np.isfinite(tau).all():
-            raise InvalidArgument(
-                "inverse_dynamics overflowed (non-finite torque) for finite inputs; "
-                "check the magnitudes of q, qd and qdd",
-                argument="qdd",
-            )
-        return tau
+        return self._finite(
+            _rnea(self.model, self.data, q, qd, qdd), "inverse_dynamics"
+        )
 
     def forward_dynamics(self, q: Any, qd: Any, tau: Any) -> Array:
         """Return q̈ = D⁻¹(τ − C q̇ − g), (n,), by ABA.
@@ -339,9 +352,16 @@ class Robot:
         """
         shp = self._shape
         try:
-            if q.shape == shp and qd.shape == shp and tau.shape == shp:
+            if (
+                q.dtype is _f64
+                and qd.dtype is _f64
+                and tau.dtype is _f64
+                and q.shape == shp
+                and qd.shape == shp
+                and tau.shape == shp
+            ):
                 qdd = _aba(self.model, self.data, q, qd, tau)
-                if _isfinite(_sum(qdd.tolist())):
+                if _hypot(*qdd.tolist()) < _BIG:
                     return qdd
         except Exception:  # noqa: BLE001
             pass
@@ -350,13 +370,31 @@ class Robot:
         qd = as_vector(qd, n, "qd")
         tau = as_vector(tau, n, "tau")
         qdd = _aba(self.model, self.data, q, qd, tau)
-        if not np.isfinite(qdd).all():
-            raise SingularMassMatrix(
-                f"forward_dynamics: the mass matrix of {self.name!r} is singular at "
-                f"q={q}; give every moving link mass/inertia or a motor inertia",
-                argument="q",
+        if not _hypot(*qdd.tolist()) < _BIG:
+            D = _crba(self.model, self.data, q)
+            eig = np.linalg.eigvalsh(D) if np.isfinite(D).all() else np.zeros(1)
+            if eig[0] <= 1e-12 * max(1.0, float(eig[-1])):
+                raise SingularMassMatrix(
+                    f"forward_dynamics: the mass matrix of {self.name!r} is singular "
+                    f"at q={q} (smallest eigenvalue {eig[0]:.3g}); give every moving "
+                    "link mass/inertia or a motor inertia",
+                    argument="q",
+                )
+            raise InvalidArgument(
+                "forward_dynamics: q̈ overflowed for finite inputs (|q̈| >= "
+                f"{_BIG:.0e}); check the magnitudes of qd and tau",
+                argument="tau",
             )
         return qdd
+
+    def _finite(self, out: Array, what: str) -> Array:
+        if not np.isfinite(out).all():
+            raise InvalidArgument(
+                f"{what} overflowed (non-finite result) for finite inputs; check the "
+                "magnitudes of the arguments",
+                argument="q",
+            )
+        return out
 
     def nonlinear_effects(self, q: Any, qd: Any) -> Array:
         """Return C(q, q̇) q̇ + g(q), (n,)."""
