@@ -36,8 +36,6 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from robots.dh import dh_standard
-
 Array = NDArray[np.float64]
 
 _HALF_PI = 0.5 * math.pi
@@ -171,38 +169,47 @@ def elbow_ik(robot: Any, T: Array) -> list[Array]:
 
 
 def _elbow(robot: Any, T: Array) -> Array:
+    return _to_q(robot, _elbow_rows(robot, T))
+
+
+def _elbow_rows(robot: Any, T: Array) -> list[list[float]]:
+    """Return the DH-angle rows of :func:`elbow_ik` (plain floats, not wrapped)."""
     if not _matches(robot, _ELBOW):
-        return np.empty((0, 6))
+        return []
     L = robot.links
     d1, a2, a3, d6 = L[0].d, L[1].a, L[2].a, L[5].d
-    off = [Lk.theta + Lk.offset for Lk in L]
     M = _flange_target(robot, T)
-    R = M[:3, :3]
-    oc = M[:3, 3] - d6 * R[:, 2]
-    xc, yc, zc = float(oc[0]), float(oc[1]), float(oc[2] - d1)
+    (r00, r01, r02, px), (r10, r11, r12, py), (r20, r21, r22, pz), _ = M.tolist()
+    xc, yc, zc = px - d6 * r02, py - d6 * r12, pz - d6 * r22 - d1
     rho = math.hypot(xc, yc)
-    phi = math.atan2(yc, xc) if rho > 1e-12 else off[0]
+    phi = math.atan2(yc, xc) if rho > 1e-12 else L[0].theta + L[0].offset
     out: list[list[float]] = []
     for th1, sgn in ((phi, 1.0), (phi + math.pi, -1.0)):
+        s1, c1 = math.sin(th1), math.cos(th1)
         for th2, th3 in _planar_signed(a2, a3, sgn * rho, zc):
-            A = (
-                dh_standard(L[0].a, L[0].alpha, d1, th1)
-                @ dh_standard(a2, 0.0, 0.0, th2)
-                @ dh_standard(a3, 0.0, 0.0, th3)
-            )
-            R36 = A[:3, :3].T @ R
-            c5 = max(-1.0, min(1.0, float(R36[2, 2])))
+            # R_0^3 = Rz(θ1) Rx(90°) Rz(θ2 + θ3): columns (c1 c, s1 c, s),
+            # (−c1 s, −s1 s, c), (s1, −c1, 0) with c, s of θ2 + θ3; R36 = R03ᵀ R
+            s23, c23 = math.sin(th2 + th3), math.cos(th2 + th3)
+            u0, u1, u2 = c1 * c23, s1 * c23, s23
+            v0, v1, v2 = -c1 * s23, -s1 * s23, c23
+            R00 = u0 * r00 + u1 * r10 + u2 * r20
+            R02 = u0 * r02 + u1 * r12 + u2 * r22
+            R10 = v0 * r00 + v1 * r10 + v2 * r20
+            R12 = v0 * r02 + v1 * r12 + v2 * r22
+            R20 = s1 * r00 - c1 * r10
+            R21 = s1 * r01 - c1 * r11
+            c5 = max(-1.0, min(1.0, s1 * r02 - c1 * r12))
             s5 = math.sqrt(max(0.0, 1.0 - c5 * c5))
             if s5 < 1e-9:  # wrist singular: R36 = Rz(θ4 ± θ6); choose θ6 = 0
-                th4 = math.atan2(float(R36[1, 0]), float(R36[0, 0]))
+                th4 = math.atan2(R10, R00)
                 out.append([th1, th2, th3, th4, math.atan2(s5, c5), 0.0])
                 continue
             for s in (s5, -s5):
                 th5 = math.atan2(s, c5)
-                th4 = math.atan2(float(R36[1, 2]) / s, float(R36[0, 2]) / s)
-                th6 = math.atan2(float(R36[2, 1]) / s, -float(R36[2, 0]) / s)
+                th4 = math.atan2(R12 / s, R02 / s)
+                th6 = math.atan2(R21 / s, -R20 / s)
                 out.append([th1, th2, th3, th4, th5, th6])
-    return _to_q(robot, out)
+    return out
 
 
 def ur_ik(robot: Any, T: Array) -> list[Array]:
@@ -219,8 +226,13 @@ def ur_ik(robot: Any, T: Array) -> list[Array]:
 
 
 def _ur(robot: Any, T: Array) -> Array:
+    return _to_q(robot, _ur_rows(robot, T))
+
+
+def _ur_rows(robot: Any, T: Array) -> list[list[float]]:
+    """Return the DH-angle rows of :func:`ur_ik` (plain floats, not wrapped)."""
     if not _matches(robot, _UR):
-        return np.empty((0, 6))
+        return []
     L = robot.links
     d1, a2, a3, d4, d5, d6 = L[0].d, L[1].a, L[2].a, L[3].d, L[4].d, L[5].d
     M = _flange_target(robot, T)
@@ -228,7 +240,7 @@ def _ur(robot: Any, T: Array) -> Array:
     p5x, p5y, p5z = px - d6 * z6x, py - d6 * z6y, pz - d6 * z6z
     rho = math.hypot(p5x, p5y)
     if rho < abs(d4) - 1e-12:
-        return np.empty((0, 6))
+        return []
     phi = math.atan2(p5y, p5x)
     beta = math.asin(max(-1.0, min(1.0, d4 / rho))) if rho > 0 else 0.0
     out: list[list[float]] = []
@@ -262,7 +274,7 @@ def _ur(robot: Any, T: Array) -> Array:
             for th2, th3 in _planar_signed(a2, a3, x, y):
                 th4 = th234 - th2 - th3
                 out.append([th1, th2, th3, th4, th5, th6])
-    return _to_q(robot, out)
+    return out
 
 
 def _planar_signed(
@@ -348,3 +360,52 @@ def analytic_seeds(
         Q = Q[~bad]
     order = np.argsort(np.abs(Q - ref).sum(axis=1))
     return list(Q[order])
+
+
+_ROWS = {"elbow_spherical_wrist": _elbow_rows, "ur": _ur_rows}
+_TWO_PI = 2.0 * math.pi
+_INV_TWO_PI = 1.0 / _TWO_PI
+
+
+def seed_rows(robot: Any, T: Array, ref: Array, lo: Array, hi: Array) -> list[Array]:
+    """Return the analytic branches inside [lo, hi], nearest ``ref`` first.
+
+    The same as :func:`analytic_seeds` with fewer array operations (the wrap
+    to the nearest turn is one remainder): each branch ``x`` becomes
+    ``ref + wrap(x − ref)`` (the turn nearest ``ref``), then one turn in or out
+    of the limits where that brings it inside; branches still outside are
+    dropped, the rest sorted by their 1-norm distance to ``ref``.
+    """
+    rows_of = _ROWS.get(getattr(robot, "structure", None))
+    if rows_of is None:
+        return analytic_seeds(robot, T, ref, lo, hi)
+    rows = rows_of(robot, T)
+    if not rows:
+        return []
+    Q = np.array(rows)
+    offs = _offsets(robot)
+    if offs is not None:
+        Q -= offs
+    Q -= ref
+    Q += math.pi
+    np.remainder(Q, _TWO_PI, out=Q)
+    Q -= math.pi
+    dist = np.abs(Q).sum(axis=1)
+    Q += ref
+    hi_out = Q > hi
+    if hi_out.any():
+        Q[hi_out] -= _TWO_PI
+    lo_out = Q < lo
+    if lo_out.any():
+        Q[lo_out] += _TWO_PI
+    if hi_out.any() or lo_out.any():
+        bad = ((Q < lo) | (Q > hi)).any(axis=1)
+        if bad.any():
+            Q = Q[~bad]
+            dist = dist[~bad]
+    return list(Q[dist.argsort(kind="stable")])
+
+
+def _offsets(robot: Any) -> Array | None:
+    offs = [Lk.theta + Lk.offset for Lk in robot.links]
+    return np.array(offs) if any(o != 0.0 for o in offs) else None

@@ -63,6 +63,7 @@ _TWO_PI = 2.0 * math.pi
 _POLICIES = ("error", "adaptive", "fixed", "selective")
 _dposv = lapack.dposv
 _dsyev = lapack.dsyev
+_dgesv = lapack.dgesv
 _computeFrameJacobian = pin.computeFrameJacobian
 _updateFramePlacement = pin.updateFramePlacement
 _log3 = pin.log3
@@ -484,6 +485,258 @@ def _newton(
     return q, it, pe, re, smin_seen, False, True
 
 
+class _Fast:
+    """Per-robot data of the fast path (six task rows, ``"error"`` damping).
+
+    Cached per robot while its joint limits are unchanged: the model, the
+    projection bounds of :class:`_Problem` (``lo``, ``hi``, ``wrap``), the clip
+    bounds of the Newton loop (±inf on full-turn joints, which are wrapped at
+    the end instead), and a preallocated Gram matrix.
+    """
+
+    __slots__ = (
+        "model",
+        "data",
+        "fid",
+        "n",
+        "shape",
+        "lo",
+        "hi",
+        "wrap",
+        "lo_l",
+        "hi_l",
+        "clo",
+        "chi",
+        "clo_l",
+        "chi_l",
+        "clip_j",
+        "A",
+        "diag",
+        "joint_form",
+        "analytic",
+        "key",
+    )
+
+    def __init__(self, robot: Any, key: bytes) -> None:
+        self.key = key
+        self.model = robot.model
+        self.data = robot.data
+        self.fid = robot.tool_frame_id
+        self.n = n = robot.n
+        self.shape = (n,)
+        info = _joints(robot)
+        self.lo, self.hi, self.wrap = info.lo, info.hi, info.wrap
+        self.lo_l, self.hi_l = info.lo.tolist(), info.hi.tolist()
+        self.clip_j = [] if info.clip_idx is None else info.clip_idx.tolist()
+        limited = np.zeros(n, dtype=bool)
+        limited[self.clip_j] = True
+        self.clo = np.where(limited, info.lo, -math.inf)
+        self.chi = np.where(limited, info.hi, math.inf)
+        self.clo_l, self.chi_l = self.clo.tolist(), self.chi.tolist()
+        self.joint_form = n <= 6
+        m = min(n, 6)
+        self.A = np.empty((m, m))
+        self.diag = self.A.reshape(-1)[:: m + 1]
+        self.analytic = robot.structure in ("elbow_spherical_wrist", "ur")
+
+    def project(self, q: Array) -> bool:
+        """Project q in place onto the limits (as :meth:`_Problem.project`)."""
+        for x, a, b in zip(q.tolist(), self.lo_l, self.hi_l, strict=True):
+            if x < a or x > b:
+                break
+        else:
+            return False
+        lo, hi = self.lo, self.hi
+        over = np.maximum(lo - q, q - hi)
+        w = (over > 0.0) & self.wrap
+        if w.any():
+            turns = np.where(
+                q > hi, -np.ceil((q - hi) / _TWO_PI), np.ceil((lo - q) / _TWO_PI)
+            )
+            q[w] += _TWO_PI * turns[w]
+        np.minimum(np.maximum(q, lo, out=q), hi, out=q)
+        return True
+
+    def error(self, q: Array, p_t: Array, R_t: Array) -> tuple[float, float, Array]:
+        """Return (position error [m], rotation error [rad], J (6, n)) at q."""
+        J = _computeFrameJacobian(self.model, self.data, q, self.fid, _LWA)
+        M = _updateFramePlacement(self.model, self.data, self.fid)
+        ep = p_t - M.translation
+        er = _log3(R_t.dot(M.rotation.T))
+        return math.sqrt(ep.dot(ep)), math.sqrt(er.dot(er)), J
+
+
+_FAST_CACHE: dict[int, tuple[Any, _Fast]] = {}
+
+
+def _fast(robot: Any) -> _Fast:
+    model = robot.model
+    key = model.lowerPositionLimit.tobytes() + model.upperPositionLimit.tobytes()
+    hit = _FAST_CACHE.get(id(robot))
+    if hit is not None and hit[0] is robot and hit[1].key == key:
+        F = hit[1]
+        if F.model is model:
+            return F
+    F = _Fast(robot, key)
+    if len(_FAST_CACHE) > 64:
+        _FAST_CACHE.clear()
+    _FAST_CACHE[id(robot)] = (robot, F)
+    return F
+
+
+def _lm(
+    F: _Fast,
+    p_t: Array,
+    R_t: Array,
+    q: Array,
+    max_iter: int,
+    tp2: float,
+    tr2: float,
+    w: float,
+    max_step: float,
+    deadline: float,
+    probe: float = math.inf,
+) -> tuple[Array, int, float, float, bool, float]:
+    """Run one Levenberg–Marquardt attempt on all six rows (fast path).
+
+    The iteration of :func:`_newton` with ``"error"`` damping
+    (``λ² = ½ ‖e‖² + w``) and fewer array operations per step (preallocated
+    Gram matrix, LAPACK ``dposv``/``dgesv`` called directly).
+    Once ``‖e‖² < 1e-4`` a square Jacobian takes the Gauss–Newton step
+    ``J⁻¹ e`` (the damping is negligible there), falling back to the damped
+    step when it is not finite or longer than ``max_step``.
+
+    Joint limits are an *active set*: a limited joint that sits at a bound and
+    that the step pushes outward is frozen (its Jacobian column zeroed) and the
+    step is re-solved on the free joints, so the attempt slides along the
+    limits instead of stalling there.
+
+    Args:
+        F: the per-robot model, buffers and clip bounds.
+        p_t: (3,) target position [m].
+        R_t: (3, 3) target rotation.
+        q: (n,) start, inside the limits; updated in place.
+        max_iter: iteration cap.
+        tp2: squared position tolerance [m²].
+        tr2: squared rotation tolerance [rad²].
+        w: the constant of the damping (``min_damping``).
+        max_step: cap of one joint step (∞-norm).
+        deadline: ``time.perf_counter()`` value at which to stop.
+        probe: give up at once (0 iterations) if the initial ``‖e‖²`` exceeds it.
+
+    Returns:
+        (q, iterations, pos error, rot error, converged, σ_min): σ_min is the
+        smaller of its values at the start and (if converged) at the end;
+        q is inside the clip limits (full-turn joints are wrapped by the caller).
+    """
+    model, data, fid = F.model, F.data, F.fid
+    e = np.empty(6)
+    ep = e[:3]
+    er = e[3:]
+    n = F.n
+    square = n == 6
+    joint_form = n <= 6
+    A, diag = F.A, F.diag
+    clip_j = F.clip_j
+    lo_l, hi_l = F.clo_l, F.chi_l
+    ms2 = max_step * max_step
+    it = 0
+    prev = math.inf
+    stall = 0
+    smin0 = math.inf
+    while True:
+        J = _computeFrameJacobian(model, data, q, fid, _LWA)
+        M = _updateFramePlacement(model, data, fid)
+        np.subtract(p_t, M.translation, out=ep)
+        er[:] = _log3(R_t.dot(M.rotation.T))
+        a, b, c, x, y, z = e.tolist()
+        pe2 = a * a + b * b + c * c
+        re2 = x * x + y * y + z * z
+        if pe2 <= tp2 and re2 <= tr2:
+            s_end = _sigma_min_gram(J.T.dot(J) if joint_form else J.dot(J.T))
+            smin = s_end if s_end < smin0 else smin0
+            return q, it, math.sqrt(pe2), math.sqrt(re2), True, smin
+        E = pe2 + re2
+        if it == 0 and E > probe:
+            return q, 0, math.sqrt(pe2), math.sqrt(re2), False, math.inf
+        if it >= max_iter or (it & 7 == 7 and time.perf_counter() > deadline):
+            break
+        # an attempt that has stopped improving (a local minimum) ends early:
+        # a restart is cheaper than more iterations
+        if E > 0.999 * prev:
+            stall += 1
+            if stall >= 4:
+                break
+        else:
+            stall = 0
+        prev = E
+        lam2 = 0.5 * E + w
+        frozen: list[int] = []
+        dq = None
+        if square and E < _GN_E and it:
+            _, _, dq, info = _dgesv(J, e)
+            if info != 0 or not float(dq.dot(dq)) <= ms2:
+                dq = None
+        if dq is None:
+            for _ in range(3):
+                if joint_form:
+                    np.dot(J.T, J, out=A)
+                    if it == 0 and not frozen:
+                        smin0 = _sigma_min_gram(A)
+                    diag += lam2
+                    _, dq, info = _dposv(A, J.T.dot(e))
+                else:
+                    np.dot(J, J.T, out=A)
+                    if it == 0 and not frozen:
+                        smin0 = _sigma_min_gram(A)
+                    diag += lam2
+                    _, xs, info = _dposv(A, e)
+                    dq = J.T.dot(xs)
+                if info != 0:  # numerically not PD: fall back to the pseudo-inverse
+                    dq = np.linalg.lstsq(J, e, rcond=1e-10)[0]
+                s2 = float(dq.dot(dq))
+                if not s2 <= ms2:
+                    if not math.isfinite(s2):
+                        dq = None
+                        break
+                    big = float(np.abs(dq).max())
+                    if big > max_step:
+                        dq *= max_step / big
+                if not clip_j:
+                    break
+                ql = q.tolist()
+                nl = (q + dq).tolist()
+                push = [
+                    j
+                    for j in clip_j
+                    if (nl[j] < lo_l[j] and ql[j] <= lo_l[j])
+                    or (nl[j] > hi_l[j] and ql[j] >= hi_l[j])
+                ]
+                if not push or len(frozen) + len(push) >= n:
+                    break
+                frozen += push
+                J = J.copy()
+                J[:, frozen] = 0.0
+            if dq is None:
+                break
+        it += 1
+        q += dq
+        if clip_j:
+            np.maximum(q, F.clo, out=q)
+            np.minimum(q, F.chi, out=q)
+    return q, it, math.sqrt(pe2), math.sqrt(re2), False, smin0
+
+
+def _sigma_min_of(Js: list[Array], joint_form: bool) -> float:
+    """Return the smallest σ_min over the Jacobians (from their Gram matrices)."""
+    smin = math.inf
+    for J in Js:
+        s = _sigma_min_gram(J.T.dot(J) if joint_form else J.dot(J.T))
+        if s < smin:
+            smin = s
+    return smin
+
+
 def _reach(robot: Any) -> float:
     """Return an upper bound of the tool's distance from the first joint [m]."""
     model = robot.model
@@ -616,9 +869,39 @@ def ik(
         rows: tuple[int, ...] = (0, 1, 2, 3, 4, 5)
     else:
         rows = _rows_of(robot, mask, position_only)
+    if len(rows) == 6 and damping == "error":
+        F = _fast(robot)
+        if q0 is None:
+            seeds = []
+        elif (
+            type(q0) is _ndarray
+            and q0.dtype is _f64
+            and q0.shape == F.shape
+            and math.isfinite(sum(q0.tolist()))
+        ):
+            seeds = [q0]
+        else:
+            seeds = [as_vector(q0, n, "q0")]
+        return _ik_fast(
+            robot,
+            T,
+            F,
+            seeds,
+            t_start,
+            tol_pos,
+            tol_rot,
+            max_iter,
+            restarts,
+            seed,
+            singular_threshold,
+            min_damping,
+            max_step,
+            deadline,
+            analytic_seed,
+            rows,
+        )
     P = _Problem(robot, T, rows)
-
-    seeds: list[Array] = []
+    seeds = []
     if q0 is not None:
         seeds.append(as_vector(q0, n, "q0").copy())
     if analytic_seed and robot.structure in ("elbow_spherical_wrist", "planar", "ur"):
@@ -672,6 +955,158 @@ def ik(
         P.project(q)
         e, _ = P.error(q)
         pe, re = P.norms(e)
+    return _result(
+        robot,
+        T,
+        q,
+        pe,
+        re,
+        smin,
+        tol_pos,
+        tol_rot,
+        singular_threshold,
+        attempts,
+        total_it,
+        deadline,
+        rows,
+        t_start,
+    )
+
+
+# the initial error ‖e‖² below which q0 is tried before the analytic branches
+# (about 0.2 m or 0.3 rad away: a local start, a few Newton steps)
+_PROBE = 0.5
+_GN_E = 1e-4
+
+
+def _ik_fast(
+    robot: Any,
+    T: Array,
+    F: _Fast,
+    seeds: list[Array],
+    t_start: float,
+    tol_pos: float,
+    tol_rot: float,
+    max_iter: int,
+    restarts: int,
+    seed: Any,
+    singular_threshold: float,
+    min_damping: float,
+    max_step: float,
+    deadline: float,
+    analytic_seed: bool,
+    rows: tuple[int, ...],
+) -> IKResult:
+    """The attempts of :func:`ik` on the fast path (six rows, ``"error"``).
+
+    Attempt order: q0 when it is close to the target (initial ``‖e‖²`` below
+    ``_PROBE``: a local start converges in a few steps, cheaper than the closed
+    form), the analytic branches nearest q0 (or ``default_q``), q0 when it was
+    not tried, then ``restarts`` random configurations.
+    """
+    p_t = T[:3, 3]
+    R_t = T[:3, :3]
+    tp2, tr2 = tol_pos * tol_pos, tol_rot * tol_rot
+    total_it = 0
+    attempts = 0
+    best: tuple[float, Array, float, float, float, bool] | None = None
+    rng: np.random.Generator | None = None
+    analytic = analytic_seed and F.analytic
+    queue: list[tuple[Array, float]] = []
+    if seeds:
+        queue.append((seeds[0], _PROBE if analytic else math.inf))
+    probe_rejected = False
+    k = 0
+    extra = 0
+    while True:
+        if k < len(queue):
+            q, probe = queue[k]
+            k += 1
+        elif analytic:
+            analytic = False
+            from ._analytic import seed_rows
+
+            ref = seeds[0] if seeds else robot.default_q
+            queue.extend((s, math.inf) for s in seed_rows(robot, T, ref, F.lo, F.hi))
+            if seeds and probe_rejected:
+                queue.append((seeds[0], math.inf))
+            continue
+        elif not seeds and attempts == 0:
+            q, probe = robot.default_q, math.inf
+        elif extra < restarts:
+            extra += 1
+            if rng is None:
+                rng = np.random.default_rng(seed)
+                slo, shi = robot.sampling_bounds()
+            q, probe = rng.uniform(slo, shi), math.inf
+        else:
+            break
+        q = np.array(q, dtype=float)
+        F.project(q)
+        q, it, pe, re, ok, smin = _lm(
+            F, p_t, R_t, q, max_iter, tp2, tr2, min_damping, max_step, deadline, probe
+        )
+        probe_rejected = not ok and it == 0 and probe < math.inf
+        if probe_rejected:
+            continue  # not an attempt: only its first error was evaluated
+        attempts += 1
+        total_it += it
+        score = pe / tol_pos + re / tol_rot
+        if best is None or score < best[0]:
+            best = (score, q, pe, re, smin, ok)
+        if ok or time.perf_counter() > deadline:
+            break
+    if best is None:  # only a rejected probe (no closed-form branch, no restarts)
+        q = np.array(seeds[0], dtype=float)
+        F.project(q)
+        q, it, pe, re, ok, smin = _lm(
+            F, p_t, R_t, q, max_iter, tp2, tr2, min_damping, max_step, deadline
+        )
+        attempts, total_it = 1, it
+        best = (0.0, q, pe, re, smin, ok)
+    _, q, pe, re, smin, ok = best
+    moved = F.project(q)
+    if moved or not ok:
+        # FK check of the returned configuration (wrapped/clipped after its
+        # last evaluation), and σ_min there
+        pe, re, J = F.error(q, p_t, R_t)
+        if not ok:
+            G = J.T @ J if F.joint_form else J @ J.T
+            smin = min(smin, _sigma_min_gram(G))
+    return _result(
+        robot,
+        T,
+        q,
+        pe,
+        re,
+        smin,
+        tol_pos,
+        tol_rot,
+        singular_threshold,
+        attempts,
+        total_it,
+        deadline,
+        rows,
+        t_start,
+    )
+
+
+def _result(
+    robot: Any,
+    T: Array,
+    q: Array,
+    pe: float,
+    re: float,
+    smin: float,
+    tol_pos: float,
+    tol_rot: float,
+    singular_threshold: float,
+    attempts: int,
+    total_it: int,
+    deadline: float,
+    rows: tuple[int, ...],
+    t_start: float,
+) -> IKResult:
     success = pe <= tol_pos and re <= tol_rot
     if success:
         msg = f"converged in {total_it} iterations ({attempts} attempt(s))"
