@@ -27,3 +27,11 @@ class SingularPath(PlanningError):
 
 class IKFailure(PlanningError):
     """IK failed where the caller needed a solution (e.g. a pick-and-place stage)."""
+
+
+class SingularityWarning(UserWarning):
+    """A joint-space motion passes near a singularity (σ_min below threshold).
+
+    Joint-space stages are not forced to avoid singular configurations (the
+    joints can move through them), but armtrack never lets one pass unnoticed.
+    """

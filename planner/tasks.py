@@ -10,6 +10,7 @@ branches stay continuous with the previous pose. A failure names the stage.
 
 from __future__ import annotations
 
+import warnings
 from typing import Any
 
 import numpy as np
@@ -17,12 +18,12 @@ from numpy.typing import NDArray
 
 from robots._validate import as_scalar, as_transform, as_vector
 
-from .errors import IKFailure, PlanningError
+from .errors import IKFailure, PlanningError, SingularityWarning
 from .limits import Limits
 from .path import circ as _circ
 from .path import lin as _lin
 from .timing import _check_q, ptp, through
-from .trajectory import Event, Segment, Trajectory
+from .trajectory import Event, Segment, SigmaProfile, Trajectory
 
 Array = NDArray[np.float64]
 
@@ -43,7 +44,9 @@ class Task:
         limits: joint limits for every stage (None: the robot's).
         transfer: ``"ptp"`` (jerk-limited ruckig, default) or ``"through"``
             (TOPP-RA along a straight joint path) for :meth:`move_to`.
-        singular_threshold: σ_min threshold for the Cartesian stages.
+        singular_threshold: σ_min threshold for the Cartesian stages (they raise
+            or adapt, see ``on_singularity``) and for the joint-space stages
+            (they warn with :class:`~planner.errors.SingularityWarning`).
         on_singularity: mode of the Cartesian stages (see :func:`planner.lin`).
 
     Raises:
@@ -102,6 +105,35 @@ class Task:
             )
         return res.q
 
+    def _watch_joint_motion(self, traj: Trajectory, label: str) -> Trajectory:
+        """Attach σ_min along a joint-space stage; warn if it nears a singularity.
+
+        A joint-space motion may pass a singular configuration without harm to
+        the joints, but the tool loses a direction there; armtrack never lets
+        that go unnoticed: the σ_min profile joins the trajectory's and a
+        :class:`~planner.errors.SingularityWarning` names the stage, time, σ_min
+        and kind.
+        """
+        m = max(50, int(np.ceil(traj.duration * 200)))
+        t = np.linspace(0.0, traj.duration, m)
+        Q, _, _ = traj.sample(t)
+        sig = np.array([self.robot.singularity(q).sigma_min for q in Q])
+        k = int(np.argmin(sig))
+        if sig[k] < self.singular_threshold:
+            rep = self.robot.singularity(Q[k])
+            kind = f" ({rep.kind} singularity)" if rep.kind else ""
+            warnings.warn(
+                f"{label}: the joint motion passes near a singularity{kind}: "
+                f"sigma_min = {sig[k]:.2e} < {self.singular_threshold:g} at "
+                f"t = {t[k]:.3f} s of the stage, q = {np.round(Q[k], 4).tolist()}; "
+                "choose another IK branch or a via pose to avoid it",
+                SingularityWarning,
+                stacklevel=4,
+            )
+        out = traj.with_labels()
+        out.sigma = SigmaProfile(t, t / max(traj.duration, 1e-300), sig)
+        return out
+
     def _append(self, traj: Trajectory, label: str) -> None:
         traj = traj.with_labels(segments=[Segment(label, 0.0, traj.duration)])
         for name in self._pending_events:
@@ -128,7 +160,7 @@ class Task:
                 traj = through(self.robot, np.stack([self.q, q1]), self.limits)
         except PlanningError as err:
             raise type(err)(f"{label}: {err}", argument=label, stage=label) from err
-        self._append(traj, label)
+        self._append(self._watch_joint_motion(traj, label), label)
         return self
 
     def lin(self, T: Any, label: str = "lin") -> Task:

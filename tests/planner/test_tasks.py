@@ -113,3 +113,49 @@ def test_bad_task_input(ur5) -> None:
         Task(ur5, transfer="teleport")
     with pytest.raises(ArmtrackError, match="no motion was added"):
         Task(ur5).build()
+
+
+def test_joint_stage_near_a_singularity_warns_and_is_profiled():
+    # Picking behind the UR5 from its home pose makes the nearest IK branch swing
+    # the wrist centre over the base axis (shoulder singularity) during the
+    # joint-space approach: the plan must say so, not pass it silently.
+    import warnings
+
+    from planner import SingularityWarning
+
+    robot = models.ur5()
+    down = np.diag([1.0, -1.0, -1.0])
+    pick, place = np.eye(4), np.eye(4)
+    pick[:3, :3] = place[:3, :3] = down
+    pick[:3, 3] = (0.45, -0.20, 0.10)
+    place[:3, 3] = (0.20, 0.45, 0.20)
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        traj = pick_and_place(robot, pick, place, q_start=robot.default_q)
+    msgs = [str(w.message) for w in caught if issubclass(w.category, SingularityWarning)]
+    assert any(m.startswith("approach:") and "shoulder" in m for m in msgs), msgs
+    # the profile covers the joint stages: compare with an independent dense sampling
+    approach = traj.segment("approach")
+    ts = np.linspace(approach.start, approach.end, 2000)
+    Q, _, _ = traj.sample(ts)
+    dense = min(robot.singularity(q).sigma_min for q in Q)
+    in_stage = (traj.sigma.t >= approach.start) & (traj.sigma.t <= approach.end)
+    assert in_stage.sum() >= 50
+    assert traj.sigma.sigma_min[in_stage].min() < 0.01
+    assert abs(traj.sigma.sigma_min[in_stage].min() - dense) < 5e-3
+
+
+def test_regular_pick_and_place_does_not_warn():
+    import warnings
+
+    from planner import SingularityWarning
+
+    robot = models.ur5()
+    pick, place = np.eye(4), np.eye(4)
+    pick[:3, :3] = place[:3, :3] = np.diag([1.0, -1.0, -1.0])
+    pick[:3, 3] = (-0.50, 0.10, 0.15)
+    place[:3, 3] = (-0.25, -0.45, 0.15)
+    with warnings.catch_warnings():
+        warnings.simplefilter("error", SingularityWarning)
+        traj = pick_and_place(robot, pick, place, q_start=robot.default_q)
+    assert traj.sigma.sigma_min.min() > 0.01
