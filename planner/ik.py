@@ -999,10 +999,12 @@ def _ik_fast(
 ) -> IKResult:
     """The attempts of :func:`ik` on the fast path (six rows, ``"error"``).
 
-    Attempt order: q0 when it is close to the target (initial ``‖e‖²`` below
-    ``_PROBE``: a local start converges in a few steps, cheaper than the closed
-    form), the analytic branches nearest q0 (or ``default_q``), q0 when it was
-    not tried, then ``restarts`` random configurations.
+    Attempt order: for a known structure, one closed-form branch near q0 (or
+    ``default_q``, see :func:`._analytic.nearest_branch`: exact, so usually the
+    answer after one FK check); q0 when it is close to the target (initial
+    ``‖e‖²`` below ``_PROBE``: a local start converges in a few steps, cheaper
+    than all branches); all analytic branches, nearest q0 first; q0 when it was
+    not tried; then ``restarts`` random configurations.
     """
     p_t = T[:3, 3]
     R_t = T[:3, :3]
@@ -1013,6 +1015,13 @@ def _ik_fast(
     rng: np.random.Generator | None = None
     analytic = analytic_seed and F.analytic
     queue: list[tuple[Array, float]] = []
+    if analytic:
+        from ._analytic import nearest_branch
+
+        ref = seeds[0] if seeds else robot.default_q
+        near = nearest_branch(robot, T, ref.tolist(), F.lo_l, F.hi_l)
+        if near is not None:
+            queue.append((near, math.inf))
     if seeds:
         queue.append((seeds[0], _PROBE if analytic else math.inf))
     probe_rejected = False
