@@ -30,6 +30,8 @@ __all__ = [
     "SweepEntry",
     "SweepResult",
     "plot",
+    "plot_sigma",
+    "plot_trajectory",
     "simulate",
     "sweep",
     "testing",
@@ -45,6 +47,28 @@ def plot(result: SimResult, path: Any) -> Any:
     from .plots import plot_tracking
 
     return plot_tracking(result, path)
+
+
+def plot_trajectory(traj: Any, path: Any, limits: Any = None, **kwargs: Any) -> Any:
+    """Write a PNG of q, q̇, q̈ of ``traj`` against the limits (matplotlib Agg).
+
+    See :func:`controllers.plots.plot_trajectory`.
+    """
+    from .plots import plot_trajectory as _plot
+
+    return _plot(traj, path, limits, **kwargs)
+
+
+def plot_sigma(
+    s_or_t: Any, sigma: Any, path: Any, threshold: Any = None, **kw: Any
+) -> Any:
+    """Write a PNG of σ_min along a path with the threshold (matplotlib Agg).
+
+    See :func:`controllers.plots.plot_sigma`.
+    """
+    from .plots import plot_sigma as _plot
+
+    return _plot(s_or_t, sigma, path, threshold, **kw)
 
 
 def __getattr__(name: str) -> Any:
