@@ -233,30 +233,12 @@ class Browser:
                 self.proc.wait(timeout=10)
 
 
-class SmoothMove:
-    """Rest-to-rest cubic motion between two configurations (duration, sample)."""
-
-    def __init__(self, q0: np.ndarray, q1: np.ndarray, duration: float) -> None:
-        self.q0, self.q1, self.duration = q0, q1, duration
-
-    def sample(self, t: Any) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        T = self.duration
-        u = np.clip(np.asarray(t, dtype=float) / T, 0.0, 1.0)[..., None]
-        dq = self.q1 - self.q0
-        q = self.q0 + (3 * u**2 - 2 * u**3) * dq
-        qd = (6 * u - 6 * u**2) / T * dq
-        qdd = (6 - 12 * u) / T**2 * dq
-        return q, qd, qdd
-
-
 def ur5_trajectory(robot: robots.Robot) -> Any:
-    """A UR5 point-to-point move: planner.ptp when available, else a cubic."""
+    """A UR5 time-optimal point-to-point move (planner.ptp), as the issue asks."""
+    from planner import ptp
+
     q0 = np.array([0.0, -1.2, 1.4, -1.8, -1.57, 0.0])
     q1 = np.array([1.6, -0.6, 0.5, -1.2, -1.57, 0.8])
-    try:
-        from planner import ptp
-    except ImportError:
-        return SmoothMove(q0, q1, 2.0)
     return ptp(robot, q0, q1)
 
 
