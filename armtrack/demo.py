@@ -111,7 +111,7 @@ def run_demo(out_dir: str | Path = "out", *, quiet: bool = False) -> int:
 
     viewer = Viewer(robot)
     viewer.play(traj, fps=30)
-    viewer.draw_path(tool, values=sig)
+    viewer.draw_path(tool, values=sig, threshold=0.01, upper=0.2)
     viewer.add_target(pick, "pick")
     viewer.add_target(place, "place")
     html = viewer.save_html(out / "pick_and_place.html")
