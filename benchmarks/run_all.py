@@ -1,0 +1,202 @@
+"""Run every benchmark and print one table of ratios against the baselines.
+
+Each benchmark script times armtrack and its baseline in the same run (pinocchio
+raw calls, ruckig, TOPP-RA, Robotics Toolbox's ik_LM); this runner executes them
+one after another, keeps their full output in ``out/bench/*.txt`` and extracts
+the key figures with their floors.
+
+    make bench   # installs toppra, roboticstoolbox-python, daqp; then runs this
+    python benchmarks/run_all.py [--only NAME ...]
+"""
+
+from __future__ import annotations
+
+import argparse
+import re
+import subprocess
+import sys
+import time
+from collections.abc import Callable
+from pathlib import Path
+
+HERE = Path(__file__).resolve().parent
+Row = tuple[str, str, float, str, bool]  # (benchmark, figure, value, floor, ok)
+
+
+def _dynamics(text: str) -> list[Row]:
+    rows = []
+    for m in re.finditer(
+        r"^(ur5|panda)\s+(\w+)\s+[\d.]+\s+[\d.]+\s+([\d.]+)$", text, re.M
+    ):
+        v = float(m[3])
+        rows.append(("dynamics", f"{m[1]} {m[2]} / pinocchio", v, "<= 1.5x", v <= 1.5))
+    return rows
+
+
+def _lagrangian(text: str) -> list[Row]:
+    rows = []
+    for m in re.finditer(
+        r"^(\w+)\s+(mass_matrix|coriolis|gravity)\s+([\d.]+)", text, re.M
+    ):
+        v = float(m[3])
+        rows.append(("lagrangian", f"{m[1]} {m[2]} µs/call", v, "<= 10 µs", v <= 10))
+    return rows
+
+
+def _ik(text: str) -> list[Row]:
+    rows = []
+    pat = (
+        r"^(\w+)\s+(random|near-singular|local)\s+armtrack ik\s+([\d.]+)\s+([\d.]+)"
+        r"\s+([\d.]+)\s+\d+\s+(\d+)\s+(\d+)\s+([\d.]+)$"
+    )
+    floors = {"random": 99.9, "near-singular": 99.7, "local": 100.0}
+    for m in re.finditer(pat, text, re.M):
+        robot, tset = m[1], m[2]
+        succ, ratio = float(m[3]), float(m[8])
+        viol, false = int(m[6]), int(m[7])
+        rows.append(
+            ("ik", f"{robot} {tset} median / RTB ik_LM", ratio, "<= 2.0x", ratio <= 2.0)
+        )
+        rows.append(
+            (
+                "ik",
+                f"{robot} {tset} success %",
+                succ,
+                f">= {floors[tset]}",
+                succ >= floors[tset],
+            )
+        )
+        rows.append(
+            (
+                "ik",
+                f"{robot} {tset} limit violations + false successes",
+                float(viol + false),
+                "== 0",
+                viol + false == 0,
+            )
+        )
+    return rows
+
+
+def _trajectories(text: str) -> list[Row]:
+    rows = []
+    specs = [
+        (
+            r"through duration / toppra : ([\d.]+) / ([\d.]+)",
+            "through duration / TOPP-RA (worst)",
+            "<= 1.02",
+            lambda v: v <= 1.02,
+        ),
+        (
+            r"through time / toppra\s+: ([\d.]+) / ([\d.]+)",
+            "through compute time / TOPP-RA (worst)",
+            "<= 0.5",
+            lambda v: v <= 0.5,
+        ),
+        (
+            r"overshoot ours \(10 kHz\)\s+: (\S+) / (\S+)",
+            "through limit overshoot (worst, rel.)",
+            "<= 1e-3",
+            lambda v: v <= 1e-3,
+        ),
+        (
+            r"jerk-limited / toppra\s+: ([\d.]+) / ([\d.]+)",
+            "jerk-limited duration / TOPP-RA (worst)",
+            "report",
+            lambda v: True,
+        ),
+    ]
+    for pat, label, floor, ok in specs:
+        m = re.search(pat, text)
+        if m:
+            v = float(m[2])
+            rows.append(("trajectories", label, v, floor, ok(v)))
+    m = re.search(r"overhead ([\d.]+)x fresh, ([\d.]+)x reused", text)
+    if m:
+        v = float(m[1])
+        rows.append(
+            ("trajectories", "ptp / raw ruckig (fresh objects)", v, "<= 2.0x", v <= 2.0)
+        )
+        v = float(m[2])
+        rows.append(
+            ("trajectories", "ptp / raw ruckig (reused objects)", v, "report", True)
+        )
+    return rows
+
+
+def _control(text: str) -> list[Row]:
+    m = re.search(r"ratio simulate / raw = ([\d.]+)", text)
+    if not m:
+        return []
+    v = float(m[1])
+    return [
+        (
+            "control",
+            "simulate + ComputedTorque / raw pinocchio loop",
+            v,
+            "<= 2.0x",
+            v <= 2.0,
+        )
+    ]
+
+
+BENCHES: dict[str, tuple[str, Callable[[str], list[Row]]]] = {
+    "dynamics": ("bench_dynamics.py", _dynamics),
+    "lagrangian": ("bench_lagrangian.py", _lagrangian),
+    "ik": ("bench_ik.py", _ik),
+    "trajectories": ("bench_trajectories.py", _trajectories),
+    "control": ("bench_control.py", _control),
+}
+
+
+def main() -> int:
+    ap = argparse.ArgumentParser(description=__doc__)
+    ap.add_argument("--only", nargs="*", choices=list(BENCHES), help="run only these")
+    ap.add_argument("--out", default="out/bench", help="where the full outputs go")
+    args = ap.parse_args()
+    out = Path(args.out)
+    out.mkdir(parents=True, exist_ok=True)
+    rows: list[Row] = []
+    for name in args.only or list(BENCHES):
+        script, parse = BENCHES[name]
+        print(f"== {script}", flush=True)
+        t0 = time.perf_counter()
+        proc = subprocess.run(
+            [sys.executable, str(HERE / script)],
+            capture_output=True,
+            text=True,
+            timeout=900,
+        )
+        text = proc.stdout + proc.stderr
+        (out / f"{name}.txt").write_text(text, encoding="utf-8")
+        print(text, flush=True)
+        got = parse(text)
+        if proc.returncode != 0 or not got:
+            got.append(
+                (
+                    name,
+                    f"{script} exit code {proc.returncode}",
+                    float("nan"),
+                    "runs",
+                    False,
+                )
+            )
+        rows.extend(got)
+        print(f"   ({time.perf_counter() - t0:.1f} s)\n", flush=True)
+    width = max(len(r[1]) for r in rows)
+    print(f"{'benchmark':<13} {'figure':<{width}} {'value':>10} {'floor':>10}  verdict")
+    for bench, label, value, floor, ok in rows:
+        print(
+            f"{bench:<13} {label:<{width}} {value:>10.4g} {floor:>10}  "
+            f"{'ok' if ok else 'MISSED'}"
+        )
+    missed = sum(not r[4] for r in rows)
+    print(
+        f"\n{len(rows) - missed} of {len(rows)} figures meet their floor; "
+        f"full outputs in {out}/"
+    )
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
