@@ -363,6 +363,7 @@ def analytic_seeds(
 
 
 _ROWS = {"elbow_spherical_wrist": _elbow_rows, "ur": _ur_rows}
+_PI = math.pi
 _TWO_PI = 2.0 * math.pi
 _INV_TWO_PI = 1.0 / _TWO_PI
 
@@ -485,7 +486,12 @@ def _ur_near(robot: Any, T: Array, ref: list[float]) -> list[float] | None:
     beta = math.asin(max(-1.0, min(1.0, d4 / rho))) if rho > 0 else 0.0
     ta, tb = phi + beta, phi + math.pi - beta
     # the nearer choice first; the other where the nearer has no solution
-    for th1 in (ta, tb) if _cdist(ta, r[0]) <= _cdist(tb, r[0]) else (tb, ta):
+    for th1 in (
+        (ta, tb)
+        if abs((ta - r[0] + _PI) % _TWO_PI - _PI)
+        <= abs((tb - r[0] + _PI) % _TWO_PI - _PI)
+        else (tb, ta)
+    ):
         s1, c1 = math.sin(th1), math.cos(th1)
         c5 = max(-1.0, min(1.0, z6x * s1 - z6y * c1))
         zx = x6x * s1 - x6y * c1
@@ -496,7 +502,9 @@ def _ur_near(robot: Any, T: Array, ref: list[float]) -> list[float] | None:
             for s5 in (s5abs, -s5abs):
                 th5 = math.atan2(s5, c5)
                 th6 = math.atan2(-zy / s5, zx / s5)
-                dist = _cdist(th5, r[4]) + _cdist(th6, r[5])
+                dist = abs((th5 - r[4] + _PI) % _TWO_PI - _PI) + abs(
+                    (th6 - r[5] + _PI) % _TWO_PI - _PI
+                )
                 wrists.append((dist, s5, th5, th6))
             if wrists[1][0] < wrists[0][0]:
                 wrists.reverse()
@@ -517,7 +525,11 @@ def _ur_near(robot: Any, T: Array, ref: list[float]) -> list[float] | None:
             pick = None
             for th2, th3 in _planar_signed(a2, a3, x, y):
                 th4 = th234 - th2 - th3
-                dist = _cdist(th2, r[1]) + _cdist(th3, r[2]) + _cdist(th4, r[3])
+                dist = (
+                    abs((th2 - r[1] + _PI) % _TWO_PI - _PI)
+                    + abs((th3 - r[2] + _PI) % _TWO_PI - _PI)
+                    + abs((th4 - r[3] + _PI) % _TWO_PI - _PI)
+                )
                 if pick is None or dist < pick[0]:
                     pick = (dist, th2, th3, th4)
             if pick is not None:
@@ -538,13 +550,17 @@ def _elbow_near(robot: Any, T: Array, ref: list[float]) -> list[float] | None:
     rho = math.hypot(xc, yc)
     phi = math.atan2(yc, xc) if rho > 1e-12 else o[0]
     shoulders = [(phi, 1.0), (phi + math.pi, -1.0)]
-    if _cdist(phi + math.pi, r[0]) < _cdist(phi, r[0]):
+    if abs((phi + math.pi - r[0] + _PI) % _TWO_PI - _PI) < abs(
+        (phi - r[0] + _PI) % _TWO_PI - _PI
+    ):
         shoulders.reverse()
     pick = None
     th1 = phi
     for th1_c, sgn in shoulders:
         for th2, th3 in _planar_signed(a2, a3, sgn * rho, zc):
-            dist = _cdist(th2, r[1]) + _cdist(th3, r[2])
+            dist = abs((th2 - r[1] + _PI) % _TWO_PI - _PI) + abs(
+                (th3 - r[2] + _PI) % _TWO_PI - _PI
+            )
             if pick is None or dist < pick[0]:
                 pick = (dist, th2, th3)
         if pick is not None:
@@ -572,7 +588,11 @@ def _elbow_near(robot: Any, T: Array, ref: list[float]) -> list[float] | None:
         th4 = math.atan2(R12 / s, R02 / s)
         th5 = math.atan2(s, c5)
         th6 = math.atan2(R21 / s, -R20 / s)
-        dist = _cdist(th4, r[3]) + _cdist(th5, r[4]) + _cdist(th6, r[5])
+        dist = (
+            abs((th4 - r[3] + _PI) % _TWO_PI - _PI)
+            + abs((th5 - r[4] + _PI) % _TWO_PI - _PI)
+            + abs((th6 - r[5] + _PI) % _TWO_PI - _PI)
+        )
         if best is None or dist < best[0]:
             best = (dist, th4, th5, th6)
     _, th4, th5, th6 = best  # type: ignore[misc]

@@ -20,9 +20,12 @@ It is the log of the pose error on ℝ³ × SO(3), which matches the base-frame
 **Damping policies** (``damping=``), each a step ``Δq = Jᵀ (J Jᵀ + λ² I)⁻¹ e``
 (or the equivalent ``(JᵀJ + λ² I)⁻¹ Jᵀ e`` when n ≤ rows):
 
-* ``"error"`` (default; Sugihara 2011, Levenberg–Marquardt): ``λ² = ½ eᵀe + w``
-  with a small ``w`` (``min_damping``): large errors get short steps, small errors
-  Gauss–Newton steps; it is also never singular since ``λ² ≥ w > 0``.
+* ``"error"`` (default; Sugihara 2011, Levenberg–Marquardt): ``λ² = c eᵀe + w``
+  with ``c = error_gain`` (0.05; Sugihara's ``½`` damps the first steps from a
+  far start more than needed: ``benchmarks/bench_ik.py`` needs a third fewer
+  iterations with 0.05, at the same or higher success) and a small ``w``
+  (``min_damping``): large errors get short steps, small errors Gauss–Newton
+  steps; it is also never singular since ``λ² ≥ w > 0``.
 * ``"adaptive"`` (Nakamura–Hanafusa 1986, Chiaverini 1997):
   ``λ² = λ_max² (1 − (σ_min/ε)²)`` for ``σ_min < ε`` and 0 otherwise — undamped
   Newton away from singularities, damping growing smoothly as σ_min falls.
@@ -53,6 +56,8 @@ from scipy.linalg import lapack
 from robots._validate import as_scalar, as_transform, as_vector
 from robots.errors import InvalidArgument
 
+from ._analytic import nearest_branch as _nearest_branch
+from ._analytic import seed_rows as _seed_rows
 from .errors import PlanningError
 
 Array = NDArray[np.float64]
@@ -70,6 +75,7 @@ _log3 = pin.log3
 _ndarray = np.ndarray
 _f64 = np.dtype(np.float64)
 _LAST_ROW = np.array([0.0, 0.0, 0.0, 1.0])
+_new = object.__new__
 
 
 @dataclass(frozen=True)
@@ -400,6 +406,7 @@ def _newton(
     min_damping: float,
     max_step: float,
     deadline: float,
+    error_gain: float = 0.5,
 ) -> tuple[Array, int, float, float, float, bool, bool]:
     """Run one Newton attempt from q. Returns (q, it, pe, re, smin, ok, moved).
 
@@ -411,7 +418,8 @@ def _newton(
     """
     q = q.copy()
     P.project(q)
-    check_step = policy != "error" or max_step < 0.7072
+    # with "error" damping ‖Δq‖ ≤ ‖e‖ / (2λ) ≤ 1 / (2√c): no cap needed below it
+    check_step = policy != "error" or max_step < 0.5 / math.sqrt(error_gain)
     tp2 = tol_pos * tol_pos
     tr2 = tol_rot * tol_rot
     joint_form = P.joint_form
@@ -454,7 +462,7 @@ def _newton(
             dq = sdls_step(J, e, max_step)
         else:
             if policy == "error":
-                lam2 = 0.5 * E + min_damping
+                lam2 = error_gain * E + min_damping
             elif policy == "adaptive":
                 if smin >= threshold:
                     lam2 = 0.0
@@ -514,6 +522,12 @@ class _Fast:
         "diag",
         "joint_form",
         "analytic",
+        "has_wrap",
+        "s_lo",
+        "s_span",
+        "e",
+        "ep",
+        "er",
         "key",
     )
 
@@ -538,6 +552,12 @@ class _Fast:
         self.A = np.empty((m, m))
         self.diag = self.A.reshape(-1)[:: m + 1]
         self.analytic = robot.structure in ("elbow_spherical_wrist", "ur")
+        self.has_wrap = bool(self.wrap.any())
+        slo, shi = robot.sampling_bounds()
+        self.s_lo, self.s_span = slo, shi - slo
+        self.e = np.empty(6)
+        self.ep = self.e[:3]
+        self.er = self.e[3:]
 
     def project(self, q: Array) -> bool:
         """Project q in place onto the limits (as :meth:`_Problem.project`)."""
@@ -596,13 +616,15 @@ def _lm(
     max_step: float,
     deadline: float,
     probe: float = math.inf,
+    c_err: float = 0.05,
 ) -> tuple[Array, int, float, float, bool, float]:
     """Run one Levenberg–Marquardt attempt on all six rows (fast path).
 
     The iteration of :func:`_newton` with ``"error"`` damping
-    (``λ² = ½ ‖e‖² + w``) and fewer array operations per step (preallocated
+    (``λ² = c ‖e‖² + w``) and fewer array operations per step (preallocated
     Gram matrix, LAPACK ``dposv``/``dgesv`` called directly).
-    Once ``‖e‖² < 1e-4`` a square Jacobian takes the Gauss–Newton step
+    Once ``‖e‖² < 1e-4`` a square Jacobian (no clipped joints) takes the
+    Gauss–Newton step
     ``J⁻¹ e`` (the damping is negligible there), falling back to the damped
     step when it is not finite or longer than ``max_step``.
 
@@ -623,6 +645,7 @@ def _lm(
         max_step: cap of one joint step (∞-norm).
         deadline: ``time.perf_counter()`` value at which to stop.
         probe: give up at once (0 iterations) if the initial ``‖e‖²`` exceeds it.
+        c_err: the factor ``c`` of the damping.
 
     Returns:
         (q, iterations, pos error, rot error, converged, σ_min): σ_min is the
@@ -630,9 +653,7 @@ def _lm(
         q is inside the clip limits (full-turn joints are wrapped by the caller).
     """
     model, data, fid = F.model, F.data, F.fid
-    e = np.empty(6)
-    ep = e[:3]
-    er = e[3:]
+    e, ep, er = F.e, F.ep, F.er
     n = F.n
     square = n == 6
     joint_form = n <= 6
@@ -653,7 +674,11 @@ def _lm(
         pe2 = a * a + b * b + c * c
         re2 = x * x + y * y + z * z
         if pe2 <= tp2 and re2 <= tr2:
-            s_end = _sigma_min_gram(J.T.dot(J) if joint_form else J.dot(J.T))
+            if joint_form:
+                np.dot(J.T, J, out=A)
+            else:
+                np.dot(J, J.T, out=A)
+            s_end = _sigma_min_gram(A)
             smin = s_end if s_end < smin0 else smin0
             return q, it, math.sqrt(pe2), math.sqrt(re2), True, smin
         E = pe2 + re2
@@ -663,17 +688,17 @@ def _lm(
             break
         # an attempt that has stopped improving (a local minimum) ends early:
         # a restart is cheaper than more iterations
-        if E > 0.999 * prev:
+        if E > _STALL_RATIO * prev:
             stall += 1
-            if stall >= 4:
+            if stall >= _STALL_N:
                 break
         else:
             stall = 0
         prev = E
-        lam2 = 0.5 * E + w
+        lam2 = c_err * E + w
         frozen: list[int] = []
         dq = None
-        if square and E < _GN_E and it:
+        if square and not clip_j and E < _GN_E and it:
             _, _, dq, info = _dgesv(J, e)
             if info != 0 or not float(dq.dot(dq)) <= ms2:
                 dq = None
@@ -704,14 +729,21 @@ def _lm(
                         dq *= max_step / big
                 if not clip_j:
                     break
+                # clip in plain floats; a joint at a bound that the step
+                # pushes outward joins the frozen set and the step is re-solved
                 ql = q.tolist()
                 nl = (q + dq).tolist()
-                push = [
-                    j
-                    for j in clip_j
-                    if (nl[j] < lo_l[j] and ql[j] <= lo_l[j])
-                    or (nl[j] > hi_l[j] and ql[j] >= hi_l[j])
-                ]
+                push = []
+                for j in clip_j:
+                    x = nl[j]
+                    if x < lo_l[j]:
+                        if ql[j] <= lo_l[j]:
+                            push.append(j)
+                        nl[j] = lo_l[j]
+                    elif x > hi_l[j]:
+                        if ql[j] >= hi_l[j]:
+                            push.append(j)
+                        nl[j] = hi_l[j]
                 if not push or len(frozen) + len(push) >= n:
                     break
                 frozen += push
@@ -720,10 +752,10 @@ def _lm(
             if dq is None:
                 break
         it += 1
-        q += dq
         if clip_j:
-            np.maximum(q, F.clo, out=q)
-            np.minimum(q, F.chi, out=q)
+            q = np.array(nl)
+        else:
+            q += dq
     return q, it, math.sqrt(pe2), math.sqrt(re2), False, smin0
 
 
@@ -789,6 +821,7 @@ def ik(
     damping: Damping = "error",
     lam: float = 0.02,
     min_damping: float = 1e-9,
+    error_gain: float = 0.05,
     max_step: float = 1.0,
     mask: Sequence[bool] | None = None,
     position_only: bool = False,
@@ -813,7 +846,8 @@ def ik(
         damping: ``"error"`` (default, Sugihara LM), ``"adaptive"``
             (Nakamura–Hanafusa/Chiaverini), ``"fixed"`` or ``"selective"`` (SDLS).
         lam: λ of ``"fixed"`` and λ_max of ``"adaptive"``.
-        min_damping: the constant ``w`` of ``"error"`` damping (λ² = ½‖e‖² + w).
+        min_damping: the constant ``w`` of ``"error"`` damping (λ² = c‖e‖² + w).
+        error_gain: the factor ``c`` of ``"error"`` damping (> 0).
         max_step: cap of one joint step (∞-norm) [rad or m].
         mask: 6 booleans selecting the task rows ``[x, y, z, rx, ry, rz]`` to
             solve for (intersected with ``robot.task_rows``).
@@ -855,6 +889,8 @@ def ik(
             as_scalar(value, name, nonnegative=True)
     lam = float(lam)
     min_damping = float(min_damping)
+    if type(error_gain) is not float or not 0.0 < error_gain < math.inf:
+        error_gain = as_scalar(error_gain, "error_gain", positive=True)
     if type(max_step) is not float or not 0.0 < max_step < math.inf:
         max_step = as_scalar(max_step, "max_step", positive=True)
     if type(singular_threshold) is not float or not 0.0 < singular_threshold < math.inf:
@@ -899,6 +935,7 @@ def ik(
             deadline,
             analytic_seed,
             rows,
+            error_gain,
         )
     P = _Problem(robot, T, rows)
     seeds = []
@@ -938,6 +975,7 @@ def ik(
             min_damping,
             max_step,
             deadline,
+            error_gain,
         )
         total_it += it
         score = pe / tol_pos + re / tol_rot
@@ -977,6 +1015,10 @@ def ik(
 # (about 0.2 m or 0.3 rad away: a local start, a few Newton steps)
 _PROBE = 0.5
 _GN_E = 1e-4
+# an attempt ends after _STALL_N steps in a row that cut ‖e‖² by less than
+# 1 − _STALL_RATIO (a local minimum, often pinned at limits)
+_STALL_RATIO = 0.95
+_STALL_N = 3
 
 
 def _ik_fast(
@@ -996,6 +1038,7 @@ def _ik_fast(
     deadline: float,
     analytic_seed: bool,
     rows: tuple[int, ...],
+    error_gain: float,
 ) -> IKResult:
     """The attempts of :func:`ik` on the fast path (six rows, ``"error"``).
 
@@ -1016,12 +1059,11 @@ def _ik_fast(
     analytic = analytic_seed and F.analytic
     queue: list[tuple[Array, float]] = []
     if analytic:
-        from ._analytic import nearest_branch
-
         ref = seeds[0] if seeds else robot.default_q
-        near = nearest_branch(robot, T, ref.tolist(), F.lo_l, F.hi_l)
+        near = _nearest_branch(robot, T, ref.tolist(), F.lo_l, F.hi_l)
         if near is not None:
-            queue.append((near, math.inf))
+            # inside the limits by construction: no projection needed
+            queue.append((near, -1.0))
     if seeds:
         queue.append((seeds[0], _PROBE if analytic else math.inf))
     probe_rejected = False
@@ -1033,27 +1075,45 @@ def _ik_fast(
             k += 1
         elif analytic:
             analytic = False
-            from ._analytic import seed_rows
-
             ref = seeds[0] if seeds else robot.default_q
-            queue.extend((s, math.inf) for s in seed_rows(robot, T, ref, F.lo, F.hi))
+            queue.extend((s, math.inf) for s in _seed_rows(robot, T, ref, F.lo, F.hi))
             if seeds and probe_rejected:
                 queue.append((seeds[0], math.inf))
             continue
         elif not seeds and attempts == 0:
             q, probe = robot.default_q, math.inf
         elif extra < restarts:
-            extra += 1
+            # uniform in robot.sampling_bounds(), drawn in blocks (one
+            # Generator call per block instead of one per restart)
             if rng is None:
                 rng = np.random.default_rng(seed)
-                slo, shi = robot.sampling_bounds()
-            q, probe = rng.uniform(slo, shi), math.inf
+            b = extra % 16
+            if b == 0:
+                U = rng.random((min(16, restarts - extra), F.n))
+                U *= F.s_span
+                U += F.s_lo
+            extra += 1
+            q, probe = U[b], math.inf
         else:
             break
         q = np.array(q, dtype=float)
-        F.project(q)
+        if probe < 0.0:
+            probe = math.inf
+        else:
+            F.project(q)
         q, it, pe, re, ok, smin = _lm(
-            F, p_t, R_t, q, max_iter, tp2, tr2, min_damping, max_step, deadline, probe
+            F,
+            p_t,
+            R_t,
+            q,
+            max_iter,
+            tp2,
+            tr2,
+            min_damping,
+            max_step,
+            deadline,
+            probe,
+            error_gain,
         )
         probe_rejected = not ok and it == 0 and probe < math.inf
         if probe_rejected:
@@ -1069,12 +1129,25 @@ def _ik_fast(
         q = np.array(seeds[0], dtype=float)
         F.project(q)
         q, it, pe, re, ok, smin = _lm(
-            F, p_t, R_t, q, max_iter, tp2, tr2, min_damping, max_step, deadline
+            F,
+            p_t,
+            R_t,
+            q,
+            max_iter,
+            tp2,
+            tr2,
+            min_damping,
+            max_step,
+            deadline,
+            math.inf,
+            error_gain,
         )
         attempts, total_it = 1, it
         best = (0.0, q, pe, re, smin, ok)
     _, q, pe, re, smin, ok = best
-    moved = F.project(q)
+    # a converged attempt's q is inside the clip bounds; only full-turn joints
+    # may have drifted out of their range
+    moved = (not ok or F.has_wrap) and F.project(q)
     if moved or not ok:
         # FK check of the returned configuration (wrapped/clipped after its
         # last evaluation), and σ_min there
@@ -1134,7 +1207,10 @@ def _result(
             time.perf_counter() > deadline,
             rows,
         )
-    return IKResult(
+    # the frozen dataclass's __init__ sets each field through
+    # object.__setattr__ (~2 µs); filling __dict__ makes the same instance
+    res = _new(IKResult)
+    res.__dict__.update(
         q=q,
         success=success,
         iterations=total_it,
@@ -1145,6 +1221,7 @@ def _result(
         attempts=attempts,
         elapsed=time.perf_counter() - t_start,
     )
+    return res
 
 
 def _failure_message(
