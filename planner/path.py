@@ -106,6 +106,43 @@ class JointPath:
         return q, dq, ddq
 
 
+def eased_knots(chord: Array, blend: float) -> Array:
+    r"""Return knots ``s_k`` for samples at cumulative chord lengths ``chord``.
+
+    A clamped spline (``q′ = 0`` at both ends, so that the motion starts and
+    ends with zero acceleration) through samples of a smooth curve taken at
+    chord-length knots has the wrong end slope: its ``q″`` rings (alternating
+    sign, decaying by ≈ 2 − √3 per knot) over the first and last few pieces,
+    and the time parameterisation turns that into acceleration/torque chatter.
+    These knots instead sample a smooth easing ``σ = φ(s)`` with ``φ′(0) =
+    φ′(S) = 0``: ``φ′(s) = sin(π s / 2b)`` on the first ``b`` of ``s`` (and
+    mirrored at the end), ``φ′ = 1`` between (``φ`` is C²). The clamped spline
+    then interpolates the smooth function ``q(φ(s))``, whose end slope really
+    is zero, and does not ring.
+
+    Args:
+        chord: (m,) strictly increasing cumulative chord lengths, ``chord[0] = 0``.
+        blend: easing length ``b`` in chord units (clipped to half the length).
+
+    Returns:
+        (m,) strictly increasing knots starting at 0.
+    """
+    C = float(chord[-1])
+    b = min(float(blend), 0.5 * C * math.pi / 2 * 0.999)
+    e = 2 * b / math.pi  # chord length covered by each easing
+    S = C - 2 * e + 2 * b
+    sig = np.asarray(chord, dtype=float)
+    out = b + (sig - e)  # linear middle
+    head = sig < e
+    out[head] = (2 * b / math.pi) * np.arccos(1.0 - sig[head] / e)
+    tail = sig > C - e
+    out[tail] = S - (2 * b / math.pi) * np.arccos(
+        np.clip(1.0 - (C - sig[tail]) / e, -1.0, 1.0)
+    )
+    out[0], out[-1] = 0.0, S
+    return out
+
+
 # ---------------------------------------------------------------- Cartesian
 @dataclass
 class CartesianSamples:
@@ -425,6 +462,24 @@ def solve_cartesian(
     )
 
 
+def _sample_path(Q: Array, blend_steps: float = 3.0) -> JointPath:
+    """Clamped joint spline through Cartesian IK samples, with eased end knots.
+
+    The easing (:func:`eased_knots`) spans ``blend_steps`` mean sample spacings
+    at each end; ``waypoint_index`` maps the kept knots to the rows of ``Q``.
+    """
+    step = np.linalg.norm(np.diff(Q, axis=0), axis=1)
+    keep = np.concatenate([[True], step > 1e-12])
+    Qk = Q[keep]
+    chord = np.concatenate([[0.0], np.cumsum(step[keep[1:]])])
+    if blend_steps <= 0 or Qk.shape[0] < 3:
+        return JointPath(Q)
+    h = chord[-1] / (Qk.shape[0] - 1)
+    path = JointPath(Qk, knots=eased_knots(chord, blend_steps * h))
+    path.waypoint_index = np.flatnonzero(keep)
+    return path
+
+
 def _interp_pose(T0: Array, T1: Array) -> Array:
     return line_poses(T0, T1, np.array([0.5]))[0]
 
@@ -501,7 +556,7 @@ def _cartesian(
         # the joint spline between samples must keep the tool on the path too:
         # where its midpoint leaves the path by more than path_tol (plus the
         # accepted deviation at the ends), add samples there and solve again
-        path = JointPath(samples.q)
+        path = _sample_path(samples.q)
         kk = path.waypoint_index
         s_mid = 0.5 * (samples.s[kk][:-1] + samples.s[kk][1:])
         q_mid, _, _ = path.evaluate(0.5 * (path.knots[:-1] + path.knots[1:]))

@@ -659,6 +659,40 @@ def _xvel(dq: Array, vel: Array, scale: Array) -> Array:
     return np.min(ratio, axis=1) ** 2
 
 
+def _followable(xvel: Array, xvel_mid: Array) -> Array:
+    r"""Lower the grid-point velocity bound so that the bound can be followed.
+
+    ``x`` is linear in ``s`` on an interval, while the velocity bound ``x ≤
+    xvel(s)`` is imposed at interior fractions too (``xvel_mid``). Where
+    ``xvel`` is convex the chord between two grid values lies above it: a
+    motion that reaches ``xvel_i`` exactly must then leave it steeply to pass
+    the interior points, lands far below ``xvel_{i+1}``, climbs back on the
+    next interval, and so on — the greedy forward pass alternates between the
+    two and ``s̈`` (hence ``q̈`` and the torques) zig-zags for as long as the
+    motion rides the maximum-velocity curve. Scaling the grid values so that
+    every chord between neighbours passes the interior points removes that
+    (``x_i = xvel_i`` is then followed by ``x_{i+1} = xvel_{i+1}``); the cost
+    is the chord excess, second order in the interval length. Intervals whose
+    chord exceeds the bound by more than a factor 2 are left alone (see below).
+    """
+    k = xvel_mid.shape[1]
+    fr = np.arange(1, k + 1) / (k + 1)
+    x0 = xvel[:-1, None]
+    x1 = xvel[1:, None]
+    with np.errstate(invalid="ignore", divide="ignore"):
+        chord = (1.0 - fr) * x0 + fr * x1
+        c = np.where(np.isfinite(chord) & (chord > 0), xvel_mid / chord, 1.0).min(
+            axis=1
+        )
+    # where the bound varies by a large factor within one interval (next to
+    # q′ = 0, e.g. at the path ends) the motion is far below it anyway: leave it
+    c = np.where(c < 0.5, 1.0, np.minimum(c, 1.0))
+    scale = np.ones_like(xvel)
+    scale[:-1] = c
+    scale[1:] = np.minimum(scale[1:], c)
+    return xvel * scale
+
+
 def _times(s: Array, x: Array) -> Array:
     sd = np.sqrt(np.maximum(x, 0.0))
     denom = sd[:-1] + sd[1:]
@@ -745,6 +779,7 @@ def topp(
         xvel_mid = _xvel(
             dqv.reshape(-1, dqv.shape[2]), vel, np.repeat(velm_scale, _VFRACS.size)
         ).reshape(N, -1)
+        xvel = _followable(xvel, xvel_mid)
         rows = _stage_rows(
             pts, delta, acc, acc_scale, tau_pts, tau, tau_scale, xvel_mid
         )
