@@ -92,6 +92,10 @@ def _slow_array(x: Any, name: str, form: str) -> NDArray[np.float64]:
         raise InvalidArgument(
             f"{name} must be {form}, got {_describe(x)}", argument=name
         )
+    if np.iscomplexobj(x):
+        raise InvalidArgument(
+            f"{name} must be {form} of real numbers, got complex values", argument=name
+        )
     try:
         v = np.asarray(x, dtype=np.float64)
     except (TypeError, ValueError) as err:

@@ -25,7 +25,7 @@ import numpy as np
 import pinocchio as pin
 from numpy.typing import NDArray
 
-from ._validate import MAX_MAGNITUDE, as_transform, as_vector
+from ._validate import MAX_MAGNITUDE, as_scalar, as_transform, as_vector
 from .dh import DHLink, as_links
 from .errors import InvalidArgument, SingularMassMatrix
 from .singularity import SingularityReport, singularity_report
@@ -253,7 +253,11 @@ class Robot:
                 units mix m/rad, as J's do).
         """
         q = as_vector(q, self.n, "q")
-        thr = self._singular_threshold if threshold is None else float(threshold)
+        thr = (
+            self._singular_threshold
+            if threshold is None
+            else as_scalar(threshold, "threshold", positive=True)
+        )
         return singularity_report(self, q, self.jacobian(q), thr)
 
     # ---------------------------------------------------------------- dynamics

@@ -597,6 +597,16 @@ class Viewer:
                 argument="points",
             )
         name = self._check_name(name)
+        if (
+            isinstance(color, bool)
+            or not isinstance(color, (int, np.integer))
+            or not 0 <= int(color) <= 0xFFFFFF
+        ):
+            raise InvalidArgument(
+                f"color must be an integer 0xRRGGBB in [0, 0xFFFFFF], got {color!r}",
+                argument="color",
+            )
+        color = int(color)
         if values is None:
             c = ((color >> 16) & 255, (color >> 8) & 255, color & 255)
             rgb = np.tile(np.array(c, dtype=float) / 255.0, (P.shape[0], 1))
