@@ -391,7 +391,6 @@ def seed_rows(robot: Any, T: Array, ref: Array, lo: Array, hi: Array) -> list[Ar
     Q += math.pi
     np.remainder(Q, _TWO_PI, out=Q)
     Q -= math.pi
-    dist = np.abs(Q).sum(axis=1)
     Q += ref
     hi_out = Q > hi
     if hi_out.any():
@@ -403,7 +402,7 @@ def seed_rows(robot: Any, T: Array, ref: Array, lo: Array, hi: Array) -> list[Ar
         bad = ((Q < lo) | (Q > hi)).any(axis=1)
         if bad.any():
             Q = Q[~bad]
-            dist = dist[~bad]
+    dist = np.abs(Q - ref).sum(axis=1)
     return list(Q[dist.argsort(kind="stable")])
 
 

@@ -71,6 +71,7 @@ _dsyev = lapack.dsyev
 _dgesv = lapack.dgesv
 _computeFrameJacobian = pin.computeFrameJacobian
 _updateFramePlacement = pin.updateFramePlacement
+_fk = pin.forwardKinematics
 _log3 = pin.log3
 _ndarray = np.ndarray
 _f64 = np.dtype(np.float64)
@@ -92,7 +93,10 @@ class IKResult:
         rot_error: rotation angle between target and ``fk(q)`` over the task's
             angular rows [rad].
         sigma_min: smallest σ_min of the task Jacobian met along the attempt that
-            produced ``q`` (units mix m and rad, like J's).
+            produced ``q`` (units mix m and rad, like J's). On the default path
+            (six rows, ``"error"`` damping) it is evaluated at the attempt's start
+            and at ``q`` only (an eigenvalue solve per iterate would cost a third
+            of each step); the other policies track every iterate.
         message: what happened ("converged ...", or why it failed, e.g. the
             distance beyond the arm's reach).
         attempts: number of starts used (1 + restarts used).
@@ -724,7 +728,7 @@ def _lm(
                     if not math.isfinite(s2):
                         dq = None
                         break
-                    big = float(np.abs(dq).max())
+                    big = max(map(abs, dq.tolist()))
                     if big > max_step:
                         dq *= max_step / big
                 if not clip_j:
@@ -838,8 +842,10 @@ def ik(
         tol_pos: position tolerance [m] (> 0).
         tol_rot: rotation tolerance [rad] (> 0).
         max_iter: Newton iterations per attempt (≥ 1).
-        restarts: extra attempts from random configurations uniform in
-            ``robot.sampling_bounds()`` (≥ 0).
+        restarts: extra attempts from random configurations (≥ 0): uniform in
+            ``robot.sampling_bounds()``; with all six rows and ``"error"``
+            damping each restart starts from the best of 4 uniform samples
+            by the initial error ``‖e_p‖² + 0.1 ‖e_ω‖²``.
         seed: seed (or Generator) of the restart configurations.
         singular_threshold: ε of the adaptive damping, the σ_min below which the
             ``"adaptive"`` policy damps; also reported in failure messages.
@@ -1019,6 +1025,9 @@ _GN_E = 1e-4
 # 1 − _STALL_RATIO (a local minimum, often pinned at limits)
 _STALL_RATIO = 0.95
 _STALL_N = 3
+# restarts: best of _BEST_OF uniform samples by ‖e_p‖² + _BEST_W ‖e_ω‖² [m², rad²]
+_BEST_OF = 4
+_BEST_W = 0.1
 
 
 def _ik_fast(
@@ -1083,17 +1092,29 @@ def _ik_fast(
         elif not seeds and attempts == 0:
             q, probe = robot.default_q, math.inf
         elif extra < restarts:
-            # uniform in robot.sampling_bounds(), drawn in blocks (one
-            # Generator call per block instead of one per restart)
+            # each restart: the best of _BEST_OF uniform samples of
+            # robot.sampling_bounds() by the initial error ‖e_p‖² + w ‖e_ω‖²
+            # (one FK each; a start nearer the target is more often in the
+            # basin of a solution inside the limits), drawn in blocks (one
+            # Generator call per block instead of one per sample)
             if rng is None:
                 rng = np.random.default_rng(seed)
             b = extra % 16
             if b == 0:
-                U = rng.random((min(16, restarts - extra), F.n))
+                U = rng.random((min(16, restarts - extra) * _BEST_OF, F.n))
                 U *= F.s_span
                 U += F.s_lo
             extra += 1
-            q, probe = U[b], math.inf
+            bestE = math.inf
+            for cq in U[b * _BEST_OF : (b + 1) * _BEST_OF]:
+                _fk(F.model, F.data, cq)
+                M = _updateFramePlacement(F.model, F.data, F.fid)
+                dp = p_t - M.translation
+                dr = _log3(R_t.dot(M.rotation.T))
+                Ec = dp.dot(dp) + _BEST_W * dr.dot(dr)
+                if Ec < bestE:
+                    bestE, q = Ec, cq
+            probe = math.inf
         else:
             break
         q = np.array(q, dtype=float)

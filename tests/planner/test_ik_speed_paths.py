@@ -1,0 +1,129 @@
+"""Tests of planner.ik's fast path: closed-form branch choice, active-set limits."""
+
+import math
+
+import numpy as np
+import pytest
+
+from planner import ik
+from planner._analytic import analytic_seeds, nearest_branch, seed_rows
+from robots import ArmtrackError, models
+
+FK_ATOL = 1e-9
+
+
+def _limits(robot):
+    return robot.model.lowerPositionLimit.copy(), robot.model.upperPositionLimit.copy()
+
+
+@pytest.mark.parametrize("name", ["ur5", "elbow_6dof"])
+def test_seed_rows_are_the_analytic_seeds(name):
+    robot = models.CATALOG[name]()
+    lo, hi = _limits(robot)
+    rng = np.random.default_rng(3)
+    for _ in range(50):
+        T = robot.fk(robot.random_q(rng))
+        ref = robot.random_q(rng)
+        a = analytic_seeds(robot, T, ref, lo, hi)
+        b = seed_rows(robot, T, ref, lo, hi)
+        assert len(a) == len(b)
+        # same branches (ties may be ordered differently), nearest first
+        np.testing.assert_allclose(
+            sorted(map(tuple, np.round(a, 9))), sorted(map(tuple, np.round(b, 9)))
+        )
+        d = [np.abs(s - ref).sum() for s in b]
+        assert d == sorted(d)
+        for s in b:
+            np.testing.assert_allclose(robot.fk(s), T, atol=FK_ATOL)
+            assert np.all(s >= lo) and np.all(s <= hi)
+
+
+@pytest.mark.parametrize("name", ["ur5", "elbow_6dof"])
+def test_nearest_branch_is_exact_in_limits_and_the_nearest_for_a_local_ref(name):
+    robot = models.CATALOG[name]()
+    lo, hi = _limits(robot)
+    rng = np.random.default_rng(4)
+    for _ in range(100):
+        q = robot.random_q(rng)
+        T = robot.fk(q)
+        ref = q + rng.normal(0, 0.05, 6)
+        b = nearest_branch(robot, T, ref.tolist(), lo.tolist(), hi.tolist())
+        assert b is not None
+        b = np.array(b)
+        np.testing.assert_allclose(robot.fk(b), T, atol=FK_ATOL)
+        assert np.all(b >= lo) and np.all(b <= hi)
+        # about as near the reference as the generating configuration: the
+        # greedy choice is that branch, or near a singularity (where two
+        # branches are close) the other one of the pair
+        dist_b = np.abs(np.angle(np.exp(1j * (b - ref)))).sum()
+        dist_q = np.abs(np.angle(np.exp(1j * (q - ref)))).sum()
+        assert dist_b <= dist_q + 0.1
+
+
+def test_nearest_branch_is_none_out_of_reach_or_without_structure():
+    robot = models.ur5()
+    lo, hi = _limits(robot)
+    T = np.eye(4)
+    T[:3, 3] = (5.0, 0.0, 0.0)
+    assert nearest_branch(robot, T, [0.0] * 6, lo.tolist(), hi.tolist()) is None
+    panda = models.panda()
+    lo, hi = _limits(panda)
+    assert nearest_branch(panda, panda.fk(panda.default_q), [0.0] * 7, lo, hi) is None
+
+
+@pytest.mark.parametrize("name", ["ur5", "elbow_6dof", "panda"])
+def test_fast_path_local_starts_converge_and_report_fk_errors(name):
+    robot = models.CATALOG[name]()
+    lo, hi = robot.qlim[:, 0], robot.qlim[:, 1]
+    rng = np.random.default_rng(6)
+    for i in range(20):
+        q = robot.random_q(rng)
+        T = robot.fk(q)
+        q0 = np.clip(q + rng.normal(0, 0.1, robot.n), lo, hi)
+        res = ik(robot, T, q0, seed=i, analytic_seed=bool(i % 2))
+        assert res.success, res.message
+        F = robot.fk(res.q)
+        pe = float(np.linalg.norm(F[:3, 3] - T[:3, 3]))
+        np.testing.assert_allclose(res.pos_error, pe, atol=1e-12)
+        assert pe <= 1e-6
+        assert np.all(res.q >= lo) and np.all(res.q <= hi)
+        # (a clipped start may be exactly singular, e.g. the folded elbow)
+        assert np.isfinite(res.sigma_min) and res.sigma_min >= 0
+
+
+def test_active_set_solves_targets_with_a_joint_on_its_limit():
+    robot = models.panda()
+    lo, hi = robot.qlim[:, 0], robot.qlim[:, 1]
+    rng = np.random.default_rng(11)
+    for i in range(12):
+        q = robot.random_q(rng)
+        j = i % 7
+        q[j] = lo[j] if i % 2 else hi[j]  # the solution sits on a bound
+        T = robot.fk(q)
+        res = ik(robot, T, robot.random_q(rng), seed=i)
+        assert res.success, res.message
+        assert np.all(res.q >= lo) and np.all(res.q <= hi)
+
+
+def test_q0_is_not_modified_and_results_do_not_alias_it():
+    robot = models.panda()
+    q0 = robot.random_q(1)
+    keep = q0.copy()
+    T = robot.fk(robot.random_q(2))
+    res = ik(robot, T, q0, seed=0)
+    np.testing.assert_array_equal(q0, keep)
+    assert not np.shares_memory(res.q, q0)
+
+
+def test_error_gain_changes_the_damping_and_is_validated():
+    robot = models.ur5()
+    q = np.array([0.3, -1.1, 1.2, -0.4, 0.8, 0.2])
+    T = robot.fk(q)
+    a = ik(robot, T, q + 0.2, analytic_seed=False, error_gain=0.5, restarts=0)
+    b = ik(robot, T, q + 0.2, analytic_seed=False, error_gain=0.01, restarts=0)
+    assert a.success and b.success
+    assert a.iterations != b.iterations or not np.array_equal(a.q, b.q)
+    with pytest.raises(ArmtrackError, match="error_gain must be > 0"):
+        ik(robot, T, error_gain=0.0)
+    with pytest.raises(ArmtrackError, match="error_gain"):
+        ik(robot, T, error_gain=math.nan)
