@@ -330,12 +330,16 @@ def solve_cartesian(
     rerr = [0.0]
     dev = 0.0
 
-    def singular_error(sk: float, T: Array, q: Array, sigma: float) -> SingularPath:
+    def singular_error(
+        sk: float, T: Array, q: Array, sigma: float, reason: str = ""
+    ) -> SingularPath:
         kind = robot.singularity(q, singular_threshold).kind
+        rel = "<" if sigma < singular_threshold else "near"
         return SingularPath(
             f"the Cartesian path passes a singularity at s = {sk:.4f}: σ_min = "
-            f"{sigma:.3g} < singular_threshold = {singular_threshold:g}"
+            f"{sigma:.3g} {rel} singular_threshold = {singular_threshold:g}"
             + (f" ({kind} singularity)" if kind else "")
+            + (f"; {reason}" if reason else "")
             + f", tool position {np.round(T[:3, 3], 4).tolist()}; use "
             "on_singularity='slow' or 'damp', or re-plan around it",
             argument="target",
@@ -379,7 +383,37 @@ def solve_cartesian(
         )
         q = _unwrap(res.q, q_prev, robot)
         jump = float(np.abs(q - q_prev).max())
-        if jump > jump_factor * pred + 1e-3 and len(qs) >= 2 and ss[-1] > ss[-2]:
+        near = (
+            on_singularity == "slow"
+            and len(qs) >= 2
+            and ss[-1] > ss[-2]
+            and sig[-1] < 3 * singular_threshold
+        )
+        if near:
+            # continuation through a (near-)singular stretch: J⁺ predicts huge
+            # steps there, so predict from the last two samples instead and keep
+            # the solution closest to that prediction (θ5 of a wrist passes 0
+            # while θ4, θ6 stay continuous, instead of the flipped branch
+            # θ4 ± π, −θ5, θ6 ± π that a solver started at q_prev may pick)
+            guess = q_prev + (q_prev - qs[-2]) * (sk - ss[-1]) / (ss[-1] - ss[-2])
+            guess = np.clip(guess, robot.qlim[:, 0], robot.qlim[:, 1])
+            pred = max(float(np.abs(guess - q_prev).max()), 1e-6)
+            cands = [(res, q)]
+            res2 = ik(
+                robot,
+                T,
+                guess,
+                tol_pos=tol_pos,
+                tol_rot=tol_rot,
+                restarts=0,
+                analytic_seed=False,
+                singular_threshold=singular_threshold,
+            )
+            cands.append((res2, _unwrap(res2.q, q_prev, robot)))
+            good = [c for c in cands if c[0].success] or cands
+            res, q = min(good, key=lambda c: float(np.abs(c[1] - guess).max()))
+            jump = float(np.abs(q - q_prev).max())
+        elif jump > jump_factor * pred + 1e-3 and len(qs) >= 2 and ss[-1] > ss[-2]:
             # retry from the linear extrapolation of the last two samples: the
             # continuation of the current branch (helps right past a singularity)
             guess = q_prev + (q_prev - qs[-2]) * (sk - ss[-1]) / (ss[-1] - ss[-2])
@@ -422,8 +456,30 @@ def solve_cartesian(
             if on_singularity == "damp" and sigma < 2 * singular_threshold:
                 accept_damped(q_prev, T, sk, sigma)
                 return
+            why = (
+                res.message
+                if not res.success
+                else (
+                    f"joint jump {jump:.3g} rad where {pred:.3g} was predicted "
+                    "(IK branch flip or wrap)"
+                )
+            )
+            if len(qs) >= 2 and ss[-1] > ss[-2]:
+                # where the continuation of the current branch would go
+                ext = q_prev + (q_prev - qs[-2]) * (sk - ss[-1]) / (ss[-1] - ss[-2])
+                lo, hi = robot.qlim[:, 0], robot.qlim[:, 1]
+                out = np.flatnonzero((ext < lo) | (ext > hi))
+                if out.size:
+                    j = int(out[0])
+                    why += (
+                        f"; the continuous IK branch leaves robot.qlim (joint {j} "
+                        f"would reach {ext[j]:.4g}, limits [{lo[j]:.4g}, "
+                        f"{hi[j]:.4g}])"
+                    )
             if sigma < 2 * singular_threshold or res.sigma_min < singular_threshold:
-                raise singular_error(sk, T, q, min(sigma, res.sigma_min))
+                # report the σ_min of the failing sample itself (not the solver's
+                # smallest iterate) and why it failed
+                raise singular_error(sk, T, q, sigma, why)
             why = (
                 res.message
                 if not res.success
