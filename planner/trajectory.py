@@ -29,6 +29,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
+from robots._validate import as_output_path
 from robots.errors import InvalidArgument
 
 Array = NDArray[np.float64]
@@ -498,8 +499,11 @@ class Trajectory:
     def save(self, path: str | Path) -> None:
         """Write the trajectory to ``path`` (``.npz``: float arrays + JSON metadata).
 
+        The file is written exactly at ``path`` (no suffix is added).
+
         Raises:
-            InvalidArgument: the metadata is not JSON-serialisable.
+            InvalidArgument: the metadata is not JSON-serialisable, or ``path`` is
+                not a writable file path (its directory must exist).
         """
         meta = {
             "format": _FORMAT,
@@ -525,7 +529,8 @@ class Trajectory:
             arrays["sigma"] = np.stack(
                 [self.sigma.t, self.sigma.s, self.sigma.sigma_min]
             )
-        with open(path, "wb") as fh:
+        target = as_output_path(path, "path")
+        with open(target, "wb") as fh:
             np.savez(fh, **arrays)
 
     @classmethod

@@ -250,7 +250,40 @@ def as_limit_vector(x: Any, n: int, name: str) -> NDArray[np.float64]:
     return v.copy()
 
 
+def as_output_path(path: Any, name: str = "path") -> str:
+    """Return ``path`` as a string for a file to write, checking it can be written.
+
+    The file is written exactly where the caller said (no suffix is added), so
+    nothing outside the given path is ever touched.
+
+    Raises:
+        InvalidArgument: not a str/PathLike, empty, an existing directory, or its
+            directory does not exist.
+    """
+    import os
+
+    if not isinstance(path, (str, os.PathLike)):
+        raise InvalidArgument(
+            f"{name} must be a file path (str or os.PathLike), got {_describe(path)}",
+            argument=name,
+        )
+    text = os.fspath(path)
+    if not text or os.path.isdir(text):
+        raise InvalidArgument(
+            f"{name} must be a file path, got the directory or empty path {text!r}",
+            argument=name,
+        )
+    folder = os.path.dirname(os.path.abspath(text))
+    if not os.path.isdir(folder):
+        raise InvalidArgument(
+            f"{name}: directory {folder!r} does not exist (create it first)",
+            argument=name,
+        )
+    return str(text)
+
+
 __all__ = [
+    "as_output_path",
     "as_vector",
     "as_array",
     "as_scalar",

@@ -255,11 +255,12 @@ def to_file(robot: Any, path: str | os.PathLike[str]) -> Path:
     """Write ``robot`` as a YAML description file; returns the path written."""
     import yaml
 
-    p = Path(path)
-    if not p.parent.is_dir():
-        raise InvalidDescription(
-            f"path: directory {p.parent} does not exist", argument="path"
-        )
+    from ._validate import as_output_path
+
+    try:
+        p = Path(as_output_path(path, "path"))
+    except ArmtrackError as err:
+        raise InvalidDescription(str(err), argument="path") from err
     text = yaml.safe_dump(
         to_dict(robot), sort_keys=False, default_flow_style=None, width=100
     )

@@ -15,7 +15,7 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 import pinocchio as pin
 
-from .errors import InvalidArgument, InvalidURDF
+from .errors import InvalidURDF
 
 if TYPE_CHECKING:
     from .robot import Robot
@@ -259,11 +259,9 @@ def to_urdf(robot: Robot, path: str | None = None) -> str:
     ET.indent(root)
     text = '<?xml version="1.0"?>\n' + ET.tostring(root, encoding="unicode") + "\n"
     if path is not None:
-        if not isinstance(path, (str, os.PathLike)):
-            raise InvalidArgument(
-                f"path must be a file path, got {type(path).__name__}", argument="path"
-            )
-        with open(path, "w", encoding="utf-8") as fh:
+        from ._validate import as_output_path
+
+        with open(as_output_path(path, "path"), "w", encoding="utf-8") as fh:
             fh.write(text)
     return text
 
