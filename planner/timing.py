@@ -337,7 +337,9 @@ def ptp(
     return traj
 
 
-def _check_extrema(traj: Trajectory, robot: Any) -> None:
+def _check_extrema(
+    traj: Trajectory, robot: Any, what: str = "v_start", where: str = ""
+) -> None:
     tr = getattr(traj, "_ruckig", None)
     ql = getattr(robot, "qlim", None)
     if tr is None or ql is None:
@@ -346,12 +348,58 @@ def _check_extrema(traj: Trajectory, robot: Any) -> None:
         if ext.min < ql[j, 0] - 1e-12 or ext.max > ql[j, 1] + 1e-12:
             t_bad = ext.t_min if ext.min < ql[j, 0] else ext.t_max
             raise InfeasibleTrajectory(
-                f"v_start: the time-optimal motion leaves robot.qlim on joint {j} "
-                f"(reaches [{ext.min:.6g}, {ext.max:.6g}], limits "
+                f"{what}: the time-optimal motion{where} leaves robot.qlim on joint "
+                f"{j} (reaches [{ext.min:.6g}, {ext.max:.6g}], limits "
                 f"[{ql[j, 0]:.6g}, {ql[j, 1]:.6g}]) at t = {t_bad:.6g} s",
-                argument="v_start",
+                argument=what,
                 joint=j,
                 time=t_bad,
+            )
+
+
+def _check_path_within_qlim(path: JointPath, robot: Any, tol: float = 1e-9) -> None:
+    """Raise if the spline through the waypoints leaves ``robot.qlim`` between them.
+
+    Each cubic piece's extrema (its ends and the real roots of q′ inside it) are
+    computed exactly; a C² spline can overshoot a waypoint that sits near a limit.
+
+    Raises:
+        InfeasibleTrajectory: names the waypoints, the joint and the value.
+    """
+    ql = getattr(robot, "qlim", None)
+    if ql is None:
+        return
+    c = path.coeffs  # (m-1, 4, n), ascending powers in ds
+    h = np.diff(path.knots)[:, None]
+    c1, c2, c3 = c[:, 1], c[:, 2], c[:, 3]
+    # roots of c1 + 2 c2 x + 3 c3 x² on (0, h)
+    a, b, cc = 3 * c3, 2 * c2, c1
+    with np.errstate(divide="ignore", invalid="ignore"):
+        disc = b * b - 4 * a * cc
+        sq = np.sqrt(np.maximum(disc, 0.0))
+        quad = np.abs(a) > 1e-300
+        r1 = np.where(quad, (-b + sq) / (2 * a), -cc / np.where(b != 0, b, np.inf))
+        r2 = np.where(quad, (-b - sq) / (2 * a), np.nan)
+    cand = [np.zeros_like(h * c1), np.broadcast_to(h, c1.shape)]
+    for r in (r1, r2):
+        ok = (disc >= 0) & (r > 0) & (r < h)
+        cand.append(np.where(ok, r, 0.0))
+    for x in cand:
+        q = c[:, 0] + x * (c1 + x * (c2 + x * c3))
+        lo = q < ql[None, :, 0] - tol
+        hi = q > ql[None, :, 1] + tol
+        bad = lo | hi
+        if bad.any():
+            k, j = (int(v[0]) for v in np.nonzero(bad))
+            i0, i1 = int(path.waypoint_index[k]), int(path.waypoint_index[k + 1])
+            raise InfeasibleTrajectory(
+                f"waypoints: the smooth path between waypoints {i0} and {i1} leaves "
+                f"robot.qlim on joint {j} (reaches {q[k, j]:.6g}, limits "
+                f"[{ql[j, 0]:.6g}, {ql[j, 1]:.6g}]); move the waypoints away from the "
+                "limit or add one between them",
+                argument="waypoints",
+                segment=k,
+                joint=j,
             )
 
 
@@ -654,9 +702,9 @@ def _stage_rows(
 
 
 def _xvel(dq: Array, vel: Array, scale: Array) -> Array:
-    with np.errstate(divide="ignore"):
+    with np.errstate(divide="ignore", over="ignore"):
         ratio = (vel[None, :] * scale[:, None]) / np.abs(dq)
-    return np.min(ratio, axis=1) ** 2
+        return np.min(ratio, axis=1) ** 2
 
 
 def _followable(xvel: Array, xvel_mid: Array) -> Array:
@@ -1069,6 +1117,7 @@ def through(
     if torque is None:
         torque = bool(np.isfinite(lim.torque).any())
     path = JointPath(W)
+    _check_path_within_qlim(path, robot)
     res = topp(
         path,
         lim,
@@ -1080,11 +1129,11 @@ def through(
     traj = path_trajectory(path, res, label=label)
     if not jerk_limited:
         return traj
-    return _jerk_chain(path, res, lim, label)
+    return _jerk_chain(path, res, lim, label, robot)
 
 
 def _jerk_chain(
-    path: JointPath, res: ToppResult, lim: ResolvedLimits, label: str
+    path: JointPath, res: ToppResult, lim: ResolvedLimits, label: str, robot: Any
 ) -> Trajectory:
     """Ruckig segments between waypoints with via velocities from the TOPP profile."""
     W = path.waypoints
@@ -1118,6 +1167,13 @@ def _jerk_chain(
                 argument="limits",
                 segment=k,
             ) from err
+        _check_extrema(
+            seg,
+            robot,
+            "waypoints",
+            f" of jerk-limited segment {k} (waypoints {int(path.waypoint_index[k])} "
+            f"to {int(path.waypoint_index[k + 1])})",
+        )
         parts.append(seg)
     out = Trajectory.concatenate(parts)
     ends = np.cumsum([0.0] + [p.duration for p in parts])

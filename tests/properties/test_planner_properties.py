@@ -24,8 +24,9 @@ import math
 import numpy as np
 from hypothesis import HealthCheck, Phase, assume, example, given, settings
 from hypothesis import strategies as st
+from scipy.interpolate import CubicSpline
 
-from planner import Limits, ptp, through
+from planner import InfeasibleTrajectory, Limits, ptp, through
 from robots import models
 
 LIMIT_RTOL = 1e-6  # allowed relative overshoot of any limit (issue 8)
@@ -251,11 +252,42 @@ def test_ptp_tighter_limits_never_give_a_shorter_duration(case, k, which):
 
 
 # --------------------------------------------------------------- through
+def spline_excess(robot, W) -> float:
+    """How far an independent clamped chord-length cubic spline leaves qlim [rad]."""
+    step = np.linalg.norm(np.diff(W, axis=0), axis=1)
+    knots = np.concatenate([[0.0], np.cumsum(step)])
+    q = CubicSpline(knots, W, bc_type="clamped")(np.linspace(0, knots[-1], 20001))
+    return position_excess(q, robot)
+
+
+def through_or_certified_qlim_infeasible(robot, W, lim, **kw):
+    """Return ``through(...)``, or None after checking a qlim refusal is justified.
+
+    Waypoints inside qlim can still give a smooth path that overshoots a joint
+    stop between them; ``through`` must then refuse with InfeasibleTrajectory
+    naming the joint. The refusal is checked against an independent spline (the
+    TOPP path) or, for the jerk-limited chain, against the values it reports.
+    """
+    try:
+        return through(robot, W, lim, **kw)
+    except InfeasibleTrajectory as err:
+        msg = str(err)
+        assert "leaves robot.qlim on joint" in msg, msg
+        j = err.joint
+        if "smooth path" in msg:
+            assert spline_excess(robot, W) > 0.0, msg
+        else:
+            lo, hi = (float(v) for v in msg.split("reaches [")[1].split("]")[0].split(","))
+            assert lo < robot.qlim[j, 0] or hi > robot.qlim[j, 1], msg
+        return None
+
+
 @bounded(100)
 @given(cases(waypoints=True, torque_2r=True))
 def test_through_never_exceeds_velocity_acceleration_or_torque_limits(case):
     name, robot, lim, W = case
-    traj = through(robot, W, lim)
+    traj = through_or_certified_qlim_infeasible(robot, W, lim)
+    assume(traj is not None)
     check_clamping_and_boundaries(traj, W[0], W[-1])
     check_waypoints(traj, W)
     check_limits(
@@ -274,7 +306,8 @@ def test_through_never_exceeds_velocity_acceleration_or_torque_limits(case):
 @given(cases(waypoints=True))
 def test_through_jerk_limited_never_exceeds_velocity_acceleration_or_jerk(case):
     name, robot, lim, W = case
-    traj = through(robot, W, lim, jerk_limited=True)
+    traj = through_or_certified_qlim_infeasible(robot, W, lim, jerk_limited=True)
+    assume(traj is not None)
     check_clamping_and_boundaries(traj, W[0], W[-1])
     check_waypoints(traj, W)
     check_limits(
@@ -297,7 +330,9 @@ def test_through_jerk_limited_never_exceeds_velocity_acceleration_or_jerk(case):
 )
 def test_through_tighter_limits_never_give_a_shorter_duration(case, k, which):
     name, robot, lim, W = case
-    base = through(robot, W, lim).duration
+    first = through_or_certified_qlim_infeasible(robot, W, lim)
+    assume(first is not None)
+    base = first.duration
     tight = through(robot, W, tightened(lim, k, which)).duration
     assert math.isfinite(tight) and tight > 0
     assert tight >= base * (1 - DURATION_RTOL_TOPP), (
@@ -326,7 +361,9 @@ def test_through_stays_inside_joint_position_limits(case, jerk_limited):
     # waypoints inside qlim must give a motion inside qlim (a robot cannot follow a
     # path through its joint stops), whatever the interpolant does between them
     name, robot, lim, W = case
-    traj = through(robot, W, lim, jerk_limited=jerk_limited)
+    traj = through_or_certified_qlim_infeasible(robot, W, lim, jerk_limited=jerk_limited)
+    if traj is None:
+        return
     q, _, _ = traj.sample(dense_times(traj.duration))
     excess = position_excess(q, robot)
     assert excess <= QLIM_ATOL, (
