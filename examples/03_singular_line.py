@@ -1,8 +1,8 @@
 """A Cartesian line through the wrist singularity: σ_min, and raise / slow / damp.
 
-The elbow arm's tool moves on a straight line whose midpoint has θ5 = 0 (the
-wrist singularity: joint axes 4 and 6 align). ``lin`` watches σ_min at every
-sample; the caller chooses what happens near the singularity:
+The elbow arm's tool moves on a straight line that passes the wrist singularity
+(θ5 = 0: joint axes 4 and 6 align) within σ_min ≈ 1e-3 halfway. ``lin`` watches
+σ_min at every sample; the caller chooses what happens near the singularity:
 
 * ``raise`` (default) — ``SingularPath`` with the path parameter, pose, σ_min, kind;
 * ``slow``  — the tool stays on the line, the timing slows the joints down;
@@ -38,7 +38,10 @@ def main() -> int:
     ap.add_argument("--out", default="out", help="output directory")
     args = ap.parse_args()
     robot = models.elbow_6dof()
-    qa = np.array([0.0, 0.6, -1.2, 0.2, 0.3, 0.1])
+    # θ4 = 0.3, θ6 = -1.5: on the branch continuous with this start θ4 and θ6
+    # swing by -π and +π where the line passes the singularity, ending at
+    # 0.3 - π and -1.5 + π, inside the ±π limits (see the note printed below)
+    qa = np.array([0.0, 0.6, -1.2, 0.3, 0.3, -1.5])
     qb = qa.copy()
     qb[4] = -0.3  # θ5 goes from +0.3 to -0.3: singular halfway
     Ta, Tb = robot.fk(qa), robot.fk(qb)
@@ -81,6 +84,20 @@ def main() -> int:
                 title=f"σ_min along lin(on_singularity={mode!r})",
             )
             print(f"  wrote {png}")
+    # the swing direction depends on the start: from θ4 = 1.5 (and from the
+    # original θ4 = 0.2, θ6 = 0.1) the continuous branch leaves the ±π limits,
+    # and "slow" says so instead of flipping branches
+    for t4, t6 in ((1.5, -1.5), (0.2, 0.1)):
+        qc = qa.copy()
+        qc[3], qc[5] = t4, t6
+        qd = qc.copy()
+        qd[4] = -0.3
+        try:
+            lin(robot, qc, robot.fk(qd), on_singularity="slow")
+            print(f"note: from theta4 = {t4}, theta6 = {t6} slow succeeds too")
+        except SingularPath as err:
+            reason = str(err).split("cannot follow it: ")[-1].split(", tool")[0]
+            print(f"note: from theta4 = {t4}, theta6 = {t6} slow raises: {reason}")
     return 0
 
 

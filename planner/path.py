@@ -293,6 +293,8 @@ def solve_cartesian(
     a ±π wrap and is never accepted: the step is bisected (up to ``max_bisect``
     levels, extra samples are inserted) and, if that does not help, the path is
     rejected. Revolute joints are unwrapped by 2π toward the previous sample.
+    ``"slow"`` is delegated to :func:`solve_continuous` (exact continuation of
+    the branch, poses between the given ones interpolated by line and slerp).
 
     Args:
         robot: the robot.
@@ -320,6 +322,32 @@ def solve_cartesian(
     """
     from .errors import PlanningError, SingularPath
     from .ik import ik
+
+    if on_singularity == "slow":
+        # exact continuation of the branch (solve_continuous); poses between the
+        # given ones are interpolated (straight line + slerp) for the bisection
+        s_arr = np.asarray(s, dtype=float)
+        P = np.asarray(poses, dtype=float)
+
+        def poses_fn(sv: Array) -> Array:
+            k = np.clip(np.searchsorted(s_arr, sv, side="right") - 1, 0, s_arr.size - 2)
+            f = (sv - s_arr[k]) / (s_arr[k + 1] - s_arr[k])
+            return np.array(
+                [
+                    line_poses(P[i], P[i + 1], np.array([fi]))[0]
+                    for i, fi in zip(k, f, strict=True)
+                ]
+            )
+
+        return solve_continuous(
+            robot,
+            q_start,
+            poses_fn,
+            s_arr,
+            singular_threshold=singular_threshold,
+            tol_pos=tol_pos,
+            tol_rot=tol_rot,
+        )[0]
 
     rows = _task_rows(robot)
     qs = [q_start.copy()]
@@ -383,37 +411,7 @@ def solve_cartesian(
         )
         q = _unwrap(res.q, q_prev, robot)
         jump = float(np.abs(q - q_prev).max())
-        near = (
-            on_singularity == "slow"
-            and len(qs) >= 2
-            and ss[-1] > ss[-2]
-            and sig[-1] < 3 * singular_threshold
-        )
-        if near:
-            # continuation through a (near-)singular stretch: J⁺ predicts huge
-            # steps there, so predict from the last two samples instead and keep
-            # the solution closest to that prediction (θ5 of a wrist passes 0
-            # while θ4, θ6 stay continuous, instead of the flipped branch
-            # θ4 ± π, −θ5, θ6 ± π that a solver started at q_prev may pick)
-            guess = q_prev + (q_prev - qs[-2]) * (sk - ss[-1]) / (ss[-1] - ss[-2])
-            guess = np.clip(guess, robot.qlim[:, 0], robot.qlim[:, 1])
-            pred = max(float(np.abs(guess - q_prev).max()), 1e-6)
-            cands = [(res, q)]
-            res2 = ik(
-                robot,
-                T,
-                guess,
-                tol_pos=tol_pos,
-                tol_rot=tol_rot,
-                restarts=0,
-                analytic_seed=False,
-                singular_threshold=singular_threshold,
-            )
-            cands.append((res2, _unwrap(res2.q, q_prev, robot)))
-            good = [c for c in cands if c[0].success] or cands
-            res, q = min(good, key=lambda c: float(np.abs(c[1] - guess).max()))
-            jump = float(np.abs(q - q_prev).max())
-        elif jump > jump_factor * pred + 1e-3 and len(qs) >= 2 and ss[-1] > ss[-2]:
+        if jump > jump_factor * pred + 1e-3 and len(qs) >= 2 and ss[-1] > ss[-2]:
             # retry from the linear extrapolation of the last two samples: the
             # continuation of the current branch (helps right past a singularity)
             guess = q_prev + (q_prev - qs[-2]) * (sk - ss[-1]) / (ss[-1] - ss[-2])
@@ -559,7 +557,348 @@ def _damped_step(
     return q
 
 
+# ----------------------------------------------------- "slow": exact continuation
+def _continuous_candidate(
+    robot: Any,
+    T: Array,
+    q_prev: Array,
+    guess: Array,
+    tol_pos: float,
+    tol_rot: float,
+    threshold: float,
+    max_joint_step: float,
+) -> tuple[Array | None, str]:
+    """Return the exact IK solution of ``T`` nearest ``q_prev`` (max-norm), or None.
+
+    Closed-form structures (:func:`planner._analytic.analytic_solutions`): every
+    branch, each revolute joint shifted by whole turns toward ``q_prev`` (joint
+    limits are *not* applied here, so that the caller can tell when the
+    continuous branch leaves them). Where no branch is within
+    ``max_joint_step`` (or the structure has no closed form, or a branch is the
+    degenerate representative at an exact singularity), warm-started numeric IK
+    from ``q_prev`` and from the linear extrapolation ``guess`` adds candidates.
+    Only solutions within the IK tolerances are candidates.
+    """
+    from ._analytic import analytic_solutions
+    from .ik import ik
+
+    types = getattr(robot, "joint_types", ("revolute",) * q_prev.size)
+    rev = np.array([t == "revolute" for t in types])
+    two_pi = 2.0 * math.pi
+    cands: list[Array] = []
+    for x in analytic_solutions(robot, T):
+        x = np.where(rev, x + two_pi * np.round((q_prev - x) / two_pi), x)
+        e = _pose_error(robot.fk(x), T)
+        if np.linalg.norm(e[:3]) <= tol_pos and np.linalg.norm(e[3:]) <= tol_rot:
+            cands.append(x)
+    why = "no closed-form solution" if not cands else ""
+
+    def nearest() -> tuple[Array | None, float]:
+        if not cands:
+            return None, math.inf
+        d = [float(np.abs(c - q_prev).max()) for c in cands]
+        k = int(np.argmin(d))
+        return cands[k], d[k]
+
+    best, dist = nearest()
+    if dist > max_joint_step:
+        for start in (q_prev, guess):
+            res = ik(
+                robot,
+                T,
+                start,
+                tol_pos=tol_pos,
+                tol_rot=tol_rot,
+                restarts=0,
+                analytic_seed=False,
+                singular_threshold=threshold,
+            )
+            if res.success:
+                cands.append(_unwrap(res.q, q_prev, robot))
+            elif not why or why == "no closed-form solution":
+                why = res.message
+        best, dist = nearest()
+    return best, why
+
+
+def solve_continuous(
+    robot: Any,
+    q_start: Array,
+    poses_fn: Any,
+    s: Array,
+    *,
+    singular_threshold: float = 0.01,
+    tol_pos: float = 1e-6,
+    tol_rot: float = 1e-6,
+    max_joint_step: float = 0.05,
+    min_ds: float = 1e-7,
+) -> tuple[CartesianSamples, int]:
+    r"""Follow the IK branch continuous with ``q_start`` exactly along a path.
+
+    This is ``on_singularity="slow"``. Every sample is an exact IK solution (within
+    ``tol_pos``/``tol_rot``) of the path pose, the one nearest the previous sample
+    (closed form where the structure has one: deterministic, and exact even at
+    σ_min ≈ 1e-3 where Newton steps are ill-conditioned). A sample is accepted only
+    when its largest joint step from the previous one is at most ``max_joint_step``;
+    otherwise the path-parameter step is bisected (the pose at the midpoint is
+    inserted) and the test repeated, down to ``min_ds``. Near a singularity the
+    continuous branch may move very fast in ``s`` (the wrist joints θ4, θ6 of a
+    spherical wrist swing by ≈ π while the line passes σ_min ≈ 1e-3); bisection
+    resolves that swing with many samples, and the joint spline plus time-optimal
+    retiming then slow the motion down there. A step that does not shrink under
+    bisection is a genuine discontinuity (branch flip) and is never accepted.
+
+    The first-order prediction ``Δq ≈ J⁺ Δx`` that :func:`solve_cartesian` uses is
+    not reliable at near-singular poses; this continuity bound replaces it.
+
+    Args:
+        robot: the robot.
+        q_start: (n,) start configuration (``fk(q_start) = poses_fn([s[0]])[0]``).
+        poses_fn: ``s`` (m,) → (m, 4, 4) path poses.
+        s: (m,) increasing initial samples of the path parameter in [0, 1].
+        singular_threshold: σ_min threshold (recorded, not enforced).
+        tol_pos: IK position tolerance [m].
+        tol_rot: IK rotation tolerance [rad].
+        max_joint_step: largest accepted joint step between samples [rad or m].
+        min_ds: smallest path-parameter step of the bisection.
+
+    Returns:
+        The samples (deviation 0) and the number of samples inserted by bisection.
+
+    Raises:
+        SingularPath: near a singularity (σ_min < 2 × threshold) the continuous
+            branch leaves ``robot.qlim`` or cannot be followed.
+        PlanningError: the same away from singularities, or the path is
+            unreachable.
+    """
+    from .errors import PlanningError, SingularPath
+
+    lo, hi = robot.qlim[:, 0], robot.qlim[:, 1]
+    qs = [np.asarray(q_start, dtype=float).copy()]
+    ss = [float(s[0])]
+    Ts = [poses_fn(np.array([s[0]]))[0]]
+    inserted = 0
+
+    def fail(sk: float, T: Array, q: Array, why: str) -> PlanningError:
+        rep = robot.singularity(q, singular_threshold)
+        sigma = float(rep.sigma_min)
+        where = f"at s = {sk:.4f}"
+        pos = np.round(T[:3, 3], 4).tolist()
+        if sigma < 2 * singular_threshold:
+            rel = "<" if sigma < singular_threshold else "near"
+            kind = rep.kind
+            return SingularPath(
+                f"the Cartesian path passes a singularity {where}: σ_min = "
+                f"{sigma:.3g} {rel} singular_threshold = {singular_threshold:g}"
+                + (f" ({kind} singularity)" if kind else "")
+                + f"; on_singularity='slow' cannot follow it: {why}, tool position "
+                f"{pos}; use on_singularity='damp', or re-plan around it",
+                argument="target",
+                s=sk,
+                pose=T.copy(),
+                sigma_min=sigma,
+                threshold=singular_threshold,
+                kind=kind,
+            )
+        return PlanningError(
+            f"target: the Cartesian path cannot be followed {where} (tool position "
+            f"{pos}): {why}",
+            argument="target",
+            s=sk,
+            pose=T.copy(),
+        )
+
+    def limit_reason(x: Array) -> str:
+        j = int(np.flatnonzero((x < lo) | (x > hi))[0])
+        return (
+            f"the continuous IK branch leaves robot.qlim (joint {j} would reach "
+            f"{x[j]:.4g}, limits [{lo[j]:.4g}, {hi[j]:.4g}])"
+        )
+
+    for s_target in np.asarray(s, dtype=float)[1:]:
+        pending = [float(s_target)]
+        while pending:
+            sk = pending[-1]
+            T = poses_fn(np.array([sk]))[0]
+            q_prev = qs[-1]
+            if len(qs) >= 2 and ss[-1] > ss[-2]:
+                guess = q_prev + (q_prev - qs[-2]) * (sk - ss[-1]) / (ss[-1] - ss[-2])
+            else:
+                guess = q_prev
+            q, why = _continuous_candidate(
+                robot,
+                T,
+                q_prev,
+                guess,
+                tol_pos,
+                tol_rot,
+                singular_threshold,
+                max_joint_step,
+            )
+            jump = math.inf if q is None else float(np.abs(q - q_prev).max())
+            if jump <= max_joint_step:
+                if ((q < lo) | (q > hi)).any():
+                    raise fail(sk, T, q, limit_reason(q))
+                qs.append(q)
+                ss.append(sk)
+                Ts.append(T)
+                pending.pop()
+                continue
+            ds = sk - ss[-1]
+            if 0.5 * ds < min_ds:
+                if q is None:
+                    reason = why or "IK found no solution"
+                else:
+                    reason = (
+                        f"joint jump {jump:.3g} rad does not shrink under bisection "
+                        f"(down to Δs = {ds:.2g}): an IK branch flip or a "
+                        "discontinuous branch"
+                    )
+                    if len(qs) >= 2 and ss[-1] > ss[-2]:
+                        if ((guess < lo) | (guess > hi)).any():
+                            reason += "; " + limit_reason(guess)
+                raise fail(sk, T, q_prev if q is None else q, reason)
+            pending.append(ss[-1] + 0.5 * ds)
+            inserted += 1
+    Q = np.array(qs)
+    P = np.array(Ts)
+    sig = np.array([robot.singularity(x, singular_threshold).sigma_min for x in Q])
+    perr = np.empty(Q.shape[0])
+    rerr = np.empty(Q.shape[0])
+    for k, (x, T) in enumerate(zip(Q, P, strict=True)):
+        e = _pose_error(robot.fk(x), T)
+        perr[k], rerr[k] = np.linalg.norm(e[:3]), np.linalg.norm(e[3:])
+    return (
+        CartesianSamples(
+            s=np.array(ss),
+            poses=P,
+            q=Q,
+            sigma_min=sig,
+            pos_error=perr,
+            rot_error=rerr,
+            deviation=0.0,
+            singular=sig < singular_threshold,
+        ),
+        inserted,
+    )
+
+
+def _rot_angle(R: Array) -> Array:
+    """Rotation angles of (m, 3, 3) rotation matrices [rad] (accurate near 0)."""
+    from scipy.spatial.transform import Rotation
+
+    return np.linalg.norm(Rotation.from_matrix(R).as_rotvec(), axis=1)
+
+
+def _golden_min(f: Any, a: Array, b: Array, iters: int) -> Array:
+    """Vectorised golden-section minimisation of ``f`` (elementwise) on [a, b]."""
+    g = 0.5 * (math.sqrt(5.0) - 1.0)
+    a, b = a.copy(), b.copy()
+    c = b - g * (b - a)
+    d = a + g * (b - a)
+    fc, fd = f(c), f(d)
+    for _ in range(iters):
+        left = fc < fd
+        # left: [a, d] keeps c as its upper probe; right: [c, b] keeps d as lower
+        b = np.where(left, d, b)
+        a = np.where(left, a, c)
+        keep = np.where(left, c, d)
+        fkeep = np.where(left, fc, fd)
+        new = np.where(left, b - g * (b - a), a + g * (b - a))
+        fnew = f(new)
+        c = np.where(left, new, keep)
+        fc = np.where(left, fnew, fkeep)
+        d = np.where(left, keep, new)
+        fd = np.where(left, fkeep, fnew)
+    return 0.5 * (a + b)
+
+
+def spline_deviation(
+    robot: Any,
+    path: JointPath,
+    s_knots: Array,
+    poses_fn: Any,
+    *,
+    per_piece: int = 12,
+) -> tuple[Array, Array, float, float]:
+    """Measure how far the tool on a joint spline leaves the geometric path.
+
+    The spline ``q(u)`` is evaluated at the knots and ``per_piece`` interior
+    points of every piece. For each point the tool position ``p = fk(q)[:3, 3]``
+    is compared with the nearest point of the path among the parameters of the
+    piece and its two neighbours (golden-section search of ``‖p(s) − p‖``; the
+    restriction can only overestimate the distance), and the tool orientation
+    with the path orientation at that nearest ``s``. The worst points are then
+    refined by a local golden-section maximisation in ``u``.
+
+    Args:
+        robot: the robot.
+        path: the joint spline (``path.knots[i]`` carries sample ``s_knots[i]``).
+        s_knots: (K,) path parameters of the spline's knots.
+        poses_fn: ``s`` → (m, 4, 4) path poses.
+        per_piece: interior evaluation points per piece.
+
+    Returns:
+        ``(pos, rot, max_pos, max_rot)``: per-piece largest position [m] and
+        rotation [rad] deviation, and the overall largest ones.
+    """
+    K = path.knots.size
+    frac = np.arange(1, per_piece + 1) / (per_piece + 1)
+    piece = np.repeat(np.arange(K - 1), per_piece)
+    u = path.knots[piece] + np.tile(frac, K - 1) * np.diff(path.knots)[piece]
+    u = np.concatenate([path.knots, u])
+    piece = np.concatenate([np.minimum(np.arange(K), K - 2), piece])
+
+    def measure(u: Array, piece: Array) -> tuple[Array, Array]:
+        q, _, _ = path.evaluate(u)
+        F = np.array([robot.fk(x) for x in q])
+        p = F[:, :3, 3]
+        lo_s = s_knots[np.maximum(piece - 1, 0)]
+        hi_s = s_knots[np.minimum(piece + 2, K - 1)]
+
+        def dist(sv: Array) -> Array:
+            return np.linalg.norm(poses_fn(sv)[:, :3, 3] - p, axis=1)
+
+        cand = np.stack([_golden_min(dist, lo_s, hi_s, 45), lo_s, hi_s])
+        dd = np.stack([dist(x) for x in cand])
+        k = dd.argmin(axis=0)
+        idx = np.arange(u.size)
+        s_star = cand[k, idx]
+        Rd = poses_fn(s_star)[:, :3, :3]
+        rot = _rot_angle(np.einsum("mij,mkj->mik", F[:, :3, :3], Rd))
+        return dd[k, idx], rot
+
+    pos, rot = measure(u, piece)
+    # local refinement: maximise each measure around its worst few points
+    h = np.diff(path.knots)[piece] / (per_piece + 1)
+    top = np.concatenate([np.argsort(pos)[-6:], np.argsort(rot)[-6:]])
+    which = np.repeat([0, 1], 6)
+    pc = piece[top]
+    idx = np.arange(top.size)
+
+    def neg(uu: Array) -> Array:
+        pp, rr = measure(uu, pc)
+        return -np.stack([pp, rr])[which, idx]
+
+    uu = _golden_min(
+        neg,
+        np.maximum(u[top] - h[top], 0.0),
+        np.minimum(u[top] + h[top], path.length),
+        16,
+    )
+    pp, rr = measure(uu, pc)
+    piece = np.concatenate([piece, pc])
+    pos = np.concatenate([pos, pp])
+    rot = np.concatenate([rot, rr])
+    pos_piece = np.zeros(K - 1)
+    rot_piece = np.zeros(K - 1)
+    np.maximum.at(pos_piece, piece, pos)
+    np.maximum.at(rot_piece, piece, rot)
+    return pos_piece, rot_piece, float(pos.max()), float(rot.max())
+
+
 _MODES = ("raise", "slow", "damp")
+_IK_TOL = 1e-6  # default IK tolerance of the samples [m, rad]
 
 
 def _cartesian(
@@ -598,37 +937,68 @@ def _cartesian(
     lim = resolve(limits, robot)
     m = max(int(math.ceil(length / step)), 4) + 1
     s = np.linspace(0.0, 1.0, m)
-    poses = poses_fn(s)
-    for _ in range(6):
-        samples = solve_cartesian(
-            robot,
-            q0,
-            poses,
-            s,
-            on_singularity=on_singularity,
-            singular_threshold=singular_threshold,
-            max_deviation=max_deviation,
-        )
+    slow = on_singularity == "slow"
+    n_inserted = 0
+    for _ in range(8):
+        if slow:
+            samples, n_inserted = solve_continuous(
+                robot, q0, poses_fn, s, singular_threshold=singular_threshold
+            )
+        else:
+            samples = solve_cartesian(
+                robot,
+                q0,
+                poses_fn(s),
+                s,
+                on_singularity=on_singularity,
+                singular_threshold=singular_threshold,
+                max_deviation=max_deviation,
+            )
         # the joint spline between samples must keep the tool on the path too:
-        # where its midpoint leaves the path by more than path_tol (plus the
-        # accepted deviation at the ends), add samples there and solve again
+        # measure the tool's distance from the path (and from the path's
+        # orientation at the nearest s) densely on the spline, and where a piece
+        # leaves the path by more than path_tol beyond the deviation already
+        # accepted at its ends, add a sample in it and solve again
         path = _sample_path(samples.q)
         kk = path.waypoint_index
-        s_mid = 0.5 * (samples.s[kk][:-1] + samples.s[kk][1:])
-        q_mid, _, _ = path.evaluate(0.5 * (path.knots[:-1] + path.knots[1:]))
-        T_mid = poses_fn(s_mid)
-        err = np.array(
-            [
-                np.linalg.norm(robot.fk(qm)[:3, 3] - Tm[:3, 3])
-                for qm, Tm in zip(q_mid, T_mid, strict=True)
-            ]
+        sk = samples.s[kk]
+        pos_dev, rot_dev, max_pos, max_rot = spline_deviation(robot, path, sk, poses_fn)
+        pe, re = samples.pos_error[kk], samples.rot_error[kk]
+        bad = (pos_dev > path_tol + np.maximum(pe[:-1], pe[1:])) | (
+            rot_dev > path_tol + np.maximum(re[:-1], re[1:])
         )
-        slack = np.maximum(samples.pos_error[kk][:-1], samples.pos_error[kk][1:])
-        bad = err > path_tol + slack
-        if on_singularity == "damp" or not bad.any():
+        if on_singularity == "damp":
+            # refine only between exact samples: where damped samples sit,
+            # more of them concentrate the catch-up of the exact branch (the
+            # wrist joints the damping held back) into a shorter piece, which
+            # makes the excursion larger, not smaller; there the excursion is
+            # measured and reported as the deviation instead
+            exact = (pe <= 10 * _IK_TOL) & (re <= 10 * _IK_TOL)
+            bad &= exact[:-1] & exact[1:]
+        if not bad.any():
             break
-        s = np.union1d(samples.s, s_mid[bad])
-        poses = poses_fn(s)
+        s = np.union1d(samples.s, 0.5 * (sk[:-1] + sk[1:])[bad])
+    deviation = 0.0
+    if on_singularity == "damp":
+        # the deviation of the final trajectory, measured on the spline itself
+        deviation = max(float(samples.deviation), max_pos, max_rot)
+        if deviation > max_deviation:
+            from .errors import SingularPath
+
+            kb = int(np.argmax(np.maximum(pos_dev, rot_dev)))
+            s_bad = float(sk[kb])
+            q_bad = samples.q[kk[kb]]
+            raise SingularPath(
+                f"target: on_singularity='damp' cannot keep the tool within "
+                f"max_deviation = {max_deviation:g} near s = {s_bad:.4f}: the "
+                f"trajectory leaves the path by {deviation:.3g}",
+                argument="target",
+                s=s_bad,
+                pose=poses_fn(np.array([s_bad]))[0],
+                sigma_min=float(robot.singularity(q_bad, singular_threshold).sigma_min),
+                threshold=singular_threshold,
+                kind=robot.singularity(q_bad, singular_threshold).kind,
+            )
     keep = path.waypoint_index
     grid = n_grid if n_grid is not None else max(400, 3 * keep.size)
     use_tau = bool(np.isfinite(lim.torque).any())
@@ -636,18 +1006,36 @@ def _cartesian(
     traj = path_trajectory(path, res, label=label)
     t_knots = np.array(traj.metadata["waypoint_times"])
     traj.sigma = SigmaProfile(t_knots, samples.s[keep], samples.sigma_min[keep])
+    sig_k = samples.sigma_min[keep]
+    below = np.flatnonzero(sig_k < singular_threshold)
+    region = (
+        (float(samples.s[keep][below[0]]), float(samples.s[keep][below[-1]]))
+        if below.size
+        else None
+    )
     traj.metadata.update(
         {
             "cartesian": label,
             "on_singularity": on_singularity,
             "singular_threshold": singular_threshold,
             "min_sigma": float(samples.sigma_min.min()),
-            "deviation": float(samples.deviation),
+            "deviation": float(deviation),
+            "path_error": {"position": max_pos, "rotation": max_rot},
             "max_pos_error": float(samples.pos_error.max()),
             "max_rot_error": float(samples.rot_error.max()),
             "n_samples": int(samples.q.shape[0]),
+            "singular_region": region,
         }
     )
+    if slow:
+        traj.metadata["singular_handling"] = {
+            "method": "exact continuation of the IK branch (nearest closed-form "
+            "or warm-started solution), bisection to joint steps <= 0.05 rad, "
+            "C2 joint spline, time-optimal retiming",
+            "region": region,
+            "min_sigma": float(samples.sigma_min.min()),
+            "refined_samples": int(n_inserted),
+        }
     return traj
 
 
