@@ -430,17 +430,15 @@ def nearest_branch(
     shifted to the turns nearest ``ref``; None if it is outside [lo, hi], the
     target is out of reach, or the robot has no such structure.
     """
-    structure = getattr(robot, "structure", None)
-    if structure == "ur":
-        row = _ur_near(robot, T, ref)
-    elif structure == "elbow_spherical_wrist":
-        row = _elbow_near(robot, T, ref)
-    else:
+    c = _near_consts(robot)
+    if c is None:
         return None
+    near, offs, dims = c
+    row = near(dims, offs, _flange_target(robot, T), ref)
     if row is None:
         return None
     out = []
-    for x, o, r, a, b in zip(row, _offs(robot), ref, lo, hi, strict=True):
+    for x, o, r, a, b in zip(row, offs, ref, lo, hi, strict=True):
         x -= o
         x = r + ((x - r + math.pi) % _TWO_PI - math.pi)
         if x > b:
@@ -454,6 +452,32 @@ def nearest_branch(
 
 
 _OFFS_CACHE: dict[int, tuple[Any, list[float]]] = {}
+_NEAR_CACHE: dict[int, tuple[Any, Any, Any]] = {}
+
+
+def _near_consts(robot: Any) -> Any:
+    """Return (solver, DH offsets, DH lengths) of nearest_branch, or None.
+
+    Cached per robot while its link table (the same object) is unchanged.
+    """
+    links = getattr(robot, "links", None)
+    hit = _NEAR_CACHE.get(id(robot))
+    if hit is not None and hit[0] is robot and hit[1] is links:
+        return hit[2]
+    structure = getattr(robot, "structure", None)
+    c = None
+    if structure == "ur" and _matches(robot, _UR):
+        L = links
+        dims = (L[0].d, L[1].a, L[2].a, L[3].d, L[4].d, L[5].d)
+        c = (_ur_near_rows, _offs(robot), dims)
+    elif structure == "elbow_spherical_wrist" and _matches(robot, _ELBOW):
+        L = links
+        dims = (L[0].d, L[1].a, L[2].a, L[5].d)
+        c = (_elbow_near_rows, _offs(robot), dims)
+    if len(_NEAR_CACHE) > 64:
+        _NEAR_CACHE.clear()
+    _NEAR_CACHE[id(robot)] = (robot, links, c)
+    return c
 
 
 def _offs(robot: Any) -> list[float]:
@@ -472,10 +496,16 @@ def _ur_near(robot: Any, T: Array, ref: list[float]) -> list[float] | None:
     if not _matches(robot, _UR):
         return None
     L = robot.links
-    o = _offs(robot)
+    dims = (L[0].d, L[1].a, L[2].a, L[3].d, L[4].d, L[5].d)
+    return _ur_near_rows(dims, _offs(robot), _flange_target(robot, T), ref)
+
+
+def _ur_near_rows(
+    dims: tuple[float, ...], o: list[float], M: Array, ref: list[float]
+) -> list[float] | None:
+    """:func:`_ur_near` on the DH lengths, offsets and flange target."""
     r = [x + y for x, y in zip(ref, o, strict=True)]  # reference DH angles
-    d1, a2, a3, d4, d5, d6 = L[0].d, L[1].a, L[2].a, L[3].d, L[4].d, L[5].d
-    M = _flange_target(robot, T)
+    d1, a2, a3, d4, d5, d6 = dims
     (x6x, y6x, z6x, px), (x6y, y6y, z6y, py), (x6z, y6z, z6z, pz), _ = M.tolist()
     p5x, p5y, p5z = px - d6 * z6x, py - d6 * z6y, pz - d6 * z6z
     rho = math.hypot(p5x, p5y)
@@ -540,10 +570,16 @@ def _elbow_near(robot: Any, T: Array, ref: list[float]) -> list[float] | None:
     if not _matches(robot, _ELBOW):
         return None
     L = robot.links
-    o = _offs(robot)
+    dims = (L[0].d, L[1].a, L[2].a, L[5].d)
+    return _elbow_near_rows(dims, _offs(robot), _flange_target(robot, T), ref)
+
+
+def _elbow_near_rows(
+    dims: tuple[float, ...], o: list[float], M: Array, ref: list[float]
+) -> list[float] | None:
+    """:func:`_elbow_near` on the DH lengths, offsets and flange target."""
     r = [x + y for x, y in zip(ref, o, strict=True)]
-    d1, a2, a3, d6 = L[0].d, L[1].a, L[2].a, L[5].d
-    M = _flange_target(robot, T)
+    d1, a2, a3, d6 = dims
     (r00, r01, r02, px), (r10, r11, r12, py), (r20, r21, r22, pz), _ = M.tolist()
     xc, yc, zc = px - d6 * r02, py - d6 * r12, pz - d6 * r22 - d1
     rho = math.hypot(xc, yc)

@@ -94,9 +94,14 @@ class IKResult:
             angular rows [rad].
         sigma_min: smallest σ_min of the task Jacobian met along the attempt that
             produced ``q`` (units mix m and rad, like J's). On the default path
-            (six rows, ``"error"`` damping) it is evaluated at the attempt's start
-            and at ``q`` only (an eigenvalue solve per iterate would cost a third
-            of each step); the other policies track every iterate.
+            (six rows, ``"error"`` damping) it is the smaller of σ_min at the
+            attempt's start and at the returned ``q`` (an eigenvalue solve per
+            iterate would cost a third of each step), and it is *lazy*: the
+            solver keeps those (at most two) Jacobians and the value is computed
+            on the first access of ``sigma_min`` (then stored; it is the same
+            number an eager computation gives, the smallest eigenvalue of the
+            Gram matrix ``J Jᵀ`` or ``Jᵀ J``, square-rooted). The other policies
+            track every iterate (eagerly).
         message: what happened ("converged ...", or why it failed, e.g. the
             distance beyond the arm's reach).
         attempts: number of starts used (1 + restarts used).
@@ -112,6 +117,21 @@ class IKResult:
     message: str
     attempts: int = 1
     elapsed: float = 0.0
+
+    def __getattr__(self, name: str) -> Any:
+        # only reached when ``name`` is not in the instance dict: the lazy
+        # sigma_min of the fast path (the Jacobians it is the minimum over)
+        if name == "sigma_min":
+            d = self.__dict__
+            src = d.get("_sigma_src")
+            if src is not None:
+                value = _sigma_min_of(src[1], src[0])
+                d["sigma_min"] = value
+                d["_sigma_src"] = None
+                return value
+        raise AttributeError(
+            f"{type(self).__name__!r} object has no attribute {name!r}"
+        )
 
 
 # --------------------------------------------------------------- pure helpers
@@ -652,9 +672,11 @@ def _lm(
         c_err: the factor ``c`` of the damping.
 
     Returns:
-        (q, iterations, pos error, rot error, converged, σ_min): σ_min is the
-        smaller of its values at the start and (if converged) at the end;
-        q is inside the clip limits (full-turn joints are wrapped by the caller).
+        (q, iterations, pos error, rot error, converged, Js): Js are the
+        Jacobians whose smallest σ_min is the attempt's ``sigma_min`` — at the
+        start and (if converged after some steps) at the end; empty for a
+        rejected probe. q is inside the clip limits (full-turn joints are
+        wrapped by the caller).
     """
     model, data, fid = F.model, F.data, F.fid
     e, ep, er = F.e, F.ep, F.er
@@ -668,9 +690,11 @@ def _lm(
     it = 0
     prev = math.inf
     stall = 0
-    smin0 = math.inf
+    J0 = None
     while True:
         J = _computeFrameJacobian(model, data, q, fid, _LWA)
+        if J0 is None:
+            J0 = J
         M = _updateFramePlacement(model, data, fid)
         np.subtract(p_t, M.translation, out=ep)
         er[:] = _log3(R_t.dot(M.rotation.T))
@@ -678,16 +702,11 @@ def _lm(
         pe2 = a * a + b * b + c * c
         re2 = x * x + y * y + z * z
         if pe2 <= tp2 and re2 <= tr2:
-            if joint_form:
-                np.dot(J.T, J, out=A)
-            else:
-                np.dot(J, J.T, out=A)
-            s_end = _sigma_min_gram(A)
-            smin = s_end if s_end < smin0 else smin0
-            return q, it, math.sqrt(pe2), math.sqrt(re2), True, smin
+            Js = (J0,) if J is J0 else (J0, J)
+            return q, it, math.sqrt(pe2), math.sqrt(re2), True, Js
         E = pe2 + re2
         if it == 0 and E > probe:
-            return q, 0, math.sqrt(pe2), math.sqrt(re2), False, math.inf
+            return q, 0, math.sqrt(pe2), math.sqrt(re2), False, ()
         if it >= max_iter or (it & 7 == 7 and time.perf_counter() > deadline):
             break
         # an attempt that has stopped improving (a local minimum) ends early:
@@ -710,14 +729,10 @@ def _lm(
             for _ in range(3):
                 if joint_form:
                     np.dot(J.T, J, out=A)
-                    if it == 0 and not frozen:
-                        smin0 = _sigma_min_gram(A)
                     diag += lam2
                     _, dq, info = _dposv(A, J.T.dot(e))
                 else:
                     np.dot(J, J.T, out=A)
-                    if it == 0 and not frozen:
-                        smin0 = _sigma_min_gram(A)
                     diag += lam2
                     _, xs, info = _dposv(A, e)
                     dq = J.T.dot(xs)
@@ -760,11 +775,15 @@ def _lm(
             q = np.array(nl)
         else:
             q += dq
-    return q, it, math.sqrt(pe2), math.sqrt(re2), False, smin0
+    return q, it, math.sqrt(pe2), math.sqrt(re2), False, (J0,)
 
 
-def _sigma_min_of(Js: list[Array], joint_form: bool) -> float:
-    """Return the smallest σ_min over the Jacobians (from their Gram matrices)."""
+def _sigma_min_of(Js: Sequence[Array], joint_form: bool) -> float:
+    """Return the smallest σ_min over the Jacobians (from their Gram matrices).
+
+    ``joint_form``: the Gram matrix is ``Jᵀ J`` (n ≤ rows) instead of ``J Jᵀ``;
+    either way its smallest eigenvalue is σ_min² (the min(rows, n)-th).
+    """
     smin = math.inf
     for J in Js:
         s = _sigma_min_gram(J.T.dot(J) if joint_form else J.dot(J.T))
@@ -890,19 +909,31 @@ def ik(
         raise InvalidArgument(
             f"restarts must be an integer >= 0, got {restarts!r}", argument="restarts"
         )
-    for value, name in ((lam, "lam"), (min_damping, "min_damping")):
-        if type(value) is not float or not 0.0 <= value < math.inf:
-            as_scalar(value, name, nonnegative=True)
-    lam = float(lam)
-    min_damping = float(min_damping)
-    if type(error_gain) is not float or not 0.0 < error_gain < math.inf:
-        error_gain = as_scalar(error_gain, "error_gain", positive=True)
-    if type(max_step) is not float or not 0.0 < max_step < math.inf:
-        max_step = as_scalar(max_step, "max_step", positive=True)
-    if type(singular_threshold) is not float or not 0.0 < singular_threshold < math.inf:
-        singular_threshold = as_scalar(
-            singular_threshold, "singular_threshold", positive=True
-        )
+    d = _DEFAULT_OBJS
+    if not (
+        lam is d[0]
+        and min_damping is d[1]
+        and error_gain is d[2]
+        and max_step is d[3]
+        and singular_threshold is d[4]
+    ):
+        # (arguments left at their defaults are the default objects: valid)
+        for value, name in ((lam, "lam"), (min_damping, "min_damping")):
+            if type(value) is not float or not 0.0 <= value < math.inf:
+                as_scalar(value, name, nonnegative=True)
+        lam = float(lam)
+        min_damping = float(min_damping)
+        if type(error_gain) is not float or not 0.0 < error_gain < math.inf:
+            error_gain = as_scalar(error_gain, "error_gain", positive=True)
+        if type(max_step) is not float or not 0.0 < max_step < math.inf:
+            max_step = as_scalar(max_step, "max_step", positive=True)
+        if (
+            type(singular_threshold) is not float
+            or not 0.0 < singular_threshold < math.inf
+        ):
+            singular_threshold = as_scalar(
+                singular_threshold, "singular_threshold", positive=True
+            )
     if time_budget is None:
         deadline = math.inf
     else:
@@ -1016,6 +1047,12 @@ def ik(
         t_start,
     )
 
+
+# the default objects of ik()'s float options (identity: not passed by the caller)
+_DEFAULT_OBJS = tuple(
+    ik.__kwdefaults__[k]
+    for k in ("lam", "min_damping", "error_gain", "max_step", "singular_threshold")
+)
 
 # the initial error ‖e‖² below which q0 is tried before the analytic branches
 # (about 0.2 m or 0.3 rad away: a local start, a few Newton steps)
@@ -1174,8 +1211,7 @@ def _ik_fast(
         # last evaluation), and σ_min there
         pe, re, J = F.error(q, p_t, R_t)
         if not ok:
-            G = J.T @ J if F.joint_form else J @ J.T
-            smin = min(smin, _sigma_min_gram(G))
+            smin = (*smin, J)
     return _result(
         robot,
         T,
@@ -1200,7 +1236,7 @@ def _result(
     q: Array,
     pe: float,
     re: float,
-    smin: float,
+    smin: float | tuple[Array, ...],
     tol_pos: float,
     tol_rot: float,
     singular_threshold: float,
@@ -1211,6 +1247,14 @@ def _result(
     t_start: float,
 ) -> IKResult:
     success = pe <= tol_pos and re <= tol_rot
+    src = None
+    if type(smin) is tuple:  # the fast path's Jacobians: lazy unless needed now
+        src = (len(rows) >= robot.n, smin)
+        if success:
+            smin = None
+        else:
+            smin = _sigma_min_of(smin, src[0])
+            src = None
     if success:
         msg = f"converged in {total_it} iterations ({attempts} attempt(s))"
     else:
@@ -1231,17 +1275,21 @@ def _result(
     # the frozen dataclass's __init__ sets each field through
     # object.__setattr__ (~2 µs); filling __dict__ makes the same instance
     res = _new(IKResult)
-    res.__dict__.update(
+    d = res.__dict__
+    d.update(
         q=q,
         success=success,
         iterations=total_it,
         pos_error=pe,
         rot_error=re,
-        sigma_min=smin,
         message=msg,
         attempts=attempts,
         elapsed=time.perf_counter() - t_start,
     )
+    if src is None:
+        d["sigma_min"] = smin
+    else:
+        d["_sigma_src"] = src
     return res
 
 

@@ -127,3 +127,58 @@ def test_error_gain_changes_the_damping_and_is_validated():
         ik(robot, T, error_gain=0.0)
     with pytest.raises(ArmtrackError, match="error_gain"):
         ik(robot, T, error_gain=math.nan)
+
+
+def _svd_sigma_min(robot, q):
+    return float(np.linalg.svd(robot.jacobian(q), compute_uv=False)[-1])
+
+
+@pytest.mark.parametrize("name", ["ur5", "elbow_6dof", "panda"])
+def test_lazy_sigma_min_equals_the_svd_value(name):
+    robot = models.CATALOG[name]()
+    rng = np.random.default_rng(21)
+    for i in range(10):
+        q = robot.random_q(rng)
+        T = robot.fk(q)
+        q0 = np.clip(q + rng.normal(0, 0.05, robot.n), *robot.qlim.T)
+        res = ik(robot, T, q0, seed=i, restarts=10)
+        assert res.success
+        # a converged fast-path result keeps its Jacobians, not the number
+        assert "sigma_min" not in res.__dict__
+        s = res.sigma_min  # computed on first access, then stored
+        assert res.__dict__["sigma_min"] == s == res.sigma_min
+        # the smaller of sigma_min at the attempt's start and at res.q: at
+        # most the SVD value at res.q (equal when the start was res.q itself)
+        s_end = _svd_sigma_min(robot, res.q)
+        assert s <= s_end * (1 + 1e-9) + 1e-12
+        if res.iterations == 0:
+            np.testing.assert_allclose(s, s_end, rtol=1e-9, atol=1e-12)
+
+
+def test_lazy_sigma_min_is_the_minimum_over_start_and_end():
+    robot = models.ur5()
+    q = np.array([0.3, -1.1, 1.2, -0.4, 0.8, 0.2])
+    T = robot.fk(q)
+    q0 = q + 0.1
+    res = ik(robot, T, q0, analytic_seed=False, restarts=0)
+    assert res.success and res.iterations > 0
+    want = min(_svd_sigma_min(robot, q0), _svd_sigma_min(robot, res.q))
+    np.testing.assert_allclose(res.sigma_min, want, rtol=1e-9)
+    # repr, equality and dataclasses.replace see the value
+    import dataclasses
+
+    assert "sigma_min=" in repr(res)
+    assert dataclasses.replace(res).sigma_min == res.sigma_min
+    assert dataclasses.asdict(res)["sigma_min"] == res.sigma_min
+
+
+def test_failed_result_has_an_eager_sigma_min():
+    robot = models.ur5()
+    T = np.eye(4)
+    T[:3, 3] = (3.0, 0.0, 0.0)  # beyond the reach
+    res = ik(robot, T, restarts=1, seed=0)
+    assert not res.success and "unreachable" in res.message
+    assert "sigma_min" in res.__dict__
+    assert np.isfinite(res.sigma_min) and res.sigma_min >= 0
+    with pytest.raises(AttributeError):
+        res.no_such_field  # noqa: B018
