@@ -941,9 +941,10 @@ def _cartesian(
     n_inserted = 0
     for _ in range(8):
         if slow:
-            samples, n_inserted = solve_continuous(
+            samples, n_bis = solve_continuous(
                 robot, q0, poses_fn, s, singular_threshold=singular_threshold
             )
+            n_inserted += n_bis
         else:
             samples = solve_cartesian(
                 robot,
@@ -1034,7 +1035,10 @@ def _cartesian(
             "C2 joint spline, time-optimal retiming",
             "region": region,
             "min_sigma": float(samples.sigma_min.min()),
-            "refined_samples": int(n_inserted),
+            # samples added to the uniform grid of m: by the continuation's
+            # bisection (bisected_samples) and by the spline check
+            "refined_samples": int(samples.q.shape[0] - m),
+            "bisected_samples": int(n_inserted),
         }
     return traj
 

@@ -117,7 +117,7 @@ def test_slow_and_damp_follow_the_line_into_the_wrist_singularity() -> None:
     dev = damp.metadata["deviation"]
     assert 0.0 < dev <= 5e-3
     off, qd, _ = off_line(damp)
-    assert off <= 5e-3 + ON_PATH
+    assert off <= dev  # the report bounds the trajectory's true deviation
     assert (np.abs(qd) <= robot.vlim * (1 + 1e-6)).all()
 
 
