@@ -241,6 +241,43 @@ def arc_poses(T0: Array, Tv: Array, T1: Array, s: Array) -> Array:
     return out
 
 
+def _line_fn(T0: Array, T1: Array) -> Any:
+    """Return ``s ↦ line_poses(T0, T1, s)`` with the slerp built once."""
+    from scipy.spatial.transform import Rotation, Slerp
+
+    slerp = Slerp([0.0, 1.0], Rotation.from_matrix(np.stack([T0[:3, :3], T1[:3, :3]])))
+    p0, dp = T0[:3, 3].copy(), T1[:3, 3] - T0[:3, 3]
+
+    def fn(s: Array) -> Array:
+        s = np.asarray(s, dtype=float)
+        out = np.tile(np.eye(4), (s.size, 1, 1))
+        out[:, :3, :3] = slerp(s).as_matrix()
+        out[:, :3, 3] = p0 + s[:, None] * dp
+        return out
+
+    return fn
+
+
+def _arc_fn(T0: Array, Tv: Array, T1: Array) -> Any:
+    """Return ``s ↦ arc_poses(T0, Tv, T1, s)`` with the geometry built once."""
+    from scipy.spatial.transform import Rotation, Slerp
+
+    centre, r, E, angs = arc_geometry(T0[:3, 3], Tv[:3, 3], T1[:3, 3])
+    slerp = Slerp([0.0, 1.0], Rotation.from_matrix(np.stack([T0[:3, :3], T1[:3, :3]])))
+
+    def fn(s: Array) -> Array:
+        s = np.asarray(s, dtype=float)
+        phi = s * angs[1]
+        out = np.tile(np.eye(4), (s.size, 1, 1))
+        out[:, :3, :3] = slerp(s).as_matrix()
+        out[:, :3, 3] = centre + r * (
+            np.cos(phi)[:, None] * E[0] + np.sin(phi)[:, None] * E[1]
+        )
+        return out
+
+    return fn
+
+
 def _unwrap(q: Array, ref: Array, robot: Any) -> Array:
     """Shift revolute joints by multiples of 2π toward ``ref`` when within qlim."""
     out = q.copy()
@@ -783,6 +820,13 @@ def solve_continuous(
     )
 
 
+def _rotvec(R: Array) -> Array:
+    """Rotation vectors of (m, 3, 3) rotation matrices [rad]."""
+    from scipy.spatial.transform import Rotation
+
+    return Rotation.from_matrix(R).as_rotvec()
+
+
 def _rot_angle(R: Array) -> Array:
     """Rotation angles of (m, 3, 3) rotation matrices [rad] (accurate near 0)."""
     from scipy.spatial.transform import Rotation
@@ -853,20 +897,40 @@ def spline_deviation(
         q, _, _ = path.evaluate(u)
         F = np.array([robot.fk(x) for x in q])
         p = F[:, :3, 3]
+        Rt = np.transpose(F[:, :3, :3], (0, 2, 1))
         lo_s = s_knots[np.maximum(piece - 1, 0)]
         hi_s = s_knots[np.minimum(piece + 2, K - 1)]
+        k0 = np.minimum(piece, K - 2)
+        w = (u - path.knots[k0]) / (path.knots[k0 + 1] - path.knots[k0])
+        sv = s_knots[k0] + np.clip(w, 0.0, 1.0) * (s_knots[k0 + 1] - s_knots[k0])
 
-        def dist(sv: Array) -> Array:
-            return np.linalg.norm(poses_fn(sv)[:, :3, 3] - p, axis=1)
+        def resid(sv: Array) -> Array:
+            # the nearest point by position; the orientation (weighted by a tiny
+            # 1e-6 m/rad) only decides where the path does not move the position
+            Td = poses_fn(sv)
+            r = np.empty((sv.size, 6))
+            r[:, :3] = Td[:, :3, 3] - p
+            r[:, 3:] = 1e-6 * _rotvec(np.einsum("mij,mjk->mik", Td[:, :3, :3], Rt))
+            return r
 
-        cand = np.stack([_golden_min(dist, lo_s, hi_s, 45), lo_s, hi_s])
-        dd = np.stack([dist(x) for x in cand])
-        k = dd.argmin(axis=0)
+        # Gauss–Newton on ‖r(s)‖² inside the window (exact in one step on a line)
+        r = resid(sv)
+        for _ in range(4):
+            hs = 1e-8 * np.where(sv + 1e-8 <= 1.0, 1.0, -1.0)
+            Jr = (resid(sv + hs) - r) / hs[:, None]
+            jj = np.einsum("mi,mi->m", Jr, Jr)
+            step = -np.einsum("mi,mi->m", Jr, r) / np.maximum(jj, 1e-300)
+            sv = np.clip(sv + np.where(jj > 0, step, 0.0), lo_s, hi_s)
+            r = resid(sv)
+        # also the ends of the window (the minimum may sit on one)
+        cand = np.stack([sv, lo_s, hi_s])
+        rr = np.stack([r, resid(lo_s), resid(hi_s)])
+        k = np.einsum("cmi,cmi->cm", rr, rr).argmin(axis=0)
         idx = np.arange(u.size)
         s_star = cand[k, idx]
         Rd = poses_fn(s_star)[:, :3, :3]
         rot = _rot_angle(np.einsum("mij,mkj->mik", F[:, :3, :3], Rd))
-        return dd[k, idx], rot
+        return np.linalg.norm(rr[k, idx, :3], axis=1), rot
 
     pos, rot = measure(u, piece)
     # local refinement: maximise each measure around its worst few points
@@ -884,7 +948,7 @@ def spline_deviation(
         neg,
         np.maximum(u[top] - h[top], 0.0),
         np.minimum(u[top] + h[top], path.length),
-        16,
+        30,
     )
     pp, rr = measure(uu, pc)
     piece = np.concatenate([piece, pc])
@@ -1115,7 +1179,7 @@ def lin(
     return _cartesian(
         robot,
         q0,
-        lambda s: line_poses(T0, T1, s),
+        _line_fn(T0, T1),
         length,
         limits,
         on_singularity=on_singularity,
@@ -1185,7 +1249,7 @@ def circ(
     return _cartesian(
         robot,
         q0,
-        lambda s: arc_poses(T0, Tv, T1, s),
+        _arc_fn(T0, Tv, T1),
         length,
         limits,
         on_singularity=on_singularity,
