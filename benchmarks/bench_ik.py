@@ -1,7 +1,10 @@
 """IK benchmark: armtrack.planner.ik vs Robotics Toolbox ik_LM and pinocchio's CLIK.
 
-Run: .venv/bin/python benchmarks/bench_ik.py [--n 200]
-Times our code and the baselines in the same run on the same seeded targets;
+Run: .venv/bin/python benchmarks/bench_ik.py [--n 200] [--n-panda 1000]
+Times our code and the baselines in the same run on the same seeded targets
+(``--n`` per set for the 6-DOF arms, ``--n-panda`` for the panda: with 1000
+targets a success floor of 99.9 % means at most one failure, so it is
+measurable; with 200 a single failure is 99.5 %);
 prints success rate, median/p95 time per solve (restarts included), median
 iterations, limit violations, false successes and the median ratio to RTB.
 A success counts only if an FK check of the result is within 1e-5 m and 1e-4 rad.
@@ -141,13 +144,15 @@ def run(solver, robot, pairs):
 def main():
     ap = argparse.ArgumentParser()
     ap.add_argument("--n", type=int, default=200)
+    ap.add_argument("--n-panda", type=int, default=1000)
     ap.add_argument("--n-clik", type=int, default=40)
     args = ap.parse_args()
     rows = []
     for name in ("ur5", "elbow_6dof", "panda"):
         robot = models.CATALOG[name]()
         ets = rtb_robot(robot)
-        sets = target_sets(robot, args.n, np.random.default_rng(2024))
+        n_targets = args.n_panda if robot.n > 6 else args.n
+        sets = target_sets(robot, n_targets, np.random.default_rng(2024))
         for set_name, pairs in sets.items():
 
             def ours(T, q0, i, robot=robot, **kw):
@@ -177,6 +182,10 @@ def main():
             rtb_med = res["RTB ik_LM"]["med"] if "RTB ik_LM" in res else float("nan")
             for k, r in res.items():
                 rows.append((name, set_name, k, r, r["med"] / rtb_med))
+    print(
+        f"targets per set: {args.n} (ur5, elbow_6dof), {args.n_panda} (panda); "
+        f"pinocchio CLIK on the first {args.n_clik}"
+    )
     hdr = (
         f"{'robot':<11}{'set':<14}{'solver':<23}{'success%':>9}{'med us':>9}"
         f"{'p95 us':>9}{'med it':>7}{'viol':>5}{'false':>6}{'x RTB':>7}"

@@ -73,6 +73,7 @@ _computeFrameJacobian = pin.computeFrameJacobian
 _updateFramePlacement = pin.updateFramePlacement
 _fk = pin.forwardKinematics
 _log3 = pin.log3
+_vdot = np.vdot
 _ndarray = np.ndarray
 _f64 = np.dtype(np.float64)
 _LAST_ROW = np.array([0.0, 0.0, 0.0, 1.0])
@@ -765,9 +766,11 @@ def _lm(
                         nl[j] = hi_l[j]
                 if not push or len(frozen) + len(push) >= n:
                     break
+                if not frozen:
+                    J = J.copy()  # (the Jacobian itself is kept for σ_min)
                 frozen += push
-                J = J.copy()
-                J[:, frozen] = 0.0
+                for j in push:
+                    J[:, j] = 0.0
             if dq is None:
                 break
         it += 1
@@ -1147,8 +1150,11 @@ def _ik_fast(
                 _fk(F.model, F.data, cq)
                 M = _updateFramePlacement(F.model, F.data, F.fid)
                 dp = p_t - M.translation
-                dr = _log3(R_t.dot(M.rotation.T))
-                Ec = dp.dot(dp) + _BEST_W * dr.dot(dr)
+                # the rotation angle θ = ‖log3(R_t Rᵀ)‖ from the trace:
+                # tr(R_tᵀ R) = 1 + 2 cos θ (cheaper than the logarithm)
+                ct = 0.5 * (_vdot(R_t, M.rotation) - 1.0)
+                th = math.acos(1.0 if ct > 1.0 else -1.0 if ct < -1.0 else ct)
+                Ec = dp.dot(dp) + _BEST_W * th * th
                 if Ec < bestE:
                     bestE, q = Ec, cq
             probe = math.inf
