@@ -44,6 +44,7 @@ from __future__ import annotations
 
 import math
 import time
+import warnings
 from collections.abc import Sequence
 from dataclasses import dataclass
 from typing import Any, Literal
@@ -1481,21 +1482,40 @@ def ik_step(
             "max_iter": 20000,
             "verbose": False,
         }
+    fallback = ""
     try:
-        sol = qpsolvers.solve_problem(problem, solver=solver, **opts)
+        with warnings.catch_warnings():
+            # a solver that stops early is handled below, not reported twice
+            warnings.simplefilter("ignore", UserWarning)
+            sol = qpsolvers.solve_problem(problem, solver=solver, **opts)
     except Exception as err:  # a backend error: wrap with the problem attached
         raise QPStepFailure(
             f"ik_step: solver {solver!r} raised {type(err).__name__}: {err}",
             argument="solver",
             problem=problem,
         ) from err
-    if not sol.found or sol.x is None or not np.isfinite(sol.x).all():
-        raise QPStepFailure(
-            f"ik_step: solver {solver!r} found no solution of the differential-IK QP",
-            argument="solver",
-            problem=problem,
-        )
-    dq = np.asarray(sol.x, dtype=float)
+    if sol.found and sol.x is not None and np.isfinite(sol.x).all():
+        dq = np.asarray(sol.x, dtype=float)
+    else:
+        # The box-constrained least squares always has a solution; a first-order
+        # solver can stall on it near a singularity (P almost singular). Solve it
+        # exactly as the bounded least-squares problem it is:
+        # min |J dq - target|^2 + lam^2 |dq - ref|^2, lb <= dq <= ub.
+        from scipy.optimize import lsq_linear
+
+        A = np.vstack([J, math.sqrt(lam2) * np.eye(n)])
+        b = np.concatenate([target, math.sqrt(lam2) * ref])
+        res = lsq_linear(A, b, bounds=(lb, ub), method="bvls", tol=1e-12)
+        if not np.isfinite(res.x).all():
+            raise QPStepFailure(
+                f"ik_step: solver {solver!r} found no solution of the "
+                "differential-IK QP, nor did the bounded least-squares fallback",
+                argument="solver",
+                problem=problem,
+            )
+        dq = np.asarray(res.x, dtype=float)
+        fallback = f" (no {solver} solution; solved by bounded least squares)"
+
     dq_c = np.minimum(np.maximum(dq, lb), ub)
     clipped = bool(np.any(dq_c != dq))
     q_next = q + dq_c
@@ -1503,7 +1523,11 @@ def ik_step(
     q_next = np.minimum(np.maximum(q_next, lo), hi)
     dq_c = q_next - q
     Jfull = robot.jacobian(q)
-    status = f"{solver}: solved" + (" (step clipped to the bounds)" if clipped else "")
+    status = (
+        f"{solver}: solved"
+        + fallback
+        + (" (step clipped to the bounds)" if clipped else "")
+    )
     return IKStepResult(
         dq=dq_c,
         q_next=q_next,
