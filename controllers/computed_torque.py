@@ -14,23 +14,19 @@ decoupled double integrator per joint (see :mod:`controllers.tuning`). For a
 
 from __future__ import annotations
 
-from typing import Any
-
 import numpy as np
 import pinocchio as pin
 from numpy.typing import NDArray
 
-from robots import Robot
-
-from .base import Controller, as_tau_limit, check_model
-from .pd import _GainMixin
+from .base import Controller
+from .pd import _ModelMixin
 
 Array = NDArray[np.float64]
 
 __all__ = ["ComputedTorque"]
 
 
-class ComputedTorque(_GainMixin, Controller):
+class ComputedTorque(_ModelMixin, Controller):
     r"""Computed-torque control on the controller's model.
 
     Args:
@@ -46,25 +42,6 @@ class ComputedTorque(_GainMixin, Controller):
     Raises:
         InvalidArgument: bad model, gains or ``tau_limit``.
     """
-
-    def __init__(self, model: Any, kp: Any, kd: Any, *, tau_limit: Any = None) -> None:
-        self.model = check_model(model)
-        self.n = int(model.n)
-        self._set_gains(kp, kd, self.n)
-        self.tau_limit = as_tau_limit(tau_limit, model, self.n, "tau_limit")
-        self._setup()
-
-    def _setup(self) -> None:
-        self._is_robot = isinstance(self.model, Robot)
-        if self._is_robot:
-            self._pm = self.model.model
-            self._pdata = self._pm.createData()
-
-    def _fresh(self) -> ComputedTorque:
-        new = object.__new__(type(self))
-        new.__dict__.update(self.__dict__)
-        new._setup()
-        return new
 
     def _compute(
         self, q: Array, qd: Array, q_ref: Array, qd_ref: Array, qdd_ref: Array

@@ -81,6 +81,37 @@ def _as_matrix(k: float | Array, n: int | None) -> Array:
     return m
 
 
+class _ModelMixin(_GainMixin):
+    """Shared set-up of the controllers that evaluate a dynamics model.
+
+    On a :class:`robots.Robot` they call pinocchio directly on a private
+    ``Data`` (so parallel simulations do not share one); ``_fresh`` gives a copy
+    with its own.
+    """
+
+    model: Any
+    n: int
+
+    def __init__(self, model: Any, kp: Any, kd: Any, *, tau_limit: Any = None) -> None:
+        self.model = check_model(model)
+        self.n = int(model.n)
+        self._set_gains(kp, kd, self.n)
+        self.tau_limit = as_tau_limit(tau_limit, model, self.n, "tau_limit")
+        self._setup()
+
+    def _setup(self) -> None:
+        self._is_robot = isinstance(self.model, Robot)
+        if self._is_robot:
+            self._pm = self.model.model
+            self._pdata = self._pm.createData()
+
+    def _fresh(self) -> Any:
+        new = object.__new__(type(self))
+        new.__dict__.update(self.__dict__)
+        new._setup()
+        return new
+
+
 class PD(_GainMixin, Controller):
     r"""Model-free PD control, :math:`\tau = K_p e + K_d \dot e`.
 
@@ -113,7 +144,7 @@ class PD(_GainMixin, Controller):
         return f"PD(kp={self._kp!r}, kd={self._kd!r})"
 
 
-class PDGravity(_GainMixin, Controller):
+class PDGravity(_ModelMixin, Controller):
     r"""PD control with gravity compensation, :math:`\tau = K_p e + K_d \dot e + g(q)`.
 
     ``g`` comes from the controller's ``model``, which may differ from the plant
@@ -130,25 +161,6 @@ class PDGravity(_GainMixin, Controller):
     Raises:
         InvalidArgument: bad model, gains or ``tau_limit``.
     """
-
-    def __init__(self, model: Any, kp: Any, kd: Any, *, tau_limit: Any = None) -> None:
-        self.model = check_model(model)
-        self.n = int(model.n)
-        self._set_gains(kp, kd, self.n)
-        self.tau_limit = as_tau_limit(tau_limit, model, self.n, "tau_limit")
-        self._setup()
-
-    def _setup(self) -> None:
-        self._is_robot = isinstance(self.model, Robot)
-        if self._is_robot:
-            self._pm = self.model.model
-            self._pdata = self._pm.createData()
-
-    def _fresh(self) -> PDGravity:
-        new = object.__new__(type(self))
-        new.__dict__.update(self.__dict__)
-        new._setup()
-        return new
 
     def _compute(
         self, q: Array, qd: Array, q_ref: Array, qd_ref: Array, qdd_ref: Array
