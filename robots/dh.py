@@ -117,7 +117,8 @@ class DHLink:
         mass: link mass [kg], >= 0.
         com: centre of mass in the link's own DH frame *i* [m].
         inertia: 3x3 inertia about the COM, axes of frame *i* [kg·m²]; symmetric
-            positive semi-definite (triangle inequality on principal moments).
+            positive semi-definite (the triangle inequality of principal moments
+            is not enforced: published data such as the PUMA 560's violate it).
         motor_inertia: rotor inertia [kg·m²]; the reflected inertia
             ``motor_inertia * gear_ratio**2`` is added to D's diagonal.
         gear_ratio: gear reduction (> 0).
@@ -191,13 +192,10 @@ class DHLink:
 
     def transform(self, q: float, convention: str = "standard") -> NDArray[np.float64]:
         """Return the link transform A_i(q) as a 4x4 array (see module docstring)."""
-        theta = self.theta + self.offset
-        d = self.d
         if self.is_revolute:
-            theta += q
+            theta, d = self.theta + self.offset + q, self.d
         else:
-            d += q + self.offset
-            theta -= self.offset  # offset applies to d for a prismatic joint
+            theta, d = self.theta, self.d + self.offset + q
         if convention == "standard":
             return dh_standard(self.a, self.alpha, d, theta)
         if convention == "modified":
@@ -253,12 +251,8 @@ def _check_inertia(value: Any) -> NDArray[np.float64]:
             f"DHLink.inertia must be positive semi-definite, got eigenvalues {eig}",
             argument="inertia",
         )
-    if False:  # triangle inequality: published data (PUMA 560) violate it; not enforced
-        raise InvalidDHTable(
-            "DHLink.inertia violates the triangle inequality of principal moments "
-            f"(I1 + I2 >= I3); eigenvalues {eig}",
-            argument="inertia",
-        )
+    # The triangle inequality of principal moments (I1 + I2 >= I3) is not enforced:
+    # published data (Corke's PUMA 560 link 3) violate it, and pinocchio accepts it.
     inertia.setflags(write=False)
     return inertia
 

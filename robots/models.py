@@ -33,7 +33,7 @@ def _rod_inertia(mass: float, length: float, radius: float = 0.03) -> np.ndarray
     return np.diag([ixx, iyy, iyy])
 
 
-def _planar_link(l: float, lc: float, m: float, I: float, idx: int) -> DHLink:
+def _planar_link(l: float, lc: float, m: float, I: float) -> DHLink:
     # COM lies lc from joint i along the link, i.e. at x_i = lc - l in frame i.
     # A thin rod along x_i: moment I about z_i and y_i, none about its own axis.
     return DHLink(
@@ -83,7 +83,7 @@ def planar_2r(
     I1 = as_scalar(I1, "I1", nonnegative=True)
     I2 = as_scalar(I2, "I2", nonnegative=True)
     g0 = as_scalar(g0, "g0")
-    links = [_planar_link(l1, lc1, m1, I1, 1), _planar_link(l2, lc2, m2, I2, 2)]
+    links = [_planar_link(l1, lc1, m1, I1), _planar_link(l2, lc2, m2, I2)]
     return from_dh(
         links,
         name="planar_2r",
@@ -125,7 +125,7 @@ def planar_3r(
         for v, n in ((I1, "I1"), (I2, "I2"), (I3, "I3"))
     ]
     g0 = as_scalar(g0, "g0")
-    links = [_planar_link(ls[i], lcs[i], ms[i], Is[i], i + 1) for i in range(3)]
+    links = [_planar_link(ls[i], lcs[i], ms[i], Is[i]) for i in range(3)]
     return from_dh(
         links,
         name="planar_3r",

@@ -62,11 +62,12 @@ def sigma_min(J: Array) -> float:
 
 
 def manipulability(J: Array) -> float:
-    """Return Yoshikawa's manipulability ``sqrt(det(J Jᵀ))``."""
-    s = np.linalg.svd(J, compute_uv=False)
-    if J.shape[0] > J.shape[1]:
-        return 0.0 if J.shape[0] > s.size else float(np.prod(s))
-    return float(np.prod(s))
+    """Return Yoshikawa's manipulability: the product of J's singular values.
+
+    That is ``sqrt(det(J Jᵀ))`` when J has at least as many columns as rows,
+    and ``sqrt(det(Jᵀ J))`` otherwise (an arm with fewer joints than task rows).
+    """
+    return float(np.prod(np.linalg.svd(J, compute_uv=False)))
 
 
 def singularity_report(
