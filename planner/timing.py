@@ -455,34 +455,92 @@ def _dynamics_abc(
     return a, b, c
 
 
+def _ragged(
+    mask: Array, a: Array, b: Array, fa: float, fb: float
+) -> tuple[list[list[float]], list[list[float]]]:
+    """Per-row lists of the entries of ``a`` and ``b`` where ``mask`` holds.
+
+    A row without any entry gets one neutral line ``(fa, fb)`` (so that the
+    passes never take the min/max of an empty list).
+    """
+    m = a.shape[0]
+    if a.shape[1] == 0:
+        return [[fa] for _ in range(m)], [[fb] for _ in range(m)]
+    empty = ~mask.any(axis=1)
+    if empty.any():
+        a = np.where(mask, a, fa)
+        b = np.where(mask, b, fb)
+        mask = mask.copy()
+        mask[empty, 0] = True
+    fla = a[mask].tolist()
+    flb = b[mask].tolist()
+    ends = np.cumsum(mask.sum(axis=1)).tolist()
+    starts = [0, *ends[:-1]]
+    return (
+        [fla[i:j] for i, j in zip(starts, ends, strict=True)],
+        [flb[i:j] for i, j in zip(starts, ends, strict=True)],
+    )
+
+
 class _Stages:
     """Stage lines ``u ≥ il + sl x`` (lower) and ``u ≤ iu + su x`` (upper).
 
     Built from two-sided rows ``lo ≤ A u + B x ≤ hi`` (arrays (N, r)); also holds
-    the stage-only feasible interval ``[xlo, xhi]`` of x (all lower/upper pairs)
-    and the per-stage coefficient lists of the backward and forward passes.
+    the stage-only feasible interval ``[slo, shi]`` of x (all lower/upper pairs,
+    ``0 ≤ x ≤ xvel``) and the per-stage coefficient lists of the backward and
+    forward passes (ragged: only the lines that matter on that stage).
+
+    ``A`` and ``B`` do not change between tightening rounds (only the bounds do):
+    everything that depends on them alone is computed once here, and
+    :meth:`update` rebuilds the lines of the given stages only.
     """
 
-    def __init__(
-        self, A: Array, B: Array, lo: Array, hi: Array, s: Array, xvel: Array
-    ) -> None:
+    def __init__(self, A: Array, B: Array, s: Array) -> None:
+        self.N = N = A.shape[0]
         eps = 1e-12 * max(1.0, float(np.abs(A).max(initial=0.0)))
         pos = A > eps
         neg = A < -eps
         zer = ~(pos | neg)
-        inf = np.inf
         with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
             Ainv = np.where(zer, 0.0, 1.0 / np.where(zer, 1.0, A))
             slope = np.where(zer, 0.0, -B * Ainv)
+        bp = zer & (B > 0)
+        bn = zer & (B < 0)
+        self._pos, self._neg, self._Ainv, self._slope = pos, neg, Ainv, slope
+        self._bp, self._bn, self._b0 = bp, bn, zer & (B == 0)
+        self._Bs = np.where(bp | bn, B, 1.0)
+        self._h = (0.5 / np.diff(s))[:, None]
+        self.h = self._h[:, 0].tolist()
+        none: list[Any] = [None] * N
+        self.slo, self.shi = [0.0] * N, [0.0] * N
+        self.c2hi, self.c2lo = [0.0] * N, [0.0] * N
+        self.has_lw1 = [False] * N
+        self.up1 = (list(none), list(none))
+        self.lw1 = (list(none), list(none))
+        self.up2 = (list(none), list(none))
+        self.lw2 = (list(none), list(none))
+        self.upper = (list(none), list(none))
+        self.lower = (list(none), list(none))
+
+    def update(self, lo: Array, hi: Array, xvel: Array, idx: Array | None) -> None:
+        """(Re)build the stages ``idx`` (all when None) from bounds (N, r)."""
+        sel: Any = slice(None) if idx is None else idx
+        pos, neg, Ainv, slope = (
+            self._pos[sel],
+            self._neg[sel],
+            self._Ainv[sel],
+            self._slope[sel],
+        )
+        bp, bn, b0, Bs = self._bp[sel], self._bn[sel], self._b0[sel], self._Bs[sel]
+        lo, hi, h = lo[sel], hi[sel], self._h[sel]
+        xv = xvel[:-1][sel]
+        inf = np.inf
+        with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
             iu = np.where(pos, hi * Ainv, np.where(neg, lo * Ainv, inf))
             il = np.where(pos, lo * Ainv, np.where(neg, hi * Ainv, -inf))
             iu = np.where(np.isnan(iu), inf, iu)
             il = np.where(np.isnan(il), -inf, il)
             # x-only rows: lo <= B x <= hi
-            bp = zer & (B > 0)
-            bn = zer & (B < 0)
-            b0 = zer & (B == 0)
-            Bs = np.where(bp | bn, B, 1.0)
             xlo = np.where(bp, lo / Bs, np.where(bn, hi / Bs, -inf))
             xhi = np.where(bp, hi / Bs, np.where(bn, lo / Bs, inf))
             xhi = np.where(b0 & ((lo > 0) | (hi < 0)), -inf, xhi)
@@ -491,7 +549,7 @@ class _Stages:
             # drop lines that another single line dominates on [0, xvel] (sound:
             # every controllable x lies there); keeps the Python passes short
             x0 = np.maximum(xlo, 0.0)
-            x1 = np.minimum(xhi, xvel[:-1])
+            x1 = np.minimum(xhi, xv)
             x1 = np.where(x1 < x0, x0, x1)
             il, sl = _prune(il, slope, x0, x1, lower=True)
             iu, su = _prune(iu, slope, x0, x1, lower=False)
@@ -503,9 +561,8 @@ class _Stages:
             ub = np.where((d == 0) & (r < 0), -inf, ub)
             ub = np.where(np.isnan(ub), inf, ub)
             lb = np.where(np.isnan(lb), -inf, lb)
-            self.xlo = np.maximum(lb.max(axis=(1, 2), initial=-inf), xlo)
-            self.xhi = np.minimum(ub.min(axis=(1, 2), initial=inf), xhi)
-            h = (0.5 / np.diff(s))[:, None]
+            sxlo = np.maximum(lb.max(axis=(1, 2), initial=-inf), xlo)
+            sxhi = np.minimum(ub.min(axis=(1, 2), initial=inf), xhi)
             # backward: new upper line u <= (y_hi - x) h against the lower lines
             d1 = sl + h
             fin_l = np.isfinite(il)
@@ -520,16 +577,39 @@ class _Stages:
             b2 = iu / d2
             up2 = fin_u & (d2 > 0)
             lw2 = fin_u & (d2 < 0)
-            self.c2hi = np.where(up2, b2, inf).min(axis=1, initial=inf)
-            self.c2lo = np.where(lw2, b2, -inf).max(axis=1, initial=-inf)
-        self.h = h[:, 0].tolist()
-        self.up1 = (np.where(up1, a1, 0.0).tolist(), np.where(up1, b1, inf).tolist())
-        self.lw1 = (np.where(lw1, a1, 0.0).tolist(), np.where(lw1, b1, -inf).tolist())
-        self.up2 = (np.where(up2, a2, 0.0).tolist(), np.where(up2, b2, inf).tolist())
-        self.lw2 = (np.where(lw2, a2, 0.0).tolist(), np.where(lw2, b2, -inf).tolist())
-        self.upper = (np.where(fin_u, iu, inf).tolist(), su.tolist())
-        self.lower = (np.where(fin_l, il, -inf).tolist(), sl.tolist())
-        self.has_lw1 = lw1.any(axis=1).tolist()
+            c2hi = np.where(up2, b2, inf).min(axis=1, initial=inf)
+            c2lo = np.where(lw2, b2, -inf).max(axis=1, initial=-inf)
+        new = {
+            "slo": np.maximum(sxlo, 0.0).tolist(),
+            "shi": np.minimum(sxhi, xv).tolist(),
+            "c2hi": c2hi.tolist(),
+            "c2lo": c2lo.tolist(),
+            "has_lw1": lw1.any(axis=1).tolist(),
+        }
+        pairs = {
+            "up1": _ragged(up1, a1, b1, 0.0, inf),
+            "lw1": _ragged(lw1, a1, b1, 0.0, -inf),
+            "up2": _ragged(up2, a2, b2, 0.0, inf),
+            "lw2": _ragged(lw2, a2, b2, 0.0, -inf),
+            "upper": _ragged(fin_u, iu, su, inf, 0.0),
+            "lower": _ragged(fin_l, il, sl, -inf, 0.0),
+        }
+        if idx is None:
+            for k, v in new.items():
+                setattr(self, k, v)
+            for k, v in pairs.items():
+                setattr(self, k, v)
+            return
+        rows = idx.tolist()
+        for k, v in new.items():
+            dst = getattr(self, k)
+            for j, i in enumerate(rows):
+                dst[i] = v[j]
+        for k, (va, vb) in pairs.items():
+            da, db = getattr(self, k)
+            for j, i in enumerate(rows):
+                da[i] = va[j]
+                db[i] = vb[j]
 
 
 def _prune(
@@ -538,27 +618,32 @@ def _prune(
     """Keep the lines of each row not dominated by another one on [x0, x1].
 
     ``lower``: lines bound u from below (the max matters); else from above (the
-    min matters). Rows are compacted to the widest kept count; padding is a
-    neutral line (intercept ∓inf, slope 0).
+    min matters). Line m dominates line k when it is at least as binding at both
+    ends, strictly at one of them (or, for identical lines, m comes first). Sorted
+    by (value at x0, value at x1, index), a line is dominated exactly when the
+    running maximum of the x1 values before it reaches its own: O(r log r) per
+    row instead of all r² pairs. Rows are compacted to the widest kept count;
+    padding is a neutral line (intercept ∓inf, slope 0).
     """
     finite = np.isfinite(icpt)
     sl = np.where(finite, slope, 0.0)
     bounded = np.isfinite(x1)
     x1b = np.where(bounded, x1, x0)
     sign = 1.0 if lower else -1.0
-    v0 = sign * (icpt + sl * x0[:, None])
-    v1 = sign * (icpt + sl * x1b[:, None])
-    v0 = np.where(finite, v0, -np.inf)
-    v1 = np.where(finite, v1, -np.inf)
-    r = icpt.shape[1]
-    # dom[i, m, k]: line m dominates line k in row i
-    ge0 = v0[:, :, None] >= v0[:, None, :]
-    ge1 = v1[:, :, None] >= v1[:, None, :]
-    strict = (v0[:, :, None] > v0[:, None, :]) | (v1[:, :, None] > v1[:, None, :])
-    tie = np.tril(np.ones((r, r), bool), -1).T  # m < k
-    dom = ge0 & ge1 & (strict | tie[None]) & finite[:, :, None]
-    dominated = dom.any(axis=1) & bounded[:, None]
-    keep = finite & ~dominated
+    v0 = np.where(finite, sign * (icpt + sl * x0[:, None]), -np.inf)
+    v1 = np.where(finite, sign * (icpt + sl * x1b[:, None]), -np.inf)
+    m, r = icpt.shape
+    if r == 0 or m == 0:
+        return icpt, sl
+    order = np.lexsort((-v1, -v0), axis=1)
+    v1s = np.take_along_axis(v1, order, axis=1)
+    before = np.empty_like(v1s)
+    before[:, 0] = -np.inf
+    np.maximum.accumulate(v1s[:, :-1], axis=1, out=before[:, 1:])
+    dom_sorted = before >= v1s
+    dominated = np.empty_like(dom_sorted)
+    np.put_along_axis(dominated, order, dom_sorted, axis=1)
+    keep = finite & ~(dominated & bounded[:, None])
     width = max(int(keep.sum(axis=1).max(initial=0)), 1)
     order = np.argsort(~keep, axis=1, kind="stable")[:, :width]
     kk = np.take_along_axis(keep, order, axis=1)
@@ -568,32 +653,61 @@ def _prune(
     return out_i, out_s
 
 
+@dataclass
+class _Solution:
+    """One round's pass results, kept to warm-start the next round."""
+
+    klo: list[float]
+    khi: list[float]
+    x: list[float]
+    u: list[float]
+
+
 def _solve(
-    s: Array, st: _Stages, xvel: Array
-) -> tuple[Array, Array, Array, Array, int]:
+    st: _Stages, prev: _Solution | None = None, changed: Array | None = None
+) -> tuple[_Solution | None, int]:
     """Backward controllable sets then greedy forward pass.
 
-    Returns ``(x, u, K_lo, K_hi, bad)`` with ``bad = -1`` on success, otherwise the
-    index of the grid point whose controllable set is empty.
+    With ``prev`` (the previous round's solution) and ``changed`` (sorted indices
+    of the stages rebuilt since), only what can differ is recomputed: the
+    backward pass starts at the last changed stage and stops, below the first
+    one, where a controllable set equals the previous one (every set below it is
+    then equal too); the forward pass starts at the first stage whose data or
+    next set changed and stops, past the last one, where ``x`` equals the
+    previous round's. The result is identical to a full solve.
+
+    Returns ``(solution, bad)`` with ``bad = -1`` on success, otherwise the
+    index of the grid point whose controllable set is empty (solution None).
     """
-    N = s.size - 1
-    klo = [0.0] * (N + 1)
-    khi = [0.0] * (N + 1)  # K_N = {0}: at rest at the end
-    slo = np.maximum(st.xlo, 0.0).tolist()
-    shi = np.minimum(st.xhi, xvel[:-1]).tolist()
-    c2hi = st.c2hi.tolist()
-    c2lo = st.c2lo.tolist()
-    up1, lw1, up2, lw2 = st.up1, st.lw1, st.up2, st.lw2
+    N = st.N
+    slo, shi, c2hi, c2lo = st.slo, st.shi, st.c2hi, st.c2lo
+    up1a, up1b = st.up1
+    lw1a, lw1b = st.lw1
+    up2a, up2b = st.up2
+    lw2a, lw2b = st.lw2
     has_lw1 = st.has_lw1
-    y_hi, y_lo = 0.0, 0.0
-    for i in range(N - 1, -1, -1):
+    if prev is None or changed is None:
+        klo = [0.0] * (N + 1)
+        khi = [0.0] * (N + 1)  # K_N = {0}: at rest at the end
+        top, imin = N - 1, 0
+        old_lo = old_hi = None
+    else:
+        if changed.size == 0:
+            return prev, -1
+        old_lo, old_hi = prev.klo, prev.khi
+        klo, khi = list(old_lo), list(old_hi)
+        imin, top = int(changed[0]), int(changed[-1])
+    kmin, kmax = N + 1, -1
+    y_hi, y_lo = khi[top + 1], klo[top + 1]
+    reached0 = True
+    for i in range(top, -1, -1):
         hi_i = shi[i]
         lo_i = slo[i]
-        v = min([a * y_hi + b for a, b in zip(up1[0][i], up1[1][i], strict=False)])
+        v = min([a * y_hi + b for a, b in zip(up1a[i], up1b[i], strict=False)])
         if v < hi_i:
             hi_i = v
         if has_lw1[i]:
-            v = max([a * y_hi + b for a, b in zip(lw1[0][i], lw1[1][i], strict=False)])
+            v = max([a * y_hi + b for a, b in zip(lw1a[i], lw1b[i], strict=False)])
             if v > lo_i:
                 lo_i = v
         if y_lo == 0.0:
@@ -602,40 +716,54 @@ def _solve(
             if c2lo[i] > lo_i:
                 lo_i = c2lo[i]
         else:
-            hi_i = min(
-                hi_i,
-                min(
-                    [
-                        a * y_lo + b
-                        for a, b in zip(*(up2[0][i], up2[1][i]), strict=False)
-                    ]
-                ),
-            )
-            lo_i = max(
-                lo_i,
-                max([a * y_lo + b for a, b in zip(lw2[0][i], lw2[1][i], strict=False)]),
-            )
+            v = min([a * y_lo + b for a, b in zip(up2a[i], up2b[i], strict=False)])
+            if v < hi_i:
+                hi_i = v
+            v = max([a * y_lo + b for a, b in zip(lw2a[i], lw2b[i], strict=False)])
+            if v > lo_i:
+                lo_i = v
         if not hi_i >= lo_i - 1e-12 * max(1.0, abs(hi_i)):
-            return np.zeros(0), np.zeros(0), np.array(klo), np.array(khi), i
+            return None, i
         if hi_i < lo_i:
             hi_i = lo_i
+        if old_lo is not None:
+            if lo_i == old_lo[i] and hi_i == old_hi[i]:
+                if i < imin:
+                    reached0 = False
+                    break
+            else:
+                kmin = i
+                if kmax < 0:
+                    kmax = i
         klo[i] = lo_i
         khi[i] = hi_i
         y_hi, y_lo = hi_i, lo_i
-    if klo[0] > 1e-12:
-        return np.zeros(0), np.zeros(0), np.array(klo), np.array(khi), 0
-    x = [0.0] * (N + 1)
-    u = [0.0] * N
-    xi = 0.0
-    upper, lower, hs = st.upper, st.lower, st.h
-    for i in range(N):
+    if reached0 and klo[0] > 1e-12:
+        return None, 0
+    upa, upb = st.upper
+    loa, lob = st.lower
+    hs = st.h
+    if old_lo is None or prev is None:
+        x = [0.0] * (N + 1)
+        u = [0.0] * N
+        start, last = 0, N
+        old_x: list[float] = x
+    else:
+        old_x = prev.x
+        x, u = list(old_x), list(prev.u)
+        start = max(min(imin, kmin - 1), 0)
+        last = max(top, kmax - 1)
+    xi = x[start]
+    for i in range(start, N):
+        if i > last and xi == old_x[i]:
+            break
         hh = hs[i]
         umax = (khi[i + 1] - xi) * hh
-        v = min([a + b * xi for a, b in zip(upper[0][i], upper[1][i], strict=False)])
+        v = min([a + b * xi for a, b in zip(upa[i], upb[i], strict=False)])
         if v < umax:
             umax = v
         umin = (klo[i + 1] - xi) * hh
-        v = max([a + b * xi for a, b in zip(lower[0][i], lower[1][i], strict=False)])
+        v = max([a + b * xi for a, b in zip(loa[i], lob[i], strict=False)])
         if v > umin:
             umin = v
         ui = umax if umax >= umin else umin
@@ -649,7 +777,7 @@ def _solve(
         u[i] = (xn - xi) * hh
         x[i + 1] = xn
         xi = xn
-    return np.array(x), np.array(u), np.array(klo), np.array(khi), -1
+    return _Solution(klo, khi, x, u), -1
 
 
 _FRACS = (0.0, 0.5, 1.0)
@@ -822,22 +950,54 @@ def topp(
     velm_scale = np.full(N, 1.0 - margin)
     tau_scale = np.full(N, 1.0 - margin)
     worst = math.inf
+    checker = _Checker(path, s, vel, acc, tau, robot if use_tau else None)
+    stages: _Stages | None = None
+    sol: _Solution | None = None
+    prev_lo = prev_hi = prev_xvel = prev_x = prev_u = None
+    ra = rv = rt = np.zeros(N)
     for rounds in range(1, max_rounds + 1):
         xvel = _xvel(dq, vel, vel_scale)
         xvel_mid = _xvel(
             dqv.reshape(-1, dqv.shape[2]), vel, np.repeat(velm_scale, _VFRACS.size)
         ).reshape(N, -1)
         xvel = _followable(xvel, xvel_mid)
-        rows = _stage_rows(
+        A, B, lo, hi = _stage_rows(
             pts, delta, acc, acc_scale, tau_pts, tau, tau_scale, xvel_mid
         )
-        stages = _Stages(*rows, s, xvel)
-        x, u, _, _, bad = _solve(s, stages, xvel)
-        if bad >= 0:
+        if stages is None or prev_lo is None or lo.shape != prev_lo.shape:
+            # first round: every stage, every interval
+            stages = _Stages(A, B, s)
+            stages.update(lo, hi, xvel, None)
+            sol, bad = _solve(stages)
+        else:
+            # tightening round: only the stages whose bounds changed are rebuilt,
+            # and the passes re-run only where the solution can differ
+            ch = np.flatnonzero(
+                (lo != prev_lo).any(axis=1)
+                | (hi != prev_hi).any(axis=1)
+                | (xvel[:-1] != prev_xvel[:-1])
+            )
+            stages.update(lo, hi, xvel, ch)
+
+            sol, bad = _solve(stages, sol, ch)
+        if bad >= 0 or sol is None:
             _raise_infeasible(path, s, bad, q, tau_abc, limits, rounds)
-        ra, rv, rt = _overshoot(
-            path, s, x, u, vel, acc, tau, robot if use_tau else None
-        )
+            raise AssertionError("unreachable")  # pragma: no cover
+        x = np.array(sol.x)
+        u = np.array(sol.u)
+        if prev_x is None:
+            ra, rv, rt = checker.ratios(x, u)
+        else:
+            # the check of an interval depends on its x at both ends and its u only
+            changed_iv = np.flatnonzero(
+                (x[:-1] != prev_x[:-1]) | (x[1:] != prev_x[1:]) | (u != prev_u)
+            )
+            if changed_iv.size:
+                ra, rv, rt = ra.copy(), rv.copy(), rt.copy()
+                ra[changed_iv], rv[changed_iv], rt[changed_iv] = checker.ratios(
+                    x, u, changed_iv
+                )
+        prev_lo, prev_hi, prev_xvel, prev_x, prev_u = lo, hi, xvel, x, u
         worst = max(ra.max(initial=0.0), rv.max(initial=0.0), rt.max(initial=0.0))
         if worst <= 1.0 + tol:
             t = _times(s, x)
@@ -890,6 +1050,115 @@ def _quad_absmax(k0: Array, k1: Array, k2: Array) -> Array:
     )
 
 
+class _Checker:
+    """Per-interval worst ratio |value| / limit on the continuous motion.
+
+    On interval i, ``x(f) = χ0 + χ1 f`` (f ∈ [0, 1]), ``q̈ = q′ u + q″ x`` is a
+    quadratic in f (maximum exact: ends and vertex) and ``q̇² = q′² x`` a quintic
+    whose interior critical points solve a quadratic (also exact). Torque is
+    sampled at ``n_tau`` interior points and the ends.
+
+    The grid does not change between tightening rounds: the path polynomials of
+    every interval and the dynamics terms at the torque sample points are
+    computed once, and :meth:`ratios` evaluates any subset of intervals.
+    """
+
+    def __init__(
+        self,
+        path: JointPath,
+        s: Array,
+        vel: Array,
+        acc: Array,
+        tau: Array,
+        robot: Any,
+        n_tau: int = 6,
+    ) -> None:
+        self.path, self.s = path, s
+        self.vel, self.acc, self.tau, self.robot = vel, acc, tau, robot
+        self.delta = np.diff(s)[:, None]
+        self.polys = _interval_polys(path, s)
+        self.acc_fin = np.isfinite(acc)
+        self.vel_fin = np.isfinite(vel)
+        self.ft = np.linspace(0.0, 1.0, n_tau + 2)
+        self.ft[0] = 1e-12
+        self.ft[-1] = 1.0 - 1e-12
+        self._abc: tuple[Array, Array, Array] | None = None
+
+    def _torque_terms(self) -> tuple[Array, Array, Array]:
+        if self._abc is None:
+            s, ft = self.s, self.ft
+            st = (s[:-1, None] + self.delta * ft[None, :]).ravel()
+            qt, dqt, ddqt = self.path.evaluate(st)
+            a, b, c = _dynamics_abc(self.robot, qt, dqt, ddqt)
+            m = ft.size
+            self._abc = (
+                a.reshape(-1, m, a.shape[1]),
+                b.reshape(-1, m, b.shape[1]),
+                c.reshape(-1, m, c.shape[1]),
+            )
+        return self._abc
+
+    def ratios(
+        self, x: Array, u: Array, idx: Array | None = None
+    ) -> tuple[Array, Array, Array]:
+        """(acceleration, velocity, torque) worst ratios on intervals ``idx``."""
+        sel: Any = slice(None) if idx is None else idx
+        a0, a1, a2, b0, b1 = (p[sel] for p in self.polys)
+        delta = self.delta[sel]
+        xs = x[:-1][sel]
+        us = u[sel]
+        M = us.shape[0]
+        chi0 = np.maximum(xs, 0.0)[:, None]
+        chi1 = (2 * us)[:, None] * delta
+        uu = us[:, None]
+        vel, acc, tau = self.vel, self.acc, self.tau
+        # acceleration
+        amax = _quad_absmax(
+            a0 * uu + b0 * chi0, a1 * uu + b1 * chi0 + b0 * chi1, a2 * uu + b1 * chi1
+        )
+        with np.errstate(divide="ignore", invalid="ignore"):
+            ra = np.where(self.acc_fin, amax / acc, 0.0).max(axis=1, initial=0.0)
+        # velocity: critical points of q'(f)^2 x(f): 5 α2 χ1 f² + (3 α1 χ1 + 4 α2
+        # χ0) f + (2 α1 χ0 + α0 χ1) = 0
+        A = 5 * a2 * chi1
+        B = 3 * a1 * chi1 + 4 * a2 * chi0
+        C = 2 * a1 * chi0 + a0 * chi1
+        with np.errstate(divide="ignore", invalid="ignore"):
+            disc = np.sqrt(np.maximum(B * B - 4 * A * C, 0.0))
+            lin = np.abs(A) <= 1e-14 * (np.abs(B) + np.abs(C) + 1e-300)
+            r_lin = np.where(B != 0, -C / np.where(B != 0, B, 1.0), 0.0)
+            den = np.where(lin, 1.0, 2 * A)
+            r1 = np.where(lin, r_lin, (-B + disc) / den)
+            r2 = np.where(lin, r_lin, (-B - disc) / den)
+
+        def g(f: Array) -> Array:
+            qp = a0 + f * (a1 + f * a2)
+            return qp * qp * np.maximum(chi0 + chi1 * f, 0.0)
+
+        vmax2 = np.maximum.reduce(
+            [
+                g(np.zeros_like(a0)),
+                g(np.ones_like(a0)),
+                g(np.clip(r1, 0.0, 1.0)),
+                g(np.clip(r2, 0.0, 1.0)),
+            ]
+        )
+        with np.errstate(divide="ignore", invalid="ignore"):
+            rv = np.where(self.vel_fin, np.sqrt(vmax2) / vel, 0.0).max(
+                axis=1, initial=0.0
+            )
+        rt = np.zeros(M)
+        if self.robot is not None and M:
+            ta, tb, tc = (v[sel] for v in self._torque_terms())
+            ft = self.ft
+            xt = np.maximum(chi0 + chi1 * ft[None, :], 0.0)[:, :, None]
+            ut = us[:, None, None]
+            tq = ta * ut + tb * xt + tc
+            with np.errstate(divide="ignore", invalid="ignore"):
+                rt = (np.abs(tq) / tau).max(axis=(1, 2))
+        return ra, rv, rt
+
+
 def _overshoot(
     path: JointPath,
     s: Array,
@@ -903,65 +1172,9 @@ def _overshoot(
 ) -> tuple[Array, Array, Array]:
     """Per-interval worst ratio |value| / limit on the continuous motion.
 
-    On interval i, ``x(f) = χ0 + χ1 f`` (f ∈ [0, 1]), ``q̈ = q′ u + q″ x`` is a
-    quadratic in f (maximum exact: ends and vertex) and ``q̇² = q′² x`` a quintic
-    whose interior critical points solve a quadratic (also exact). Torque is
-    sampled at ``n_tau`` interior points and the ends.
+    One-shot form of :class:`_Checker` (all intervals).
     """
-    N = s.size - 1
-    delta = np.diff(s)[:, None]
-    a0, a1, a2, b0, b1 = _interval_polys(path, s)
-    chi0 = np.maximum(x[:-1], 0.0)[:, None]
-    chi1 = (2 * u)[:, None] * delta
-    uu = u[:, None]
-    # acceleration
-    amax = _quad_absmax(
-        a0 * uu + b0 * chi0, a1 * uu + b1 * chi0 + b0 * chi1, a2 * uu + b1 * chi1
-    )
-    with np.errstate(divide="ignore", invalid="ignore"):
-        ra = np.where(np.isfinite(acc), amax / acc, 0.0).max(axis=1)
-    # velocity: critical points of q'(f)^2 x(f): 5 α2 χ1 f² + (3 α1 χ1 + 4 α2 χ0) f
-    # + (2 α1 χ0 + α0 χ1) = 0
-    A = 5 * a2 * chi1
-    B = 3 * a1 * chi1 + 4 * a2 * chi0
-    C = 2 * a1 * chi0 + a0 * chi1
-    with np.errstate(divide="ignore", invalid="ignore"):
-        disc = np.sqrt(np.maximum(B * B - 4 * A * C, 0.0))
-        lin = np.abs(A) <= 1e-14 * (np.abs(B) + np.abs(C) + 1e-300)
-        r_lin = np.where(B != 0, -C / np.where(B != 0, B, 1.0), 0.0)
-        den = np.where(lin, 1.0, 2 * A)
-        r1 = np.where(lin, r_lin, (-B + disc) / den)
-        r2 = np.where(lin, r_lin, (-B - disc) / den)
-
-    def g(f: Array) -> Array:
-        qp = a0 + f * (a1 + f * a2)
-        return qp * qp * np.maximum(chi0 + chi1 * f, 0.0)
-
-    vmax2 = np.maximum.reduce(
-        [
-            g(np.zeros_like(a0)),
-            g(np.ones_like(a0)),
-            g(np.clip(r1, 0.0, 1.0)),
-            g(np.clip(r2, 0.0, 1.0)),
-        ]
-    )
-    with np.errstate(divide="ignore", invalid="ignore"):
-        rv = np.where(np.isfinite(vel), np.sqrt(vmax2) / vel, 0.0).max(axis=1)
-    rt = np.zeros(N)
-    if robot is not None:
-        ft = np.linspace(0.0, 1.0, n_tau + 2)
-        ft[0] = 1e-12
-        ft[-1] = 1.0 - 1e-12
-        st = (s[:-1, None] + delta * ft[None, :]).ravel()
-        qt, dqt, ddqt = path.evaluate(st)
-        a, b, c = _dynamics_abc(robot, qt, dqt, ddqt)
-        xt = np.maximum((chi0 + chi1 * ft[None, :]).ravel(), 0.0)
-        ut = np.repeat(u, ft.size)
-        tq = a * ut[:, None] + b * xt[:, None] + c
-        n = tq.shape[1]
-        with np.errstate(divide="ignore", invalid="ignore"):
-            rt = (np.abs(tq) / tau).reshape(N, ft.size, n).max(axis=(1, 2))
-    return ra, rv, rt
+    return _Checker(path, s, vel, acc, tau, robot, n_tau).ratios(x, u)
 
 
 def _raise_infeasible(
