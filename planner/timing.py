@@ -457,29 +457,24 @@ def _dynamics_abc(
 
 def _ragged(
     mask: Array, a: Array, b: Array, fa: float, fb: float
-) -> tuple[list[list[float]], list[list[float]]]:
-    """Per-row lists of the entries of ``a`` and ``b`` where ``mask`` holds.
+) -> list[list[tuple[float, float]]]:
+    """Per-row lists of the pairs ``(a, b)`` where ``mask`` holds.
 
     A row without any entry gets one neutral line ``(fa, fb)`` (so that the
     passes never take the min/max of an empty list).
     """
     m = a.shape[0]
     if a.shape[1] == 0:
-        return [[fa] for _ in range(m)], [[fb] for _ in range(m)]
+        return [[(fa, fb)] for _ in range(m)]
     empty = ~mask.any(axis=1)
     if empty.any():
         a = np.where(mask, a, fa)
         b = np.where(mask, b, fb)
         mask = mask.copy()
         mask[empty, 0] = True
-    fla = a[mask].tolist()
-    flb = b[mask].tolist()
+    flat = list(zip(a[mask].tolist(), b[mask].tolist(), strict=True))
     ends = np.cumsum(mask.sum(axis=1)).tolist()
-    starts = [0, *ends[:-1]]
-    return (
-        [fla[i:j] for i, j in zip(starts, ends, strict=True)],
-        [flb[i:j] for i, j in zip(starts, ends, strict=True)],
-    )
+    return [flat[i:j] for i, j in zip([0, *ends[:-1]], ends, strict=True)]
 
 
 class _Stages:
@@ -515,12 +510,9 @@ class _Stages:
         self.slo, self.shi = [0.0] * N, [0.0] * N
         self.c2hi, self.c2lo = [0.0] * N, [0.0] * N
         self.has_lw1 = [False] * N
-        self.up1 = (list(none), list(none))
-        self.lw1 = (list(none), list(none))
-        self.up2 = (list(none), list(none))
-        self.lw2 = (list(none), list(none))
-        self.upper = (list(none), list(none))
-        self.lower = (list(none), list(none))
+        self.up1, self.lw1 = list(none), list(none)
+        self.up2, self.lw2 = list(none), list(none)
+        self.upper, self.lower = list(none), list(none)
 
     def update(self, lo: Array, hi: Array, xvel: Array, idx: Array | None) -> None:
         """(Re)build the stages ``idx`` (all when None) from bounds (N, r)."""
@@ -605,11 +597,10 @@ class _Stages:
             dst = getattr(self, k)
             for j, i in enumerate(rows):
                 dst[i] = v[j]
-        for k, (va, vb) in pairs.items():
-            da, db = getattr(self, k)
+        for k, v in pairs.items():
+            dst = getattr(self, k)
             for j, i in enumerate(rows):
-                da[i] = va[j]
-                db[i] = vb[j]
+                dst[i] = v[j]
 
 
 def _prune(
@@ -681,10 +672,7 @@ def _solve(
     """
     N = st.N
     slo, shi, c2hi, c2lo = st.slo, st.shi, st.c2hi, st.c2lo
-    up1a, up1b = st.up1
-    lw1a, lw1b = st.lw1
-    up2a, up2b = st.up2
-    lw2a, lw2b = st.lw2
+    up1, lw1, up2, lw2 = st.up1, st.lw1, st.up2, st.lw2
     has_lw1 = st.has_lw1
     if prev is None or changed is None:
         klo = [0.0] * (N + 1)
@@ -703,11 +691,11 @@ def _solve(
     for i in range(top, -1, -1):
         hi_i = shi[i]
         lo_i = slo[i]
-        v = min([a * y_hi + b for a, b in zip(up1a[i], up1b[i], strict=False)])
+        v = min([a * y_hi + b for a, b in up1[i]])
         if v < hi_i:
             hi_i = v
         if has_lw1[i]:
-            v = max([a * y_hi + b for a, b in zip(lw1a[i], lw1b[i], strict=False)])
+            v = max([a * y_hi + b for a, b in lw1[i]])
             if v > lo_i:
                 lo_i = v
         if y_lo == 0.0:
@@ -716,10 +704,10 @@ def _solve(
             if c2lo[i] > lo_i:
                 lo_i = c2lo[i]
         else:
-            v = min([a * y_lo + b for a, b in zip(up2a[i], up2b[i], strict=False)])
+            v = min([a * y_lo + b for a, b in up2[i]])
             if v < hi_i:
                 hi_i = v
-            v = max([a * y_lo + b for a, b in zip(lw2a[i], lw2b[i], strict=False)])
+            v = max([a * y_lo + b for a, b in lw2[i]])
             if v > lo_i:
                 lo_i = v
         if not hi_i >= lo_i - 1e-12 * max(1.0, abs(hi_i)):
@@ -740,8 +728,7 @@ def _solve(
         y_hi, y_lo = hi_i, lo_i
     if reached0 and klo[0] > 1e-12:
         return None, 0
-    upa, upb = st.upper
-    loa, lob = st.lower
+    upper, lower = st.upper, st.lower
     hs = st.h
     if old_lo is None or prev is None:
         x = [0.0] * (N + 1)
@@ -759,11 +746,11 @@ def _solve(
             break
         hh = hs[i]
         umax = (khi[i + 1] - xi) * hh
-        v = min([a + b * xi for a, b in zip(upa[i], upb[i], strict=False)])
+        v = min([a + b * xi for a, b in upper[i]])
         if v < umax:
             umax = v
         umin = (klo[i + 1] - xi) * hh
-        v = max([a + b * xi for a, b in zip(loa[i], lob[i], strict=False)])
+        v = max([a + b * xi for a, b in lower[i]])
         if v > umin:
             umin = v
         ui = umax if umax >= umin else umin

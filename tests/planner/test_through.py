@@ -186,3 +186,19 @@ def test_bad_options() -> None:
         through(robot, W, n_grid=0)
     with pytest.raises(ArmtrackError, match="finite acceleration"):
         through(robot, W, Limits(acceleration=np.inf, torque=np.inf))
+
+
+def test_tightening_rounds_keep_the_limits_on_dense_samples() -> None:
+    # a path whose first solve overshoots between grid points (the tightening
+    # rounds re-solve only the affected stages, warm-started from the previous one)
+    robot = models.ur5()
+    v = np.array([3.0, 2.5, 3.0, 3.5, 3.5, 4.0])
+    a = np.array([15.0, 12.0, 15.0, 20.0, 20.0, 25.0])
+    W = np.random.default_rng(3).uniform(-2.0, 2.0, (10, 6))
+    traj = through(robot, W, Limits(velocity=v, acceleration=a, torque=np.inf))
+    assert traj.metadata["topp"]["rounds"] >= 2
+    _, _, qd, qdd = _dense(traj, dt=1e-4)
+    assert (np.abs(qd) <= v * (1 + TOL)).all()
+    assert (np.abs(qdd) <= a * (1 + TOL)).all()
+    ratio = np.maximum(np.abs(qd) / v, np.abs(qdd) / a).max(axis=1)
+    assert np.mean(ratio > 0.99) > 0.8
