@@ -47,6 +47,7 @@ import time
 import warnings
 from collections.abc import Sequence
 from dataclasses import dataclass
+from operator import sub as _sub
 from typing import Any, Literal
 
 import numpy as np
@@ -65,6 +66,11 @@ Array = NDArray[np.float64]
 Damping = Literal["error", "adaptive", "fixed", "selective"]
 
 _LWA = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
+_LOCAL = pin.ReferenceFrame.LOCAL
+_SE3 = pin.SE3
+_concatenate = np.concatenate
+_computeJointJacobians = pin.computeJointJacobians
+_getFrameJacobian = pin.getFrameJacobian
 _TWO_PI = 2.0 * math.pi
 _POLICIES = ("error", "adaptive", "fixed", "selective")
 _dposv = lapack.dposv
@@ -681,7 +687,6 @@ def _lm(
         wrapped by the caller).
     """
     model, data, fid = F.model, F.data, F.fid
-    e, ep, er = F.e, F.ep, F.er
     n = F.n
     square = n == 6
     joint_form = n <= 6
@@ -693,13 +698,15 @@ def _lm(
     prev = math.inf
     stall = 0
     J0 = None
+    Td = _SE3(R_t, p_t)
     while True:
-        J = _computeFrameJacobian(model, data, q, fid, _LWA)
+        # tool-frame Jacobian and the SE(3) log of M⁻¹ T_d (see the docstring)
+        _computeJointJacobians(model, data, q)
+        X = _updateFramePlacement(model, data, fid).actInv(Td)
+        J = _getFrameJacobian(model, data, fid, _LOCAL)
         if J0 is None:
             J0 = J
-        M = _updateFramePlacement(model, data, fid)
-        np.subtract(p_t, M.translation, out=ep)
-        er[:] = _log3(R_t.dot(M.rotation.T))
+        e = _concatenate((X.translation, _log3(X.rotation)))
         a, b, c, x, y, z = e.tolist()
         pe2 = a * a + b * b + c * c
         re2 = x * x + y * y + z * z
@@ -750,10 +757,16 @@ def _lm(
                         dq *= max_step / big
                 if not clip_j:
                     break
+                qn = q + dq
+                nl = qn.tolist()
+                # one pass over the bounds (C-level map): the usual case, a
+                # step that stays inside the limits, needs no active-set work
+                if min(map(_sub, nl, lo_l)) >= 0.0 and max(map(_sub, nl, hi_l)) <= 0.0:
+                    break
+                qn = None
                 # clip in plain floats; a joint at a bound that the step
                 # pushes outward joins the frozen set and the step is re-solved
                 ql = q.tolist()
-                nl = (q + dq).tolist()
                 push = []
                 for j in clip_j:
                     x = nl[j]
@@ -775,10 +788,12 @@ def _lm(
             if dq is None:
                 break
         it += 1
-        if clip_j:
-            q = np.array(nl)
-        else:
+        if not clip_j:
             q += dq
+        elif qn is not None:
+            q = qn
+        else:
+            q = np.array(nl)
     return q, it, math.sqrt(pe2), math.sqrt(re2), False, (J0,)
 
 
@@ -788,9 +803,11 @@ def _sigma_min_of(Js: Sequence[Array], joint_form: bool) -> float:
     ``joint_form``: the Gram matrix is ``Jᵀ J`` (n ≤ rows) instead of ``J Jᵀ``;
     either way its smallest eigenvalue is σ_min² (the min(rows, n)-th).
     """
+    # (an SVD of J, not the Gram matrix: σ_min stays accurate below √eps·σ_max;
+    # this runs only on access or on failure)
     smin = math.inf
     for J in Js:
-        s = _sigma_min_gram(J.T.dot(J) if joint_form else J.dot(J.T))
+        s = float(np.linalg.svd(J, compute_uv=False)[-1])
         if s < smin:
             smin = s
     return smin
