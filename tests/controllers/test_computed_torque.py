@@ -87,7 +87,8 @@ def test_exact_model_tracks_at_integration_error_level_on_ur5(ur5, ur5_ref):
     assert res.rms_error <= 1e-4
     # halving the step halves the (first-order, zero-order-hold) error
     fine = simulate(ur5, ComputedTorque(ur5, 100.0, 20.0), ur5_ref, dt=5e-4)
-    assert 1.6 < res.rms_error / fine.rms_error < 2.4
+    ratio = res.rms_error / fine.rms_error
+    assert ratio > 1.6 and ratio < 2.4
 
 
 def test_matrix_gains_equal_their_diagonal_vector_form(ur5, ur5_ref):
@@ -176,7 +177,8 @@ def test_exact_model_computed_torque_on_lagrangian_models(factory):
     assert res.rms_error <= 1e-3
     # what is left is integration error: first order in dt
     fine = simulate(arm, ComputedTorque(arm, 100.0, 20.0), ref, dt=5e-4)
-    assert 1.6 < res.rms_error / fine.rms_error < 2.4
+    ratio = res.rms_error / fine.rms_error
+    assert ratio > 1.6 and ratio < 2.4
     mism = simulate(arm, ComputedTorque(perturb(arm, mass=1.2), 100.0, 20.0), ref)
     assert res.rms_error < mism.rms_error <= 0.05
 

@@ -148,7 +148,8 @@ def test_integrator_orders_on_a_free_plant():
     truth = final(1e-4, "rk4")
     e1 = np.abs(final(4e-3, "semi-implicit") - truth).max()
     e2 = np.abs(final(2e-3, "semi-implicit") - truth).max()
-    assert 1.6 < e1 / e2 < 2.5  # first order
+    ratio = e1 / e2
+    assert ratio > 1.6 and ratio < 2.5  # first order
     r1 = np.abs(final(2e-2, "rk4") - truth).max()
     r2 = np.abs(final(1e-2, "rk4") - truth).max()
     assert 10.0 < r1 / r2 < 22.0  # fourth order
