@@ -1,6 +1,7 @@
 """IK benchmark: armtrack.planner.ik vs Robotics Toolbox ik_LM and pinocchio's CLIK.
 
 Run: .venv/bin/python benchmarks/bench_ik.py [--n 200] [--n-panda 1000]
+     .venv/bin/python benchmarks/bench_ik.py --robustness 10000 [--robot panda]
 Times our code and the baselines in the same run on the same seeded targets
 (``--n`` per set for the 6-DOF arms, ``--n-panda`` for the panda: with 1000
 targets a success floor of 99.9 % means at most one failure, so it is
@@ -8,6 +9,11 @@ measurable; with 200 a single failure is 99.5 %);
 prints success rate, median/p95 time per solve (restarts included), median
 iterations, limit violations, false successes and the median ratio to RTB.
 A success counts only if an FK check of the result is within 1e-5 m and 1e-4 rad.
+
+``--robustness N`` measures success only, on FRESH targets (seeds other than the
+benchmark's 2024): N random and N // 5 near-singular targets (restarts=10, the
+restart seed differs from the benchmark's too), and prints the failure counts,
+false successes and limit violations.
 """
 
 import argparse
@@ -141,12 +147,57 @@ def run(solver, robot, pairs):
     )
 
 
+def robustness(robot_name, n, seed=90210):
+    """Failure counts of ik (restarts=10) on fresh random/near-singular targets."""
+    robot = models.CATALOG[robot_name]()
+    fresh = {
+        "random": target_sets(robot, n, np.random.default_rng(seed))["random"],
+        "near-singular": target_sets(
+            robot, max(1, n // 5), np.random.default_rng(seed + 1)
+        )["near-singular"],
+    }
+    print(f"robustness of armtrack ik on fresh {robot_name} targets (restarts=10)")
+    for set_name, pairs in fresh.items():
+        fail = false_succ = viol = 0
+        t0 = time.perf_counter()
+        for i, (q_true, q0) in enumerate(pairs):
+            T = robot.fk(q_true)
+            r = ik(robot, T, q0, seed=seed + 7 * i, restarts=10)
+            good = fk_ok(robot, r.q, T)
+            lim = in_limits(robot, r.q)
+            viol += not lim
+            false_succ += bool(r.success) and not good
+            fail += not (r.success and good and lim)
+            if not r.success and not r.message:
+                raise AssertionError("failure without a message")
+        dt = time.perf_counter() - t0
+        print(
+            f"  {set_name:<14} targets {len(pairs):6d}  failures {fail:4d}  "
+            f"success {100.0 * (1 - fail / len(pairs)):7.3f} %  false {false_succ}  "
+            f"viol {viol}  ({dt:.1f} s)"
+        )
+
+
 def main():
     ap = argparse.ArgumentParser()
     ap.add_argument("--n", type=int, default=200)
     ap.add_argument("--n-panda", type=int, default=1000)
     ap.add_argument("--n-clik", type=int, default=40)
+    ap.add_argument(
+        "--robustness",
+        type=int,
+        default=0,
+        metavar="N",
+        help="only measure failures on N fresh random + N//5 near-singular targets",
+    )
+    ap.add_argument("--robot", default="panda", help="robot of --robustness")
+    ap.add_argument(
+        "--robust-seed", type=int, default=90210, help="seed of --robustness targets"
+    )
     args = ap.parse_args()
+    if args.robustness:
+        robustness(args.robot, args.robustness, args.robust_seed)
+        return
     rows = []
     for name in ("ur5", "elbow_6dof", "panda"):
         robot = models.CATALOG[name]()

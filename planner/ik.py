@@ -68,7 +68,7 @@ Damping = Literal["error", "adaptive", "fixed", "selective"]
 _LWA = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
 _LOCAL = pin.ReferenceFrame.LOCAL
 _SE3 = pin.SE3
-_concatenate = np.concatenate
+_log6 = pin.log6
 _computeJointJacobians = pin.computeJointJacobians
 _getFrameJacobian = pin.getFrameJacobian
 _TWO_PI = 2.0 * math.pi
@@ -700,19 +700,26 @@ def _lm(
     J0 = None
     Td = _SE3(R_t, p_t)
     while True:
-        # tool-frame Jacobian and the SE(3) log of M⁻¹ T_d (see the docstring)
+        # tool-frame Jacobian and the error e = log6(M⁻¹ T_d) = [ρ; ω] in the
+        # tool frame (ω is log3 of the rotation error; ρ = V(ω)⁻¹ t differs from
+        # the position error t = Rᵀ(p_d − p), so success is declared only
+        # after ‖t‖ itself is checked against the tolerance)
         _computeJointJacobians(model, data, q)
         X = _updateFramePlacement(model, data, fid).actInv(Td)
         J = _getFrameJacobian(model, data, fid, _LOCAL)
         if J0 is None:
             J0 = J
-        e = _concatenate((X.translation, _log3(X.rotation)))
+        e = _log6(X).vector
         a, b, c, x, y, z = e.tolist()
         pe2 = a * a + b * b + c * c
         re2 = x * x + y * y + z * z
         if pe2 <= tp2 and re2 <= tr2:
-            Js = (J0,) if J is J0 else (J0, J)
-            return q, it, math.sqrt(pe2), math.sqrt(re2), True, Js
+            # ρ = V(ω)⁻¹ t: the position error itself is ‖t‖ = ‖Rᵀ(p_d − p)‖
+            a, b, c = X.translation.tolist()
+            pe2 = a * a + b * b + c * c
+            if pe2 <= tp2:
+                Js = (J0,) if J is J0 else (J0, J)
+                return q, it, math.sqrt(pe2), math.sqrt(re2), True, Js
         E = pe2 + re2
         if it == 0 and E > probe:
             return q, 0, math.sqrt(pe2), math.sqrt(re2), False, ()
@@ -884,7 +891,7 @@ def ik(
         max_iter: Newton iterations per attempt (≥ 1).
         restarts: extra attempts from random configurations (≥ 0): uniform in
             ``robot.sampling_bounds()``; with all six rows and ``"error"``
-            damping each restart starts from the best of 4 uniform samples
+            damping each restart starts from the best of 6 uniform samples
             by the initial error ``‖e_p‖² + 0.1 ‖e_ω‖²``.
         seed: seed (or Generator) of the restart configurations.
         singular_threshold: ε of the adaptive damping, the σ_min below which the
@@ -1084,7 +1091,7 @@ _GN_E = 1e-4
 _STALL_RATIO = 0.95
 _STALL_N = 3
 # restarts: best of _BEST_OF uniform samples by ‖e_p‖² + _BEST_W ‖e_ω‖² [m², rad²]
-_BEST_OF = 4
+_BEST_OF = 6
 _BEST_W = 0.1
 
 
