@@ -182,3 +182,23 @@ def test_failed_result_has_an_eager_sigma_min():
     assert np.isfinite(res.sigma_min) and res.sigma_min >= 0
     with pytest.raises(AttributeError):
         res.no_such_field  # noqa: B018
+
+
+@pytest.mark.parametrize("tol", [1e-6, 1e-4, 1e-2])
+def test_log6_error_success_means_fk_within_tolerances(tol):
+    # the fast path iterates on log6(M^-1 T_d) = [rho; omega]; rho is not the
+    # position error, so success must still mean ||p_d - p(q)|| <= tol_pos
+    robot = models.panda()
+    rng = np.random.default_rng(11)
+    for i in range(40):
+        T = robot.fk(robot.random_q(rng))
+        r = ik(robot, T, robot.random_q(rng), seed=i, tol_pos=tol, tol_rot=tol)
+        F = robot.fk(r.q)
+        dp = float(np.linalg.norm(F[:3, 3] - T[:3, 3]))
+        c = (np.trace(T[:3, :3] @ F[:3, :3].T) - 1.0) / 2.0
+        ang = math.acos(max(-1.0, min(1.0, c)))
+        if r.success:
+            assert dp <= tol * (1 + 1e-9) and ang <= tol * (1 + 1e-6) + 1e-8
+            assert abs(r.pos_error - dp) <= 1e-12 + 1e-9 * dp
+        lo, hi = _limits(robot)
+        assert np.all(r.q >= lo) and np.all(r.q <= hi)
