@@ -30,7 +30,10 @@ from robots import models
 NEAR = 1e-7  # distance of the stressed joint from its singular value [rad]
 BUDGET_S = 0.5  # time_budget given to ik [s]
 BUDGET_SLACK_S = 0.25  # ik checks its budget "every few iterations": allowed overrun
-TIGHT_SLACK_S = 0.02  # overrun of a tight budget (one iteration is ~20 µs) [s]
+# Overrun allowed past a tight budget [s]: one iteration is ~20 µs, but the process
+# can be descheduled on a loaded 2-core CI machine. 100 000 restarts without a
+# budget take >= 2 s, so budget + 0.1 s still proves the budget is what stops ik.
+TIGHT_SLACK_S = 0.1
 DEFAULT_CALL_MAX_S = 3.0  # ik without a budget (30 iterations x 11 starts) [s]
 FK_CHECK_SLACK = 1e-12  # slack on the independent success check (rounding) [m, rad]
 ERROR_REPORT_ATOL = 1e-9  # res.pos_error / rot_error vs the recomputed errors
