@@ -280,6 +280,26 @@ def test_restarts_are_reproducible_with_a_seed():
     np.testing.assert_array_equal(a.q, b.q)
 
 
+@pytest.mark.parametrize("s", [0, 4, 5, 6, 13])
+def test_pinned_flange_joint_jumps_across_its_limit_gap(s):
+    # the target needs q7 near +2.8 and q0 has q7 = -2.7: the rotation error
+    # pulls q7 the short way round, into its -2.8973 bound (a stall); the
+    # stalled attempt jumps q7 to its other bound and converges there, with
+    # no restart (without the jump these attempts fail)
+    robot = models.panda()
+    q = robot.random_q(np.random.default_rng(s))
+    q[6] = 2.8
+    q0 = q.copy()
+    q0[6] = -2.7
+    T = robot.fk(q)
+    res = ik(robot, T, q0, restarts=0)
+    assert res.success and res.attempts == 1
+    pe, re = _fk_errors(robot, res.q, T)
+    assert pe <= TOL_POS and re <= TOL_ROT
+    assert _within_limits(robot, res.q)
+    assert res.q[6] > 2.0  # on the far side of the gap
+
+
 # ------------------------------------------------------------------ analytic
 @pytest.mark.parametrize("solver, name", [(elbow_ik, "elbow_6dof"), (ur_ik, "ur5")])
 def test_analytic_branches_all_reach_the_target(solver, name):
