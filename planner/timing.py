@@ -47,6 +47,7 @@ the problem is re-solved, until the overshoot is below ``tol`` (relative).
 from __future__ import annotations
 
 import math
+import operator
 import threading
 from dataclasses import dataclass
 from typing import Any
@@ -131,11 +132,15 @@ def _ruckig_pieces(tr: Any, n: int, duration: float) -> tuple[Array, Array]:
 _LIMIT_CACHE: dict[int, tuple[Any, Any, tuple[Array, Array, Array]]] = {}
 
 
+_le = operator.le
+
+
 def _ptp_limits(limits: Limits | None, robot: Any) -> tuple[Array, Array, Array]:
     """(velocity, acceleration, jerk) per joint; cached for fully given Limits."""
     if limits is None and hasattr(robot, "model"):
-        # the robot's own limits (validated when the robot was built)
-        return robot.vlim, robot.alim, robot.jlim
+        # the robot's own limits (validated when the robot was built); read the
+        # model's array directly: Robot.vlim returns a fresh copy on every call
+        return robot.model.velocityLimit, robot.alim, robot.jlim
     if isinstance(limits, Limits) and not (
         limits.velocity is None or limits.acceleration is None or limits.jerk is None
     ):
@@ -298,9 +303,9 @@ def ptp(
         lo = model.lowerPositionLimit.tolist()
         hi = model.upperPositionLimit.tolist()
         l0, l1 = q0.tolist(), q1.tolist()
-        if not all(a <= x <= b for a, x, b in zip(lo, l0, hi, strict=True)):
+        if not (all(map(_le, lo, l0)) and all(map(_le, l0, hi))):
             _check_q(q0, robot, "q_start")
-        if not all(a <= x <= b for a, x, b in zip(lo, l1, hi, strict=True)):
+        if not (all(map(_le, lo, l1)) and all(map(_le, l1, hi))):
             _check_q(q1, robot, "q_goal")
     else:
         _check_q(q0, robot, "q_start")
