@@ -82,50 +82,60 @@ def _ruckig_objects(n: int) -> tuple[Any, Any]:
 
 # ====================================================================== ruckig
 def _ruckig_pieces(tr: Any, n: int, duration: float) -> tuple[Array, Array]:
-    """Convert a ruckig Trajectory into piecewise-cubic (breaks, coeffs)."""
+    """Convert a ruckig Trajectory into piecewise-cubic (breaks, coeffs).
+
+    Each joint's profile is a sequence of constant-jerk phases (optional brake
+    phases, then up to seven); the union of all phase starts cuts the motion into
+    pieces on which every joint is one cubic. Vectorised over joints: the phase of
+    each piece is found for all joints at once.
+    """
     profiles = tr.profiles[0]
-    starts, states = [], []
+    starts = np.full((n, 10), np.inf)
+    states = np.zeros((n, 10, 4))
     for k in range(n):
         pr = profiles[k]
         br = pr.brake
-        t_list: list[float] = []
-        st: list[tuple[float, float, float, float]] = []
+        rows_t: list[float] = []
+        rows_s: list[tuple[float, float, float, float]] = []
         t0 = 0.0
         if br.duration > 0:
+            bt, bp, bv, ba, bj = br.t, br.p, br.v, br.a, br.j
             for i in range(2):
-                if br.t[i] > 0:
-                    t_list.append(t0)
-                    st.append((br.p[i], br.v[i], br.a[i], br.j[i]))
-                    t0 += br.t[i]
+                if bt[i] > 0:
+                    rows_t.append(t0)
+                    rows_s.append((bp[i], bv[i], ba[i], bj[i]))
+                    t0 += bt[i]
         p, v, a, j, ts = pr.p, pr.v, pr.a, pr.j, pr.t
         for i in range(7):
             if ts[i] > 0:
-                t_list.append(t0)
-                st.append((p[i], v[i], a[i], j[i]))
+                rows_t.append(t0)
+                rows_s.append((p[i], v[i], a[i], j[i]))
                 t0 += ts[i]
         # after the profile: continue from the final state with zero jerk
-        t_list.append(t0)
-        st.append((p[7], v[7], a[7], 0.0))
-        starts.append(np.array(t_list))
-        states.append(np.array(st))
-    cuts = np.unique(np.concatenate(starts + [np.array([0.0, duration])]))
+        rows_t.append(t0)
+        rows_s.append((p[7], v[7], a[7], 0.0))
+        m = len(rows_t)
+        starts[k, :m] = rows_t
+        states[k, :m] = rows_s
+    finite = starts[np.isfinite(starts)]
+    cuts = np.unique(np.concatenate([finite, [0.0, duration]]))
     cuts = cuts[(cuts >= 0) & (cuts <= duration)]
     keep = np.concatenate([[True], np.diff(cuts) > 1e-12 * max(duration, 1.0)])
     cuts = cuts[keep]
     cuts[-1] = duration
     if cuts.size < 2:
         cuts = np.array([0.0, duration])
-    K = cuts.size - 1
     mids = 0.5 * (cuts[:-1] + cuts[1:])
-    coeffs = np.empty((K, 4, n))
-    for k in range(n):
-        ph = np.clip(np.searchsorted(starts[k], mids, side="right") - 1, 0, None)
-        p0, v0, a0, j0 = states[k][ph].T
-        d = cuts[:-1] - starts[k][ph]
-        coeffs[:, 0, k] = p0 + d * (v0 + d * (a0 / 2 + d * j0 / 6))
-        coeffs[:, 1, k] = v0 + d * (a0 + d * j0 / 2)
-        coeffs[:, 2, k] = (a0 + d * j0) / 2
-        coeffs[:, 3, k] = j0 / 6
+    # phase index of every piece for every joint: (n, K)
+    ph = np.maximum((starts[:, None, :] <= mids[None, :, None]).sum(axis=2) - 1, 0)
+    st = np.take_along_axis(states, ph[:, :, None], axis=1)  # (n, K, 4)
+    p0, v0, a0, j0 = st[..., 0], st[..., 1], st[..., 2], st[..., 3]
+    d = cuts[None, :-1] - np.take_along_axis(starts, ph, axis=1)
+    coeffs = np.empty((cuts.size - 1, 4, n))
+    coeffs[:, 0] = (p0 + d * (v0 + d * (a0 / 2 + d * j0 / 6))).T
+    coeffs[:, 1] = (v0 + d * (a0 + d * j0 / 2)).T
+    coeffs[:, 2] = ((a0 + d * j0) / 2).T
+    coeffs[:, 3] = (j0 / 6).T
     return cuts, coeffs
 
 
