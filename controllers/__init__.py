@@ -16,6 +16,7 @@ from typing import Any
 from .base import Controller, Reference
 from .computed_torque import ComputedTorque
 from .pd import PD, PDGravity
+from .references import Quintic
 from .simulate import SimResult, SimulationDiverged, simulate
 from .sweep import SweepEntry, SweepResult, sweep
 
@@ -24,6 +25,7 @@ __all__ = [
     "Controller",
     "PD",
     "PDGravity",
+    "Quintic",
     "Reference",
     "SimResult",
     "SimulationDiverged",

@@ -1107,10 +1107,6 @@ def _cartesian(
     return traj
 
 
-def _check_start_pose(robot: Any, q0: Array) -> Array:
-    return robot.fk(q0)
-
-
 def lin(
     robot: Any,
     q_start: Any,

@@ -6,27 +6,10 @@ import control
 import numpy as np
 import pytest
 
-from controllers import PD, ComputedTorque, PDGravity, simulate, tuning
+from controllers import PD, ComputedTorque, PDGravity, Quintic, simulate, tuning
 from robots import ArmtrackError, models
 
 G0 = 9.81
-
-
-class Quintic:
-    """Rest-to-rest quintic joint motion with analytic derivatives."""
-
-    def __init__(self, q0, q1, duration):
-        self.q0 = np.asarray(q0, float)
-        self.d = np.asarray(q1, float) - self.q0
-        self.duration = float(duration)
-
-    def sample(self, t):
-        s = np.clip(np.asarray(t, float) / self.duration, 0.0, 1.0)[..., None]
-        T = self.duration
-        p = 10 * s**3 - 15 * s**4 + 6 * s**5
-        v = (30 * s**2 - 60 * s**3 + 30 * s**4) / T
-        a = (60 * s - 180 * s**2 + 120 * s**3) / T**2
-        return self.q0 + p * self.d, v * self.d, a * self.d
 
 
 class Hold:
