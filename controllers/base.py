@@ -18,7 +18,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from robots import Robot
-from robots._validate import as_array, as_vector
+from robots.validation import as_array, as_vector
 from robots.errors import InvalidArgument
 
 Array = NDArray[np.float64]

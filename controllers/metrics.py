@@ -12,7 +12,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from robots._validate import as_array
+from robots.validation import as_array
 
 Array = NDArray[np.float64]
 

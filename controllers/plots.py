@@ -20,7 +20,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from robots._validate import as_array, as_scalar
+from robots.validation import as_array, as_scalar
 from robots.errors import InvalidArgument, MissingDependency
 
 Array = NDArray[np.float64]

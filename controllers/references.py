@@ -11,7 +11,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from robots._validate import as_array, as_scalar
+from robots.validation import as_array, as_scalar
 from robots.errors import InvalidArgument
 
 Array = NDArray[np.float64]

@@ -23,7 +23,7 @@ import pinocchio as pin
 from numpy.typing import NDArray
 
 from robots import Robot
-from robots._validate import as_array, as_scalar, as_vector
+from robots.validation import as_array, as_scalar, as_vector
 from robots.errors import ArmtrackError, InvalidArgument
 
 from .base import Controller, as_tau_limit, check_model

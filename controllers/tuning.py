@@ -30,7 +30,7 @@ import control
 import numpy as np
 from numpy.typing import NDArray
 
-from robots._validate import as_scalar
+from robots.validation import as_scalar
 from robots.errors import InvalidArgument
 
 from .base import check_model

@@ -55,7 +55,7 @@ import pinocchio as pin
 from numpy.typing import NDArray
 from scipy.linalg import lapack
 
-from robots._validate import as_scalar, as_transform, as_vector
+from robots.validation import as_scalar, as_transform, as_vector
 from robots.errors import InvalidArgument
 
 from ._analytic import nearest_branch as _nearest_branch
@@ -262,7 +262,7 @@ def sdls_step(J: Any, e: Any, gamma_max: float = math.pi / 4) -> Array:
 def _fast_transform(T: Any, name: str) -> Array:
     """Return T when it is a valid float64 4x4 rigid transform (cheap check).
 
-    Anything else goes through :func:`robots._validate.as_transform`, which
+    Anything else goes through :func:`robots.validation.as_transform`, which
     raises the documented error (or accepts it, e.g. a nested list). The checks
     are the same: last row (0, 0, 0, 1), rotation orthonormal with det +1 (1e-6).
     """

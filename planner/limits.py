@@ -8,7 +8,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from robots._validate import as_limit_vector
+from robots.validation import as_limit_vector
 
 Array = NDArray[np.float64]
 

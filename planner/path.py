@@ -22,7 +22,7 @@ import numpy as np
 from numpy.typing import NDArray
 from scipy.interpolate import CubicSpline
 
-from robots._validate import as_array
+from robots.validation import as_array
 from robots.errors import InvalidArgument
 
 Array = NDArray[np.float64]
@@ -980,7 +980,7 @@ def _cartesian(
     label: str,
     path_tol: float = 1e-5,
 ) -> Any:
-    from robots._validate import as_scalar, as_vector
+    from robots.validation import as_scalar, as_vector
 
     from .timing import _check_q, path_trajectory, resolve, topp
     from .trajectory import SigmaProfile
@@ -1160,7 +1160,7 @@ def lin(
         SingularPath: see above.
         PlanningError: IK cannot follow the line (unreachable, branch flip).
     """
-    from robots._validate import as_scalar, as_transform, as_vector
+    from robots.validation import as_scalar, as_transform, as_vector
 
     T1 = as_transform(target, "target")
     q0 = as_vector(q_start, robot.n, "q_start")
@@ -1232,7 +1232,7 @@ def circ(
         SingularPath: near a singularity with ``"raise"``.
         PlanningError: IK cannot follow the arc.
     """
-    from robots._validate import as_scalar, as_transform, as_vector
+    from robots.validation import as_scalar, as_transform, as_vector
 
     Tv = as_transform(via, "via")
     T1 = as_transform(target, "target")

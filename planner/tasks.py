@@ -16,7 +16,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from robots._validate import as_scalar, as_transform, as_vector
+from robots.validation import as_scalar, as_transform, as_vector
 
 from .errors import IKFailure, PlanningError, SingularityWarning
 from .limits import Limits

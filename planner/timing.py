@@ -56,7 +56,7 @@ import numpy as np
 import ruckig
 from numpy.typing import NDArray
 
-from robots._validate import as_array, as_scalar, as_vector
+from robots.validation import as_array, as_scalar, as_vector
 from robots.errors import InvalidArgument
 
 from .errors import InfeasibleTrajectory, PlanningError

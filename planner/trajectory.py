@@ -29,7 +29,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from robots._validate import as_output_path
+from robots.validation import as_output_path
 from robots.errors import InvalidArgument
 
 Array = NDArray[np.float64]

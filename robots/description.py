@@ -255,7 +255,7 @@ def to_file(robot: Any, path: str | os.PathLike[str]) -> Path:
     """Write ``robot`` as a YAML description file; returns the path written."""
     import yaml
 
-    from ._validate import as_output_path
+    from .validation import as_output_path
 
     try:
         p = Path(as_output_path(path, "path"))

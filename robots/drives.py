@@ -51,7 +51,7 @@ import math
 from functools import cache
 from typing import TYPE_CHECKING, Any
 
-from ._validate import as_scalar
+from .validation import as_scalar
 from .errors import InvalidArgument
 from .lagrangian import LagrangianModel
 

@@ -31,7 +31,7 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 from numpy.typing import NDArray
 
-from ._validate import as_limit_vector, as_scalar, as_vector, check_bounds
+from .validation import as_limit_vector, as_scalar, as_vector, check_bounds
 from .errors import InvalidArgument, SingularMassMatrix
 
 if TYPE_CHECKING:

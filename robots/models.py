@@ -18,7 +18,7 @@ import math
 
 import numpy as np
 
-from ._validate import as_scalar
+from .validation import as_scalar
 from .dh import DHLink
 from .drives import five_bar, remote_2link
 from .robot import Robot, from_dh

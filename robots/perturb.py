@@ -7,7 +7,7 @@ from typing import Any
 import numpy as np
 import pinocchio as pin
 
-from ._validate import as_scalar
+from .validation import as_scalar
 from .errors import InvalidArgument
 
 

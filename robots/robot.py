@@ -25,7 +25,7 @@ import numpy as np
 import pinocchio as pin
 from numpy.typing import NDArray
 
-from ._validate import MAX_MAGNITUDE, as_scalar, as_transform, as_vector
+from .validation import MAX_MAGNITUDE, as_scalar, as_transform, as_vector
 from .dh import DHLink, as_links
 from .errors import InvalidArgument, SingularMassMatrix
 from .singularity import SingularityReport, singularity_report

@@ -642,7 +642,7 @@ def derive(
             gravity or base.
         InvalidDHTable: an element that is not a DHLink, or an empty table.
     """
-    from ._validate import as_transform, as_vector
+    from .validation import as_transform, as_vector
     from .dh import as_links
     from .robot import Robot
 

@@ -62,7 +62,7 @@ def from_urdf(
         InvalidURDF: the file does not exist or does not parse, has a floating or
             multi-DOF joint, or ``tip_frame`` is not a frame of the model.
     """
-    from ._validate import as_vector
+    from .validation import as_vector
     from .robot import Robot
 
     xml, file_path = _read_xml(path)
@@ -259,7 +259,7 @@ def to_urdf(robot: Robot, path: str | None = None) -> str:
     ET.indent(root)
     text = '<?xml version="1.0"?>\n' + ET.tostring(root, encoding="unicode") + "\n"
     if path is not None:
-        from ._validate import as_output_path
+        from .validation import as_output_path
 
         with open(as_output_path(path, "path"), "w", encoding="utf-8") as fh:
             fh.write(text)

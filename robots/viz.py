@@ -51,7 +51,7 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 from numpy.typing import NDArray
 
-from ._validate import as_array, as_scalar, as_transform, as_vector
+from .validation import as_array, as_scalar, as_transform, as_vector
 from .errors import ArmtrackError, InvalidArgument, MissingDependency
 
 if TYPE_CHECKING:

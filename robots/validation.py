@@ -1,4 +1,4 @@
-"""Boundary validation helpers shared by all armtrack packages.
+"""Boundary validation shared by robots, planner and controllers (public module).
 
 They are deliberately cheap on the happy path (a few hundred nanoseconds for a
 float64 vector of the right length) because they guard hot calls such as
