@@ -18,8 +18,8 @@ import numpy as np
 from numpy.typing import NDArray
 
 from robots import Robot
-from robots.validation import as_array, as_vector
 from robots.errors import InvalidArgument
+from robots.validation import as_array, as_vector
 
 Array = NDArray[np.float64]
 

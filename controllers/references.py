@@ -11,8 +11,8 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from robots.validation import as_array, as_scalar
 from robots.errors import InvalidArgument
+from robots.validation import as_array, as_scalar
 
 Array = NDArray[np.float64]
 

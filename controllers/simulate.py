@@ -23,8 +23,8 @@ import pinocchio as pin
 from numpy.typing import NDArray
 
 from robots import Robot
-from robots.validation import as_array, as_scalar, as_vector
 from robots.errors import ArmtrackError, InvalidArgument
+from robots.validation import as_array, as_scalar, as_vector
 
 from .base import Controller, as_tau_limit, check_model
 from .metrics import error_stats

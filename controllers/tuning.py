@@ -30,8 +30,8 @@ import control
 import numpy as np
 from numpy.typing import NDArray
 
-from robots.validation import as_scalar
 from robots.errors import InvalidArgument
+from robots.validation import as_scalar
 
 from .base import check_model
 

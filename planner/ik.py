@@ -55,8 +55,8 @@ import pinocchio as pin
 from numpy.typing import NDArray
 from scipy.linalg import lapack
 
-from robots.validation import as_scalar, as_transform, as_vector
 from robots.errors import InvalidArgument
+from robots.validation import as_scalar, as_transform, as_vector
 
 from ._analytic import nearest_branch as _nearest_branch
 from ._analytic import seed_rows as _seed_rows

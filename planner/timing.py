@@ -56,12 +56,12 @@ import numpy as np
 import ruckig
 from numpy.typing import NDArray
 
-from robots.validation import as_array, as_scalar, as_vector
 from robots.errors import InvalidArgument
+from robots.validation import as_array, as_scalar, as_vector
 
 from .errors import InfeasibleTrajectory, PlanningError
 from .limits import Limits, ResolvedLimits, resolve
-from .path import JointPath
+from .spline import JointPath
 from .trajectory import Segment, Trajectory
 
 Array = NDArray[np.float64]

@@ -29,8 +29,8 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from robots.validation import as_output_path
 from robots.errors import InvalidArgument
+from robots.validation import as_output_path
 
 Array = NDArray[np.float64]
 

@@ -51,9 +51,9 @@ import math
 from functools import cache
 from typing import TYPE_CHECKING, Any
 
-from .validation import as_scalar
 from .errors import InvalidArgument
 from .lagrangian import LagrangianModel
+from .validation import as_scalar
 
 if TYPE_CHECKING:
     from .symbolic import CompiledDynamics, EquationsOfMotion

@@ -31,8 +31,8 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 from numpy.typing import NDArray
 
-from .validation import as_limit_vector, as_scalar, as_vector, check_bounds
 from .errors import InvalidArgument, SingularMassMatrix
+from .validation import as_limit_vector, as_scalar, as_vector, check_bounds
 
 if TYPE_CHECKING:
     from .symbolic import CompiledDynamics, EquationsOfMotion

@@ -18,10 +18,10 @@ import math
 
 import numpy as np
 
-from .validation import as_scalar
 from .dh import DHLink
 from .drives import five_bar, remote_2link
 from .robot import Robot, from_dh
+from .validation import as_scalar
 
 PI = math.pi
 

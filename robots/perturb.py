@@ -7,8 +7,8 @@ from typing import Any
 import numpy as np
 import pinocchio as pin
 
-from .validation import as_scalar
 from .errors import InvalidArgument
+from .validation import as_scalar
 
 
 def perturb(model: Any, mass: float = 1.10, *, inertia: float | None = None) -> Any:

@@ -25,10 +25,10 @@ import numpy as np
 import pinocchio as pin
 from numpy.typing import NDArray
 
-from .validation import MAX_MAGNITUDE, as_scalar, as_transform, as_vector
 from .dh import DHLink, as_links
 from .errors import InvalidArgument, SingularMassMatrix
 from .singularity import SingularityReport, singularity_report
+from .validation import MAX_MAGNITUDE, as_scalar, as_transform, as_vector
 
 Array = NDArray[np.float64]
 

@@ -642,9 +642,9 @@ def derive(
             gravity or base.
         InvalidDHTable: an element that is not a DHLink, or an empty table.
     """
-    from .validation import as_transform, as_vector
     from .dh import as_links
     from .robot import Robot
+    from .validation import as_transform, as_vector
 
     if isinstance(links_or_robot, Robot):
         robot = links_or_robot

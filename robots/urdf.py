@@ -62,8 +62,8 @@ def from_urdf(
         InvalidURDF: the file does not exist or does not parse, has a floating or
             multi-DOF joint, or ``tip_frame`` is not a frame of the model.
     """
-    from .validation import as_vector
     from .robot import Robot
+    from .validation import as_vector
 
     xml, file_path = _read_xml(path)
     try:

@@ -51,8 +51,8 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 from numpy.typing import NDArray
 
-from .validation import as_array, as_scalar, as_transform, as_vector
 from .errors import ArmtrackError, InvalidArgument, MissingDependency
+from .validation import as_array, as_scalar, as_transform, as_vector
 
 if TYPE_CHECKING:
     from .robot import Robot

@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from planner import InfeasibleTrajectory, Limits, through
-from planner.path import JointPath
+from planner.spline import JointPath
 from robots import ArmtrackError, models
 
 TOL = 1e-6  # relative overshoot allowed by through(tol=1e-6), the default
