@@ -18,6 +18,12 @@ if TYPE_CHECKING:
 
 Array = NDArray[np.float64]
 
+#: The one default σ_min threshold below which a configuration counts as singular
+#: (``Robot.singularity``, ``planner.ik``, ``planner.lin``/``circ``, ``plan``):
+#: dimensionless for revolute arms in metres and radians; keyword name
+#: ``singular_threshold`` everywhere.
+SINGULAR_THRESHOLD = 0.01
+
 
 @dataclass(frozen=True)
 class SingularityReport:
