@@ -8,10 +8,10 @@ from __future__ import annotations
 
 from . import models
 from .description import from_file, to_file
-from .dh import DHLink
+from .dh import DHLink, from_dh
 from .errors import ArmtrackError
 from .perturb import perturb
-from .robot import Robot, from_dh
+from .robot import Robot
 from .singularity import SingularityReport
 from .urdf import from_urdf, to_urdf
 

@@ -109,7 +109,7 @@ def from_file(path: str | os.PathLike[str]) -> Any:
         InvalidDescription: any problem, naming the file, the row
             (``links[i]``) and the field.
     """
-    from .robot import from_dh
+    from .dh import from_dh
 
     data = load_description(path)
     where = str(path)

@@ -23,9 +23,12 @@ from dataclasses import dataclass, field
 from typing import Any, Literal
 
 import numpy as np
+import pinocchio as pin
 from numpy.typing import NDArray
 
 from .errors import InvalidArgument, InvalidDHTable
+from .robot import MAX_JOINTS, Robot
+from .validation import as_transform, as_vector
 
 JointType = Literal["revolute", "prismatic"]
 _JOINT_TYPES = ("revolute", "prismatic")
@@ -309,3 +312,164 @@ def as_links(links: Sequence[DHLink] | Any) -> list[DHLink]:
                 row=i,
             )
     return out
+
+
+def _se3(T: NDArray[np.float64]) -> pin.SE3:
+    return pin.SE3(np.ascontiguousarray(T[:3, :3]), np.ascontiguousarray(T[:3, 3]))
+
+
+def _rot_x(alpha: float) -> pin.SE3:
+    c, s = math.cos(alpha), math.sin(alpha)
+    return pin.SE3(
+        np.array([[1, 0, 0], [0, c, -s], [0, s, c]], dtype=float), np.zeros(3)
+    )
+
+
+def _rot_z(theta: float) -> pin.SE3:
+    c, s = math.cos(theta), math.sin(theta)
+    return pin.SE3(
+        np.array([[c, -s, 0], [s, c, 0], [0, 0, 1]], dtype=float), np.zeros(3)
+    )
+
+
+def _trans(x: float = 0.0, y: float = 0.0, z: float = 0.0) -> pin.SE3:
+    return pin.SE3(np.eye(3), np.array([x, y, z], dtype=float))
+
+
+def from_dh(
+    links: Sequence[DHLink],
+    *,
+    name: str = "",
+    gravity: Any = (0.0, 0.0, -9.81),
+    base: Any = None,
+    tool: Any = None,
+    convention: str = "standard",
+    structure: str | None = None,
+    default_q: Any = None,
+    task_rows: Sequence[int] | None = None,
+) -> Robot:
+    """Build a :class:`Robot` from a Denavit–Hartenberg table.
+
+    Args:
+        links: the DH rows, joint 1 first (see :mod:`robots.dh` for conventions).
+        name: robot name.
+        gravity: (3,) gravity vector in the world frame [m/s²].
+        base: 4x4 pose of DH frame 0 in the world frame (default identity).
+        tool: 4x4 transform from the last DH frame (flange) to the tool frame.
+        convention: ``"standard"`` (Spong, default) or ``"modified"`` (Craig).
+        structure: optional structure tag used to name singularities
+            (``"elbow_spherical_wrist"``, ``"ur"``...).
+        default_q: a home configuration (n,), default zeros.
+        task_rows: rows of the 6xn Jacobian that form the task (default all six);
+            e.g. ``(0, 1)`` for a planar arm positioning its tool in x-y. IK and
+            singularity measures use these rows.
+
+    Returns:
+        The robot; its pinocchio model has one 1-DOF joint per row, frames
+        ``dh1..dhn`` at the DH frames and ``tool`` at the tool.
+
+    Raises:
+        InvalidDHTable: an element is not a DHLink, the table is empty, or it
+            has more than :data:`robots.robot.MAX_JOINTS` rows.
+        InvalidArgument: bad gravity, base, tool or convention.
+    """
+    rows = as_links(links)
+    if len(rows) > MAX_JOINTS:
+        raise InvalidDHTable(
+            f"links has {len(rows)} rows; armtrack handles at most "
+            f"MAX_JOINTS = {MAX_JOINTS} joints",
+            argument="links",
+        )
+    if convention not in ("standard", "modified"):
+        raise InvalidArgument(
+            f"convention must be 'standard' or 'modified', got {convention!r}",
+            argument="convention",
+        )
+    g = as_vector(gravity, 3, "gravity")
+    T_base = np.eye(4) if base is None else as_transform(base, "base")
+    T_tool = np.eye(4) if tool is None else as_transform(tool, "tool")
+
+    model = pin.Model()
+    model.name = name or "dh_robot"
+    model.gravity = pin.Motion(np.concatenate([g, np.zeros(3)]))
+    parent = 0
+    parent_frame = 0
+    pre = _se3(T_base)
+    link_frames: list[int] = []
+    armature = []
+    posts: list[pin.SE3] = []
+    for i, L in enumerate(rows):
+        if convention == "standard":
+            post = _trans(x=L.a) * _rot_x(L.alpha)
+            fixed_pre = pre
+        else:
+            fixed_pre = pre * _rot_x(L.alpha) * _trans(x=L.a)
+            post = pin.SE3.Identity()
+        if L.is_revolute:
+            placement = fixed_pre * _rot_z(L.theta + L.offset) * _trans(z=L.d)
+            jmodel = pin.JointModelRZ()
+        else:
+            placement = fixed_pre * _rot_z(L.theta) * _trans(z=L.d + L.offset)
+            jmodel = pin.JointModelPZ()
+        lo, hi = L.qlim if L.qlim is not None else (-np.inf, np.inf)
+        vmax = L.vlim if L.vlim is not None else np.inf
+        tmax = L.tau_lim if L.tau_lim is not None else np.inf
+        jid = model.addJoint(
+            parent,
+            jmodel,
+            placement,
+            f"joint{i + 1}",
+            np.array([tmax]),
+            np.array([vmax]),
+            np.array([lo]),
+            np.array([hi]),
+        )
+        inertia_i = pin.Inertia(L.mass, np.array(L.com), np.array(L.inertia))
+        model.appendBodyToJoint(jid, post.act(inertia_i), pin.SE3.Identity())
+        jframe = model.addJointFrame(jid, parent_frame)
+        body = model.addFrame(
+            pin.Frame(
+                f"link{i + 1}", jid, jframe, pin.SE3.Identity(), pin.FrameType.BODY
+            )
+        )
+        fid = model.addFrame(
+            pin.Frame(f"dh{i + 1}", jid, body, post, pin.FrameType.OP_FRAME)
+        )
+        parent_frame = body
+        link_frames.append(fid)
+        armature.append(L.motor_inertia * L.gear_ratio**2)
+        posts.append(post)
+        parent = jid
+        pre = post if convention == "standard" else pin.SE3.Identity()
+    tool_fid = model.addFrame(
+        pin.Frame(
+            "tool",
+            parent,
+            link_frames[-1],
+            posts[-1] * _se3(T_tool),
+            pin.FrameType.OP_FRAME,
+        )
+    )
+    model.armature = np.array(armature, dtype=float)
+
+    def _lim(attr: str) -> NDArray[np.float64]:
+        return np.array(
+            [getattr(L, attr) if getattr(L, attr) is not None else np.inf for L in rows]
+        )
+
+    return Robot(
+        model,
+        tool_frame_id=tool_fid,
+        link_frame_ids=link_frames,
+        joint_types=[L.joint for L in rows],
+        name=name or "dh_robot",
+        links=rows,
+        convention=convention,
+        base=T_base,
+        tool=T_tool,
+        alim=_lim("alim"),
+        jlim=_lim("jlim"),
+        structure=structure,
+        default_q=default_q,
+        task_rows=task_rows,
+    )

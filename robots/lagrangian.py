@@ -198,15 +198,7 @@ class LagrangianModel:
         self.params: dict[str, float] = {p: given[p] for p in names}
         if compiled is None:
             compiled = symbolic.compile_dynamics(eom)
-        self._compiled = compiled
-        self._p = tuple(self.params[p.name] for p in compiled.params)
-        self._fD = compiled.D
-        self._fC = compiled.C
-        self._fch = compiled.christoffel
-        self._fg = compiled.g
-        self._ftau = compiled.tau
-        self._fV = compiled.V
-        self._fK = compiled.K
+        self._use(compiled)
         self._zeros_list = [0.0] * n
         self._nn = (n, n)
         self._nnn = (n, n, n)
@@ -257,6 +249,35 @@ class LagrangianModel:
         self.factory = factory
         self.factory_kwargs: dict[str, Any] = dict(factory_kwargs or {})
         self._numeric_eom: EquationsOfMotion | None = None
+
+    def _use(self, compiled: CompiledDynamics) -> None:
+        self._compiled = compiled
+        self._p = tuple(self.params[p.name] for p in compiled.params)
+        self._fD = compiled.D
+        self._fC = compiled.C
+        self._fch = compiled.christoffel
+        self._fg = compiled.g
+        self._ftau = compiled.tau
+        self._fV = compiled.V
+        self._fK = compiled.K
+
+    # ------------------------------------------------------------------ pickle
+    # The compiled (lambdified) functions do not pickle: drop them and compile
+    # again on load (through the catalog factory, whose derivation is cached).
+    _COMPILED = ("_compiled", "_fD", "_fC", "_fch", "_fg", "_ftau", "_fV", "_fK")
+
+    def __getstate__(self) -> dict[str, Any]:
+        return {k: v for k, v in self.__dict__.items() if k not in self._COMPILED}
+
+    def __setstate__(self, state: dict[str, Any]) -> None:
+        from . import symbolic
+
+        self.__dict__.update(state)
+        if self.factory is not None:
+            compiled = self.factory(**self.factory_kwargs)._compiled
+        else:
+            compiled = symbolic.compile_dynamics(self.equations)
+        self._use(compiled)
 
     # ---------------------------------------------------------------- dynamics
     def mass_matrix(self, q: Any) -> Array:

@@ -18,9 +18,9 @@ import math
 
 import numpy as np
 
-from .dh import DHLink
+from .dh import DHLink, from_dh
 from .drives import five_bar, remote_2link
-from .robot import Robot, from_dh
+from .robot import Robot
 from .validation import as_scalar
 
 PI = math.pi

@@ -38,7 +38,6 @@ def perturb(model: Any, mass: float = 1.10, *, inertia: float | None = None) -> 
             new.model.inertias[j] = pin.Inertia(
                 Y.mass * k_m, np.array(Y.lever), np.array(Y.inertia) * k_i
             )
-        new.data = new.model.createData()
         new.name = f"{model.name}*perturbed(mass={k_m:g}, inertia={k_i:g})"
         return new
     if hasattr(model, "perturbed"):
