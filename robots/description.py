@@ -189,10 +189,6 @@ def from_file(path: str | os.PathLike[str]) -> Any:
         raise _fail(where, str(err), field=getattr(err, "argument", None)) from err
 
 
-def _num(x: float) -> float | None:
-    return None if x is None or not math.isfinite(x) else float(x)
-
-
 def to_dict(robot: Any) -> dict[str, Any]:
     """Return the description-file dict of a DH robot (radians, SI units).
 

@@ -399,11 +399,6 @@ class LagrangianModel:
         """The symbolic potential energy, parameter values substituted."""
         return self.numeric_equations.V
 
-    @property
-    def christoffel_symbols(self) -> Any:
-        """Symbolic Christoffel symbols (sympy (n, n, n) Array), values substituted."""
-        return self.numeric_equations.christoffel
-
     def latex(self, *, numeric: bool = False) -> str:
         """Return LaTeX of D, the nonzero Christoffel symbols, C and g.
 

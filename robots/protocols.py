@@ -30,14 +30,3 @@ class DynamicsModel(Protocol):
     def inverse_dynamics(self, q: Any, qd: Any, qdd: Any) -> Array: ...  # noqa: D102
 
     def forward_dynamics(self, q: Any, qd: Any, tau: Any) -> Array: ...  # noqa: D102
-
-
-@runtime_checkable
-class KinematicModel(Protocol):
-    """Anything with forward kinematics and a 6xn tool Jacobian."""
-
-    n: int
-
-    def fk(self, q: Any) -> Array: ...  # noqa: D102
-
-    def jacobian(self, q: Any) -> Array: ...  # noqa: D102

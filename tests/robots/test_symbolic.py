@@ -15,6 +15,7 @@ import pytest
 import sympy as sp
 
 from robots import ArmtrackError, DHLink, from_dh, models, symbolic
+from robots.lagrangian import LagrangianModel
 
 NUM_TOL = 1e-9  # symbolic vs pinocchio numbers
 SEED = 11
@@ -214,14 +215,14 @@ def test_latex_lists_d_c_g_and_the_christoffel_symbols():
     assert r"\dot{q}_{2}" in text
 
 
-def test_subs_and_numeric_give_a_model_with_the_same_numbers():
+def test_subs_and_from_equations_give_a_model_with_the_same_numbers():
     q1, q2 = sp.symbols("q1 q2", real=True)
     p = sp.symbols("l1 lc1 lc2 m1 m2 I1 I2 g0", positive=True)
     D, _, V, _ = _two_r_closed_form(*p, q1, q2)
     eom = symbolic.lagrangian(D, V, [q1, q2])
     values = {**{k: TWO_R[k] for k in ("l1", "lc1", "lc2", "m1", "m2", "I1", "I2")}}
     values["g0"] = 9.81
-    model = eom.numeric(values)
+    model = LagrangianModel.from_equations(eom, values)
     robot = models.planar_2r(**TWO_R)
     for q, qd in _random_states(2):
         np.testing.assert_allclose(
