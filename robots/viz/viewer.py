@@ -1,0 +1,520 @@
+"""The :class:`Viewer`: a meshcat scene of one robot, recorded offline or live."""
+
+from __future__ import annotations
+
+import logging
+import math
+import os
+import weakref
+from collections.abc import Sequence
+from typing import TYPE_CHECKING, Any
+
+import numpy as np
+from numpy.typing import NDArray
+
+from ..errors import InvalidArgument
+from ..validation import as_array, as_scalar, as_transform, as_vector
+from .geometry import NAME_RE, ROOT, Kin, Part, SceneRecord, decompose, sigma_colors
+from .html import _meshcat, scene_html
+from .parts import PartBuilder
+from .server import _Server
+
+if TYPE_CHECKING:
+    from ..robot import Robot
+
+Array = NDArray[np.float64]
+
+_log = logging.getLogger("robots.viz")
+
+
+class Viewer:
+    """A meshcat scene of one robot: poses, animations, paths and targets.
+
+    Without ``serve`` the scene is recorded offline (nothing listens on any
+    port) and written by :meth:`save_html`. With ``serve=True`` a meshcat server
+    is started in a subprocess, bound to 127.0.0.1 only (both its web and ZeroMQ
+    sockets), its URL is printed to stdout and every command is sent to it as
+    well; stop it with :meth:`close` or use the viewer as a context manager.
+
+    Example:
+        >>> v = Viewer(robots.models.ur5())            # doctest: +SKIP
+        >>> v.play(traj, fps=30); v.save_html("ur5.html")  # doctest: +SKIP
+
+    Args:
+        robot: the robot to draw (a :class:`robots.Robot`).
+        serve: start a live meshcat server on 127.0.0.1 and print its URL.
+        package_dirs: directories to resolve ``package://`` mesh URIs of a URDF
+            robot (default: the URDF's directory and its parent).
+        radius: rod radius [m] for DH/stick geometry (default from the robot's
+            size: 2.5 % of its reach, within [0.008, 0.05]).
+        title: the HTML page title (default the robot's name).
+
+    Raises:
+        InvalidArgument: ``robot`` is not a Robot, or bad radius.
+        ViewerServerError: ``serve=True`` and the server did not start.
+    """
+
+    def __init__(
+        self,
+        robot: Robot,
+        *,
+        serve: bool = False,
+        package_dirs: Sequence[str] | None = None,
+        radius: float | None = None,
+        title: str | None = None,
+    ) -> None:
+        from ..robot import Robot
+
+        if not isinstance(robot, Robot):
+            raise InvalidArgument(
+                f"robot must be a robots.Robot, got {type(robot).__name__}",
+                argument="robot",
+            )
+        self._mc = _meshcat()
+        self.robot = robot
+        self.n = robot.n
+        self.title = title if title is not None else (robot.name or "armtrack")
+        self._scene = SceneRecord()
+        self._server: _Server | None = None
+        self._finalizer: weakref.finalize | None = None
+        self.q: Array = np.array(robot.default_q, dtype=float)
+        self.reach = self._reach()
+        if radius is None:
+            self.radius = float(np.clip(0.025 * self.reach, 0.008, 0.05))
+        else:
+            self.radius = as_scalar(radius, "radius", positive=True)
+        self._parts: list[Part]
+        self._parts, self.geometry_source = PartBuilder(
+            robot, self._mc, self.radius, self.reach, self._kin
+        ).build(package_dirs)
+        if serve:
+            self._server = _Server.start()
+            self._finalizer = weakref.finalize(self, self._server.stop)
+            msg = f"armtrack viewer (meshcat) at {self._server.web_url}"
+            _log.info(msg)
+            print(msg, flush=True)
+        for part in self._parts:
+            self._emit(self._set_object(part.path, part.obj))
+        self._set_camera()
+        self.show(self.q)
+
+    # ----------------------------------------------------------- properties
+    @property
+    def url(self) -> str | None:
+        """The live viewer's URL (http://127.0.0.1:PORT/static/) or None offline."""
+        return None if self._server is None else self._server.web_url
+
+    @property
+    def zmq_url(self) -> str | None:
+        """The live server's ZeroMQ URL (tcp://127.0.0.1:PORT) or None offline."""
+        return None if self._server is None else self._server.zmq_url
+
+    @property
+    def server_pid(self) -> int | None:
+        """Process id of the live server, or None offline."""
+        return None if self._server is None else self._server.proc.pid
+
+    @property
+    def part_paths(self) -> list[str]:
+        """Scene paths of the robot's parts (one meshcat object each)."""
+        return [p.path for p in self._parts]
+
+    # -------------------------------------------------------------- public
+    def show(self, q: Any) -> None:
+        """Pose the robot at configuration ``q``.
+
+        Args:
+            q: (n,) joint vector [rad or m].
+
+        Raises:
+            InvalidArgument: wrong length, non-numeric, NaN or inf.
+        """
+        q = np.array(as_vector(q, self.n, "q"), dtype=float)
+        kin = self._kin(q)
+        for part in self._parts:
+            self._emit(self._set_transform(part.path, part.place(kin)))
+        self.q = q
+
+    def play(
+        self,
+        traj: Any,
+        fps: float = 30.0,
+        *,
+        repetitions: int = 1,
+        autoplay: bool = True,
+    ) -> int:
+        """Animate the robot along a trajectory (a meshcat animation).
+
+        The animation is part of the scene, so it plays in the HTML written by
+        :meth:`save_html` without a server. Frames are sampled at ``fps`` from
+        t = 0 to ``traj.duration`` (the end time always included); the robot is
+        left posed at the start until the animation runs.
+
+        Args:
+            traj: anything with ``duration`` [s] and ``sample(t) -> (q, qd, qdd)``
+                (t scalar or (m,) array), e.g. a ``planner.Trajectory``.
+            fps: frames per second of the animation (> 0).
+            repetitions: how many times the animation plays (>= 1).
+            autoplay: start playing when the page loads.
+
+        Returns:
+            The number of animation frames.
+
+        Raises:
+            InvalidArgument: ``traj`` lacks duration/sample, has a negative or
+                non-finite duration, samples of the wrong shape or NaN; bad fps
+                or repetitions.
+        """
+        if not hasattr(traj, "duration") or not callable(getattr(traj, "sample", None)):
+            raise InvalidArgument(
+                "traj must have a duration [s] and a sample(t) -> (q, qd, qdd) "
+                f"method, got {type(traj).__name__}",
+                argument="traj",
+            )
+        duration = as_scalar(traj.duration, "traj.duration", nonnegative=True)
+        fps = as_scalar(fps, "fps", positive=True)
+        if isinstance(repetitions, bool) or not isinstance(
+            repetitions, (int, np.integer)
+        ):
+            raise InvalidArgument(
+                f"repetitions must be an integer >= 1, got {repetitions!r}",
+                argument="repetitions",
+            )
+        if repetitions < 1:
+            raise InvalidArgument(
+                f"repetitions must be an integer >= 1, got {repetitions}",
+                argument="repetitions",
+            )
+        count = int(math.floor(duration * fps + 1e-9)) + 1
+        times = np.arange(count) / fps
+        if duration - times[-1] > 1e-9:
+            times = np.append(times, duration)
+        Q = self._sample(traj, times)
+        mc = self._mc
+        tracks: dict[str, list[tuple[Array, Array, Array]]] = {
+            p.path: [] for p in self._parts
+        }
+        for q in Q:
+            kin = self._kin(q)
+            for part in self._parts:
+                tracks[part.path].append(decompose(part.place(kin)))
+        keys = [float(t * fps) for t in times]
+        clips = {}
+        for path, frames in tracks.items():
+            pos = [list(map(float, f[0])) for f in frames]
+            quats = [f[1] for f in frames]
+            for k in range(1, len(quats)):  # keep quaternions on one hemisphere
+                if float(quats[k] @ quats[k - 1]) < 0:
+                    quats[k] = -quats[k]
+            scl = [list(map(float, f[2])) for f in frames]
+            clip = mc.animation.AnimationClip(fps=fps)
+            clip.tracks = {
+                "position": mc.animation.AnimationTrack(
+                    "position", "vector3", keys, pos
+                ),
+                "quaternion": mc.animation.AnimationTrack(
+                    "quaternion",
+                    "quaternion",
+                    keys,
+                    [list(map(float, q)) for q in quats],
+                ),
+                "scale": mc.animation.AnimationTrack("scale", "vector3", keys, scl),
+            }
+            clips[self._path(path)] = clip
+        anim = mc.animation.Animation(clips=clips, default_framerate=fps)
+        self.show(Q[0])
+        self._emit(
+            mc.commands.SetAnimation(
+                anim, play=bool(autoplay), repetitions=int(repetitions)
+            ).lower()
+        )
+        return len(times)
+
+    def draw_path(
+        self,
+        points: Any,
+        values: Any = None,
+        *,
+        threshold: float | None = None,
+        upper: float | None = None,
+        name: str = "path",
+        color: int = 0x222222,
+        point_size: float | None = None,
+    ) -> Array:
+        """Draw a polyline (e.g. the tool path), optionally coloured by a value.
+
+        With ``values`` (e.g. σ_min at each point) the vertices are coloured by
+        :func:`sigma_colors`: red at or below ``threshold`` (near singular),
+        green at or above ``upper`` (far from singular). Vertices are also drawn
+        as points so that colours stay visible (WebGL lines are 1 px wide).
+
+        Args:
+            points: (m, 3) positions in the world frame [m], m >= 2.
+            values: optional (m,) finite values, one per point.
+            threshold: value drawn pure red (default: the smallest value).
+            upper: value drawn pure green (see :func:`sigma_colors`).
+            name: scene name of the path (letters, digits, ``_.-``); drawing the
+                same name again replaces it.
+            color: 0xRRGGBB colour when ``values`` is None.
+            point_size: vertex point size [m] (default 1.5 rod radii).
+
+        Returns:
+            (m, 3) RGB vertex colours in [0, 1].
+
+        Raises:
+            InvalidArgument: points not (m, 3) with m >= 2, NaN/inf, values not
+                of length m, or a bad name.
+        """
+        P = as_array(points, (None, 3), "points")
+        if P.shape[0] < 2:
+            raise InvalidArgument(
+                f"points must be an array of shape (m, 3) with m >= 2, got {P.shape}",
+                argument="points",
+            )
+        name = self._check_name(name)
+        if (
+            isinstance(color, bool)
+            or not isinstance(color, (int, np.integer))
+            or not 0 <= int(color) <= 0xFFFFFF
+        ):
+            raise InvalidArgument(
+                f"color must be an integer 0xRRGGBB in [0, 0xFFFFFF], got {color!r}",
+                argument="color",
+            )
+        color = int(color)
+        if values is None:
+            c = ((color >> 16) & 255, (color >> 8) & 255, color & 255)
+            rgb = np.tile(np.array(c, dtype=float) / 255.0, (P.shape[0], 1))
+        else:
+            v = as_array(values, (None,), "values")
+            if v.shape[0] != P.shape[0]:
+                raise InvalidArgument(
+                    f"values must be a vector of length {P.shape[0]} (one per point), "
+                    f"got length {v.shape[0]}",
+                    argument="values",
+                )
+            rgb = sigma_colors(v, threshold, upper=upper)
+        g = self._mc.geometry
+        geom = g.PointsGeometry(
+            position=P.T.astype(np.float32), color=rgb.T.astype(np.float32)
+        )
+        size = self.radius * 1.5 if point_size is None else point_size
+        size = as_scalar(size, "point_size", positive=True)
+        base = f"{ROOT}/paths/{name}"
+        line = g.Line(geom, g.LineBasicMaterial(vertexColors=True))
+        pts = g.Points(geom, g.PointsMaterial(size=size))
+        self._emit(self._set_object(f"{base}/line", line))
+        self._emit(self._set_object(f"{base}/points", pts))
+        return rgb
+
+    def add_target(
+        self,
+        T: Any,
+        name: str = "target",
+        *,
+        scale: float | None = None,
+        color: int = 0xFFD700,
+    ) -> None:
+        """Mark a pose (e.g. a pick or place frame) with a triad and a sphere.
+
+        Args:
+            T: 4x4 rigid transform, the target pose in the world frame.
+            name: scene name (letters, digits, ``_.-``); same name replaces.
+            scale: triad length [m] (default 12 % of the robot's reach).
+            color: 0xRRGGBB colour of the sphere at the origin.
+
+        Raises:
+            InvalidArgument: T not a 4x4 rigid transform, bad name or scale.
+        """
+        M = as_transform(T, "T")
+        name = self._check_name(name)
+        length = 0.12 * self.reach if scale is None else scale
+        length = as_scalar(length, "scale", positive=True)
+        g = self._mc.geometry
+        base = f"{ROOT}/targets/{name}"
+        self._emit(self._set_object(f"{base}/triad", g.triad(length)))
+        self._emit(
+            self._set_object(
+                f"{base}/sphere",
+                g.Mesh(g.Sphere(0.15 * length), g.MeshLambertMaterial(color=color)),
+            )
+        )
+        self._emit(self._set_transform(base, M))
+
+    def html(self) -> str:
+        """Return the scene as a self-contained HTML page (see :func:`scene_html`)."""
+        return scene_html(self.commands(), title=self.title)
+
+    def save_html(self, path: str | os.PathLike[str]) -> str:
+        """Write the scene (and animation, if any) as one self-contained HTML file.
+
+        The file embeds meshcat's viewer and the scene; it opens by double-click
+        in a browser, without a server or network.
+
+        Args:
+            path: file to write; its directory must exist.
+
+        Returns:
+            The path written (as a string).
+
+        Raises:
+            InvalidArgument: path is not a path, is a directory, or its directory
+                does not exist.
+        """
+        if not isinstance(path, (str, os.PathLike)):
+            raise InvalidArgument(
+                "path must be a file path (str or os.PathLike), got "
+                f"{type(path).__name__}",
+                argument="path",
+            )
+        text_path = os.fspath(path)
+        folder = os.path.dirname(os.path.abspath(text_path))
+        if not text_path or os.path.isdir(text_path):
+            raise InvalidArgument(
+                f"path must be a file path, got the directory {text_path!r}",
+                argument="path",
+            )
+        if not os.path.isdir(folder):
+            raise InvalidArgument(
+                f"path: directory {folder!r} does not exist (create it first); "
+                f"got path {text_path!r}",
+                argument="path",
+            )
+        html = self.html()
+        with open(text_path, "w", encoding="utf-8") as fh:
+            fh.write(html)
+        return text_path
+
+    def commands(self) -> list[dict[str, Any]]:
+        """Return the scene as lowered meshcat commands, in replay order."""
+        s = self._scene
+        out = list(s.objects.values()) + list(s.properties.values())
+        out += list(s.transforms.values())
+        if s.animation is not None:
+            out.append(s.animation)
+        return out
+
+    def close(self) -> None:
+        """Stop the live server (if any). Idempotent; offline viewers keep working."""
+        if self._finalizer is not None:
+            self._finalizer()
+            self._finalizer = None
+
+    def __enter__(self) -> Viewer:
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        self.close()
+
+    def __repr__(self) -> str:
+        where = self.url or "offline"
+        return f"Viewer(robot={self.robot.name!r}, parts={len(self._parts)}, {where})"
+
+    # ------------------------------------------------------------ internals
+    @staticmethod
+    def _path(text: str) -> Any:
+        from meshcat.path import Path
+
+        return Path(tuple(e for e in text.split("/") if e))
+
+    def _set_object(self, path: str, obj: Any) -> dict[str, Any]:
+        return dict(self._mc.commands.SetObject(obj, path=self._path(path)).lower())
+
+    def _set_transform(self, path: str, M: Array) -> dict[str, Any]:
+        return dict(
+            self._mc.commands.SetTransform(np.asarray(M), self._path(path)).lower()
+        )
+
+    def _emit(self, cmd: dict[str, Any]) -> None:
+        s = self._scene
+        kind = cmd["type"]
+        if kind == "set_object":
+            s.objects[cmd["path"]] = cmd
+        elif kind == "set_transform":
+            s.transforms[cmd["path"]] = cmd
+        elif kind == "set_property":
+            s.properties[(cmd["path"], cmd["property"])] = cmd
+        elif kind == "set_animation":
+            s.animation = cmd
+        if self._server is not None:
+            self._server.send(cmd)
+
+    @staticmethod
+    def _check_name(name: Any) -> str:
+        if not isinstance(name, str) or not NAME_RE.match(name):
+            raise InvalidArgument(
+                "name must be a non-empty string of letters, digits, '_', '.', '-', "
+                f"got {name!r}",
+                argument="name",
+            )
+        return name
+
+    def _sample(self, traj: Any, times: Array) -> Array:
+        n = self.n
+        try:
+            Q = np.asarray(traj.sample(times)[0], dtype=float)
+        except Exception:  # noqa: BLE001 - fall back to scalar sampling
+            Q = None
+        if Q is None or Q.shape != (times.size, n):
+            rows = []
+            for t in times:
+                rows.append(np.asarray(traj.sample(float(t))[0], dtype=float))
+            try:
+                Q = np.array(rows, dtype=float)
+            except ValueError as err:
+                raise InvalidArgument(
+                    f"traj.sample(t) must return q of shape ({n},), got ragged samples",
+                    argument="traj",
+                ) from err
+        if Q.shape != (times.size, n):
+            raise InvalidArgument(
+                f"traj.sample(t) must return q of shape ({n},) (or ({times.size}, {n}) "
+                f"for {times.size} times), got shape {Q.shape}",
+                argument="traj",
+            )
+        if not np.isfinite(Q).all():
+            bad = int(np.flatnonzero(~np.isfinite(Q).all(axis=1))[0])
+            raise InvalidArgument(
+                f"traj.sample(t) returned a non-finite q at t = {times[bad]:.6g} s",
+                argument="traj",
+            )
+        return Q
+
+    def _kin(self, q: Array) -> Kin:
+        r = self.robot
+        frames = np.empty((r.n + 1, 4, 4))
+        frames[0] = r.base
+        frames[1:] = r.fk_all(q)
+        tool = r.fk(q)
+        joints = np.array(
+            [r.data.oMi[j].homogeneous for j in range(1, r.model.njoints)]
+        )
+        return Kin(frames=frames, tool=tool, joints=joints)
+
+    def _reach(self) -> float:
+        r = self.robot
+        rng = np.random.default_rng(0)
+        best = 0.0
+        for q in [r.default_q, np.zeros(r.n), *(r.random_q(rng) for _ in range(3))]:
+            kin = self._kin(np.asarray(q, dtype=float))
+            pts = np.vstack([kin.frames[:, :3, 3], kin.tool[None, :3, 3]])
+            steps = np.linalg.norm(np.diff(pts, axis=0), axis=1).sum()
+            best = max(best, float(steps))
+        return best if best > 1e-6 else 1.0
+
+    def _set_camera(self) -> None:
+        r = self.robot
+        kin = self._kin(np.asarray(r.default_q, dtype=float))
+        pts = np.vstack([kin.frames[:, :3, 3], kin.tool[None, :3, 3]])
+        center = 0.5 * (pts.min(axis=0) + pts.max(axis=0))
+        M = np.eye(4)
+        M[:3, 3] = center
+        self._emit(self._set_transform("/Cameras/default", M))
+        d = 0.8 * self.reach
+        # offset in the camera's Y-up frame: in front (+x), to the side, above
+        prop = self._mc.commands.SetProperty(
+            "position",
+            [d, 0.6 * d, 0.9 * d],
+            self._path("/Cameras/default/rotated/<object>"),
+        )
+        self._emit(dict(prop.lower()))
