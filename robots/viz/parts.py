@@ -193,13 +193,8 @@ class PartBuilder:
             return False
         import pinocchio as pin
 
-        folder = os.path.dirname(os.path.abspath(path))
-        dirs = (
-            [folder, os.path.dirname(folder)]
-            if package_dirs is None
-            else list(package_dirs)
-        )
-        dirs += list(getattr(r, "package_dirs", None) or [])
+        dirs = [] if package_dirs is None else [str(d) for d in package_dirs]
+        dirs += [str(d) for d in getattr(r, "package_dirs", None) or []]
         xml = _urdf_with_resolvable_meshes(path, dirs)
         if xml is None:
             return False
@@ -235,9 +230,7 @@ class PartBuilder:
             else:
                 place = lambda kin, j=j, P=placement: kin.joints[j - 1] @ P  # noqa: E731
             safe = re.sub(r"[^A-Za-z0-9_.\-]", "_", go.name) or "visual"
-            self._parts.append(
-                Part(f"{ROOT}/robot/visuals/{k:03d}_{safe}", obj, place)
-            )
+            self._parts.append(Part(f"{ROOT}/robot/visuals/{k:03d}_{safe}", obj, place))
             added += 1
         return added > 0
 
@@ -276,34 +269,71 @@ class PartBuilder:
             )
         return None, local
 
-def resolve_mesh(uri: str, urdf_dir: str, dirs: Sequence[str]) -> str | None:
-    """Return an existing absolute file for a URDF mesh URI, or None."""
+
+def _inside(path: str, roots: Sequence[str]) -> bool:
+    real = os.path.realpath(path)
+    for root in roots:
+        r = os.path.realpath(root)
+        if real == r or real.startswith(r.rstrip(os.sep) + os.sep):
+            return True
+    return False
+
+
+def resolve_mesh(
+    uri: str, urdf_dir: str, dirs: Sequence[str]
+) -> tuple[str | None, str]:
+    """Resolve a URDF mesh URI to a file that may be embedded.
+
+    Only files inside the URDF's folder or one of ``dirs`` (the package
+    directories) are embedded, after resolving symbolic links and ``..``; a
+    ``package://NAME/...`` URI also resolves in the URDF folder's parent when
+    that folder is the package NAME itself (the ROS layout ``NAME/urdf/x.urdf``
+    with ``NAME/meshes/``). Absolute paths and ``file://`` URIs are accepted
+    only inside those folders too.
+
+    Args:
+        uri: the ``filename`` of a URDF ``<mesh>``.
+        urdf_dir: the URDF file's folder.
+        dirs: package directories.
+
+    Returns:
+        ``(path, "")`` for an existing file inside the allowed folders, else
+        ``(None, reason)`` with reason ``"not found"`` or ``"outside the URDF's
+        folder and package_dirs"``.
+    """
+    roots = [urdf_dir, *dirs]
     if uri.startswith("file://"):
         uri = uri[len("file://") :]
     if uri.startswith("package://"):
         rest = uri[len("package://") :]
-        pkg_and_path = rest.split("/", 1)
+        pkg, _, sub = rest.partition("/")
         candidates = []
         for d in dirs:
-            candidates.append(os.path.join(d, rest))
-            if len(pkg_and_path) == 2:
-                candidates.append(os.path.join(d, pkg_and_path[1]))
+            candidates += [os.path.join(d, rest), os.path.join(d, sub)]
+        parent = os.path.dirname(urdf_dir)
+        if sub and os.path.basename(parent) == pkg:
+            candidates.append(os.path.join(parent, sub))
+            roots.append(parent)
     elif os.path.isabs(uri):
         candidates = [uri]
     else:
         candidates = [os.path.join(urdf_dir, uri)]
-    for c in candidates:
-        if os.path.isfile(c):
-            return os.path.abspath(c)
-    return None
+    existing = [c for c in candidates if os.path.isfile(c)]
+    for c in existing:
+        if _inside(c, roots):
+            return os.path.realpath(c), ""
+    if existing:
+        return None, "outside the URDF's folder and package_dirs"
+    return None, "not found"
 
 
 def _urdf_with_resolvable_meshes(path: str, dirs: Sequence[str]) -> str | None:
-    """Return the URDF text with mesh URIs made absolute and unresolved visuals dropped.
+    """Return the URDF text with mesh URIs made absolute and other visuals dropped.
 
     Pinocchio aborts the whole geometry model on one missing mesh, so visuals
-    whose mesh cannot be found are removed (with a warning). Returns None when
-    the URDF has no visual left.
+    whose mesh cannot be found, or lies outside the allowed folders (see
+    :func:`resolve_mesh`), are removed, with one warning naming them. Returns
+    None when the URDF has no visual left.
     """
     try:
         root = ET.parse(path).getroot()
@@ -311,23 +341,25 @@ def _urdf_with_resolvable_meshes(path: str, dirs: Sequence[str]) -> str | None:
         return None
     urdf_dir = os.path.dirname(os.path.abspath(path))
     kept = 0
+    skipped: list[str] = []
     for link in root.iter("link"):
         for vis in list(link.findall("visual")):
             mesh = vis.find("geometry/mesh")
             if mesh is not None:
                 uri = mesh.get("filename", "")
-                found = resolve_mesh(uri, urdf_dir, dirs)
+                found, reason = resolve_mesh(uri, urdf_dir, dirs)
                 if found is None:
-                    warnings.warn(
-                        f"robots.viz: mesh {uri!r} of link {link.get('name')!r} "
-                        "not found "
-                        f"(searched {list(dirs)}); that visual is not drawn",
-                        stacklevel=4,
-                    )
+                    skipped.append(f"{uri!r} of link {link.get('name')!r} ({reason})")
                     link.remove(vis)
                     continue
                 mesh.set("filename", found)
             kept += 1
+    if skipped:
+        warnings.warn(
+            "robots.viz: these visuals are not drawn (meshes are embedded only "
+            f"from {[urdf_dir, *dirs]}): " + "; ".join(skipped),
+            stacklevel=4,
+        )
     if kept == 0:
         return None
     return ET.tostring(root, encoding="unicode")

@@ -22,6 +22,7 @@ _SERVER_REPLY_TIMEOUT_MS = 10_000
 
 _SERVER_CODE = r"""
 import os, sys
+sys.path.append(sys.argv[1])  # meshcat's site directory (isolated mode: -I)
 import tornado.web
 from meshcat.servers.zmqserver import ZMQWebSocketBridge
 
@@ -48,9 +49,14 @@ bridge.run()
 """
 
 
+def _child_env() -> dict[str, str]:
+    """The server child's environment: only what a Python process needs to run."""
+    keep = ("PATH", "LANG", "LC_ALL", "TMPDIR", "SYSTEMROOT")
+    return {k: os.environ[k] for k in keep if k in os.environ}
+
+
 class ViewerServerError(ArmtrackError, RuntimeError):
     """The meshcat server could not be started or stopped answering."""
-
 
 
 class _Server:
@@ -78,15 +84,14 @@ class _Server:
     @classmethod
     def start(cls) -> _Server:
         mc = _meshcat()
-        env = dict(os.environ)
         site = os.path.dirname(os.path.dirname(mc.__file__))
-        env["PYTHONPATH"] = site + os.pathsep + env.get("PYTHONPATH", "")
         proc = subprocess.Popen(
-            [sys.executable, "-u", "-c", _SERVER_CODE],
+            [sys.executable, "-I", "-u", "-c", _SERVER_CODE, site],
             stdout=subprocess.PIPE,
             stderr=subprocess.DEVNULL,
             stdin=subprocess.DEVNULL,
-            env=env,
+            env=_child_env(),
+            cwd=site,
             start_new_session=True,
         )
         assert proc.stdout is not None

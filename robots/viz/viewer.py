@@ -13,7 +13,13 @@ import numpy as np
 from numpy.typing import NDArray
 
 from ..errors import InvalidArgument
-from ..validation import as_array, as_scalar, as_transform, as_vector
+from ..validation import (
+    as_array,
+    as_output_path,
+    as_scalar,
+    as_transform,
+    as_vector,
+)
 from .geometry import NAME_RE, ROOT, Kin, Part, SceneRecord, decompose, sigma_colors
 from .html import _meshcat, scene_html
 from .parts import PartBuilder
@@ -358,31 +364,19 @@ class Viewer:
             The path written (as a string).
 
         Raises:
-            InvalidArgument: path is not a path, is a directory, or its directory
-                does not exist.
+            InvalidArgument: path is not a path, is a directory, its directory
+                does not exist, or the file cannot be written (no space, a NUL
+                in the name, a name too long, no permission).
         """
-        if not isinstance(path, (str, os.PathLike)):
-            raise InvalidArgument(
-                "path must be a file path (str or os.PathLike), got "
-                f"{type(path).__name__}",
-                argument="path",
-            )
-        text_path = os.fspath(path)
-        folder = os.path.dirname(os.path.abspath(text_path))
-        if not text_path or os.path.isdir(text_path):
-            raise InvalidArgument(
-                f"path must be a file path, got the directory {text_path!r}",
-                argument="path",
-            )
-        if not os.path.isdir(folder):
-            raise InvalidArgument(
-                f"path: directory {folder!r} does not exist (create it first); "
-                f"got path {text_path!r}",
-                argument="path",
-            )
+        text_path = as_output_path(path, "path")
         html = self.html()
-        with open(text_path, "w", encoding="utf-8") as fh:
-            fh.write(html)
+        try:
+            with open(text_path, "w", encoding="utf-8") as fh:
+                fh.write(html)
+        except (OSError, ValueError) as err:
+            raise InvalidArgument(
+                f"path: cannot write {text_path!r} ({err})", argument="path"
+            ) from err
         return text_path
 
     def commands(self) -> list[dict[str, Any]]:
@@ -395,10 +389,15 @@ class Viewer:
         return out
 
     def close(self) -> None:
-        """Stop the live server (if any). Idempotent; offline viewers keep working."""
+        """Stop the live server (if any); the viewer goes on offline. Idempotent.
+
+        After ``close`` the scene is still recorded (``show``, ``play``,
+        ``save_html`` work) and ``url`` is None.
+        """
         if self._finalizer is not None:
             self._finalizer()
             self._finalizer = None
+        self._server = None
 
     def __enter__(self) -> Viewer:
         return self
