@@ -4,7 +4,7 @@ VENV   := .venv
 PY     := $(VENV)/bin/python
 STAMP  := $(VENV)/.installed
 
-.PHONY: demo test lint bench install clean
+.PHONY: demo test lint bench install clean browser
 
 $(PY):
 	$(PYTHON) -m venv $(VENV)
@@ -20,8 +20,19 @@ demo: $(STAMP)
 	mkdir -p out
 	ARMTRACK_HEADLESS=1 MPLBACKEND=Agg $(VENV)/bin/armtrack demo --out out
 
-test: $(STAMP)
-	MPLBACKEND=Agg ARMTRACK_HEADLESS=1 $(PY) -m pytest -q -p no:cacheprovider
+# The browser test needs Debian's Chromium: install it where we can (root with
+# apt-get, as on CI), otherwise stop with the one command that does.
+browser:
+	@command -v chromium >/dev/null 2>&1 || { \
+	  if [ "$$(id -u)" = 0 ] && command -v apt-get >/dev/null 2>&1; then \
+	    apt-get update -qq && DEBIAN_FRONTEND=noninteractive apt-get install -y -qq chromium >/dev/null; \
+	  else \
+	    echo "make test needs Chromium for the browser test; run: sudo apt-get install -y chromium" >&2; \
+	    exit 1; \
+	  fi; }
+
+test: $(STAMP) browser
+	MPLBACKEND=Agg ARMTRACK_HEADLESS=1 $(PY) -m pytest -q -p no:cacheprovider -n auto
 	$(VENV)/bin/ruff check robots planner controllers armtrack tests examples benchmarks
 
 lint: $(STAMP)
