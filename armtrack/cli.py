@@ -4,23 +4,42 @@
     armtrack info ROBOT
     armtrack derive ROBOT [--latex]
     armtrack ik ROBOT --xyz X Y Z [--rpy R P Y] [--deg] [--q0 ...]
-    armtrack plan ROBOT --waypoints FILE.csv --out TRAJ.npz [--jerk-limited]
+    armtrack plan ROBOT --waypoints FILE.csv --out TRAJ.{npz,csv,json} [--jerk-limited]
+    armtrack --version
 
 ``ROBOT`` is a catalog name (``armtrack info --list``) or a robot description file
-(``.yaml``) or a ``.urdf``. Errors are one line on stderr with exit code 2.
+(``.yaml``) or a ``.urdf``. Errors are one line on stderr with exit code 2 (bad
+input, a file that cannot be read or written); an unexpected failure is one line
+with exit code 3. The command never prints a traceback.
+
+``plan --out`` writes by extension: ``.npz`` the trajectory itself
+(:meth:`planner.Trajectory.save`, exact, reloadable), ``.csv`` and ``.json`` its
+samples at ``--rate`` Hz (columns ``t, q1..qn, qd1..qdn, qdd1..qddn``; SI units,
+radians); any other extension is refused. The waypoints CSV may start with a
+header row (a first line that is not numbers), ``#`` starts a comment.
 """
 
 from __future__ import annotations
 
 import argparse
+import json
+import os
 import sys
 from collections.abc import Sequence
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 
+import robots
 from robots import ArmtrackError
 from robots.description import resolve_robot
+
+#: Longest error message printed (a hostile argument must not flood the terminal).
+MAX_MESSAGE = 400
+
+#: Sample rates accepted by ``plan --rate`` [Hz].
+RATE_RANGE = (1.0, 100_000.0)
 
 
 def _fmt_row(values: Sequence[object], widths: Sequence[int]) -> str:
@@ -30,6 +49,8 @@ def _fmt_row(values: Sequence[object], widths: Sequence[int]) -> str:
 def cmd_info(args: argparse.Namespace) -> int:
     """Print the DH table, limits, masses and reach of a robot."""
     robot = resolve_robot(args.robot)
+    if not hasattr(robot, "fk"):
+        return _info_dynamics_only(robot)
     print(f"robot {robot.name}: {robot.n} joints, convention {robot.convention}")
     kinds = "".join("R" if t == "revolute" else "P" for t in robot.joint_types)
     print(f"joints {kinds}; gravity {robot.gravity_vector.tolist()} m/s^2")
@@ -87,14 +108,36 @@ def cmd_info(args: argparse.Namespace) -> int:
     return 0
 
 
+def _info_dynamics_only(model: Any) -> int:
+    """Summary of a model with dynamics but no kinematics (a Lagrangian model)."""
+    n = int(model.n)
+    name = getattr(model, "name", "") or type(model).__name__
+    print(f"model {name}: {n} coordinates, dynamics only (no forward kinematics)")
+    q0 = np.zeros(n)
+    D = model.mass_matrix(q0)
+    g = model.gravity(q0)
+    print("D(0) [kg m^2] =")
+    for row in D:
+        print("  " + "  ".join(f"{v:10.4g}" for v in row))
+    print("g(0) [N m] = " + "  ".join(f"{v:.4g}" for v in g))
+    print("equations: armtrack derive " + name)
+    return 0
+
+
 def cmd_derive(args: argparse.Namespace) -> int:
     """Print the Euler–Lagrange equations of motion of a DH robot."""
     from robots import symbolic
 
     robot = resolve_robot(args.robot)
-    if robot.links is None:
+    equations = getattr(robot, "equations", None)
+    if equations is not None:  # a Lagrangian model (remote_2link, five_bar, ...)
+        print(equations.latex() if args.latex else _equations_text(equations))
+        return 0
+    if getattr(robot, "links", None) is None:
         raise ArmtrackError(
-            "derive needs a DH robot (catalog name or .yaml file)", argument="robot"
+            "derive needs a DH robot or a Lagrangian model (catalog name or .yaml "
+            "file); a URDF robot has no DH table",
+            argument="robot",
         )
     if robot.n > 3 and not args.force:
         raise ArmtrackError(
@@ -103,11 +146,29 @@ def cmd_derive(args: argparse.Namespace) -> int:
             argument="robot",
         )
     result = symbolic.derive(robot)
-    if args.latex:
-        print(result.latex())
-    else:
-        print(result)
+    print(result.latex() if args.latex else _equations_text(result))
     return 0
+
+
+def _equations_text(eom: Any) -> str:
+    """Plain-text D, the nonzero Christoffel symbols and g of equations of motion."""
+    import sympy as sp
+
+    n = int(eom.n)
+    lines = [f"D(q) q'' + C(q, q') q' + g(q) = tau, {n} coordinates"]
+    lines += [
+        f"  D[{i + 1},{j + 1}] = {sp.sstr(eom.D[i, j])}"
+        for i in range(n)
+        for j in range(i, n)
+    ]
+    for i in range(n):
+        for j in range(i, n):
+            for k in range(n):
+                c = eom.christoffel[i, j, k]
+                if c != 0:
+                    lines.append(f"  c_{i + 1}{j + 1}{k + 1} = {sp.sstr(c)}")
+    lines += [f"  g[{i + 1}] = {sp.sstr(eom.g[i])}" for i in range(n)]
+    return "\n".join(lines)
 
 
 def cmd_ik(args: argparse.Namespace) -> int:
@@ -135,28 +196,109 @@ def cmd_ik(args: argparse.Namespace) -> int:
     return 0 if res.success else 1
 
 
-def cmd_plan(args: argparse.Namespace) -> int:
-    """Plan a time-optimal trajectory through CSV waypoints and save it."""
-    from planner import through
-
-    robot = resolve_robot(args.robot)
-    path = Path(args.waypoints)
+def _read_waypoints(path: Path, n: int) -> np.ndarray:
+    """Waypoints from a CSV (one joint vector per row; an optional header row)."""
     if not path.is_file():
         raise ArmtrackError(f"--waypoints: no such file {path}", argument="waypoints")
     try:
-        wp = np.loadtxt(path, delimiter=",", ndmin=2, comments="#")
+        text = path.read_text(encoding="utf-8-sig")
+    except (OSError, UnicodeDecodeError) as err:
+        raise ArmtrackError(
+            f"--waypoints: cannot read {path} ({err})", argument="waypoints"
+        ) from err
+    rows = [r.split("#", 1)[0].strip() for r in text.splitlines()]
+    rows = [r for r in rows if r]
+    if rows:
+        try:
+            [float(v) for v in rows[0].split(",")]
+        except ValueError:
+            rows = rows[1:]  # a header row
+    form = f"a CSV of numbers, one waypoint per row with {n} columns"
+    if not rows:
+        raise ArmtrackError(
+            f"--waypoints: {path} holds no waypoints; expected {form}",
+            argument="waypoints",
+        )
+    try:
+        wp = np.array([[float(v) for v in r.split(",")] for r in rows], dtype=float)
     except ValueError as err:
         raise ArmtrackError(
-            f"--waypoints: {path} must be a CSV of numbers, one waypoint per row "
-            f"with {robot.n} columns ({err})",
-            argument="waypoints",
+            f"--waypoints: {path} must be {form} ({err})", argument="waypoints"
         ) from err
+    return wp
+
+
+def _write_samples(traj: Any, out: str, rate: float) -> None:
+    """Write the trajectory's samples at ``rate`` Hz as CSV or JSON."""
+    count = int(np.floor(traj.duration * rate)) + 1
+    if count > 10_000_000:
+        raise ArmtrackError(
+            f"--rate: {rate:g} Hz over {traj.duration:.3g} s gives {count} samples "
+            "(at most 10 000 000)",
+            argument="rate",
+        )
+    t = np.append(np.arange(count) / rate, traj.duration)[: count + 1]
+    t = np.unique(np.clip(t, 0.0, traj.duration))
+    q, qd, qdd = traj.sample(t)
+    n = q.shape[1]
+    try:
+        with open(out, "w", encoding="utf-8", newline="") as fh:
+            if out.lower().endswith(".csv"):
+                names = ["t"] + [
+                    f"{p}{i + 1}" for p in ("q", "qd", "qdd") for i in range(n)
+                ]
+                fh.write(",".join(names) + "\n")
+                np.savetxt(
+                    fh, np.column_stack([t, q, qd, qdd]), delimiter=",", fmt="%.17g"
+                )
+            else:
+                json.dump(
+                    {
+                        "duration": traj.duration,
+                        "rate_hz": rate,
+                        "t": t.tolist(),
+                        "q": q.tolist(),
+                        "qd": qd.tolist(),
+                        "qdd": qdd.tolist(),
+                    },
+                    fh,
+                )
+    except (OSError, ValueError) as err:
+        raise ArmtrackError(
+            f"--out: cannot write {out!r} ({err})", argument="out"
+        ) from err
+
+
+def cmd_plan(args: argparse.Namespace) -> int:
+    """Plan a time-optimal trajectory through CSV waypoints and save it."""
+    from planner import through
+    from robots.validation import as_output_path
+
+    out = as_output_path(args.out, "--out")
+    ext = os.path.splitext(out)[1].lower()
+    if ext not in (".npz", ".csv", ".json"):
+        raise ArmtrackError(
+            f"--out must end in .npz (the trajectory), .csv or .json (its samples), "
+            f"got {out!r}",
+            argument="out",
+        )
+    if not RATE_RANGE[0] <= args.rate <= RATE_RANGE[1]:
+        raise ArmtrackError(
+            f"--rate must be within [{RATE_RANGE[0]:g}, {RATE_RANGE[1]:g}] Hz, "
+            f"got {args.rate:g}",
+            argument="rate",
+        )
+    robot = resolve_robot(args.robot)
+    wp = _read_waypoints(Path(args.waypoints), robot.n)
     kwargs = {"jerk_limited": True} if args.jerk_limited else {}
     traj = through(robot, wp, **kwargs)
-    traj.save(args.out)
+    if ext == ".npz":
+        traj.save(out)
+    else:
+        _write_samples(traj, out, args.rate)
     print(
         f"planned {wp.shape[0]} waypoints on {robot.name}: duration "
-        f"{traj.duration:.4f} s -> {args.out}"
+        f"{traj.duration:.4f} s -> {out}"
     )
     return 0
 
@@ -165,7 +307,21 @@ def cmd_demo(args: argparse.Namespace) -> int:
     """Run the pick-and-place demo on the catalog UR5."""
     from .demo import run_demo
 
-    return run_demo(out_dir=args.out, quiet=args.quiet)
+    out = args.out
+    if not out or not out.strip():
+        raise ArmtrackError("--out must name a directory, got ''", argument="out")
+    if os.path.exists(out) and not os.path.isdir(out):
+        raise ArmtrackError(
+            f"--out must be a directory, {out!r} is an existing file", argument="out"
+        )
+    try:
+        os.makedirs(out, exist_ok=True)
+    except OSError as err:
+        raise ArmtrackError(
+            f"--out: cannot create the directory {out!r} ({err.strerror})",
+            argument="out",
+        ) from err
+    return run_demo(out_dir=out, quiet=args.quiet)
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -174,6 +330,9 @@ def build_parser() -> argparse.ArgumentParser:
         prog="armtrack",
         description="Manipulator motion: kinematics, dynamics, IK, trajectories,"
         " control.",
+    )
+    ap.add_argument(
+        "--version", action="version", version=f"armtrack {robots.__version__}"
     )
     sub = ap.add_subparsers(dest="command", required=True, metavar="COMMAND")
 
@@ -220,7 +379,14 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument(
         "--waypoints", required=True, help="CSV file, one joint vector per row"
     )
-    p.add_argument("--out", required=True, help="output .npz trajectory")
+    p.add_argument(
+        "--out",
+        required=True,
+        help="output: .npz trajectory, or .csv/.json samples at --rate",
+    )
+    p.add_argument(
+        "--rate", type=float, default=1000.0, help="sample rate of .csv/.json [Hz]"
+    )
     p.add_argument("--jerk-limited", action="store_true", help="ruckig segments")
     p.set_defaults(func=cmd_plan)
     return ap
@@ -233,11 +399,28 @@ def main(argv: Sequence[str] | None = None) -> int:
     try:
         return int(args.func(args))
     except ArmtrackError as err:
-        print(f"armtrack: error: {err}".splitlines()[0], file=sys.stderr)
+        _say(f"armtrack: error: {err}")
+        return 2
+    except BrokenPipeError:  # stdout closed early (e.g. piped into head)
+        sys.stderr.close()
+        return 0
+    except OSError as err:
+        _say(f"armtrack: error: {err.strerror or err}: {err.filename or ''}")
         return 2
     except KeyboardInterrupt:
         print("armtrack: interrupted", file=sys.stderr)
         return 130
+    except Exception as err:  # noqa: BLE001 - the CLI never prints a traceback
+        _say(f"armtrack: internal error ({type(err).__name__}): {err}")
+        return 3
+
+
+def _say(message: str) -> None:
+    """Print the first line of ``message`` on stderr, at most MAX_MESSAGE chars."""
+    line = (message.splitlines() or [""])[0]
+    if len(line) > MAX_MESSAGE:
+        line = line[: MAX_MESSAGE - 3] + "..."
+    print(line, file=sys.stderr)
 
 
 if __name__ == "__main__":
