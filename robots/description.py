@@ -65,7 +65,6 @@ _LINK = {
     "gear_ratio",
 }
 _REQUIRED = ("a", "alpha", "d", "theta")
-DATA_DIR = Path(__file__).resolve().parent / "data"
 
 
 def _fail(where: str, msg: str, **data: Any) -> InvalidDescription:
@@ -296,5 +295,4 @@ __all__ = [
     "to_dict",
     "load_description",
     "resolve_robot",
-    "DATA_DIR",
 ]

@@ -359,10 +359,11 @@ def from_dh(
         convention: ``"standard"`` (Spong, default) or ``"modified"`` (Craig).
         structure: optional structure tag used to name singularities
             (``"elbow_spherical_wrist"``, ``"ur"``...).
-        default_q: a home configuration (n,), default zeros.
-        task_rows: rows of the 6xn Jacobian that form the task (default all six);
-            e.g. ``(0, 1)`` for a planar arm positioning its tool in x-y. IK and
-            singularity measures use these rows.
+        default_q: a home configuration (n,), finite and inside each row's qlim;
+            default zeros.
+        task_rows: rows of the 6xn Jacobian that form the task (default all six):
+            distinct integers 0..5, e.g. ``(0, 1)`` for a planar arm positioning
+            its tool in x-y. IK and singularity measures use these rows.
 
     Returns:
         The robot; its pinocchio model has one 1-DOF joint per row, frames
@@ -371,7 +372,8 @@ def from_dh(
     Raises:
         InvalidDHTable: an element is not a DHLink, the table is empty, or it
             has more than :data:`robots.robot.MAX_JOINTS` rows.
-        InvalidArgument: bad gravity, base, tool or convention.
+        InvalidArgument: bad gravity, base, tool, convention, default_q or
+            task_rows.
     """
     rows = as_links(links)
     if len(rows) > MAX_JOINTS:
@@ -389,68 +391,10 @@ def from_dh(
     T_base = np.eye(4) if base is None else as_transform(base, "base")
     T_tool = np.eye(4) if tool is None else as_transform(tool, "tool")
 
-    model = pin.Model()
+    model, tool_fid, link_frames = _dh_model(rows, convention, g, T_base, T_tool)
     model.name = name or "dh_robot"
-    model.gravity = pin.Motion(np.concatenate([g, np.zeros(3)]))
-    parent = 0
-    parent_frame = 0
-    pre = _se3(T_base)
-    link_frames: list[int] = []
-    armature = []
-    posts: list[pin.SE3] = []
-    for i, L in enumerate(rows):
-        if convention == "standard":
-            post = _trans(x=L.a) * _rot_x(L.alpha)
-            fixed_pre = pre
-        else:
-            fixed_pre = pre * _rot_x(L.alpha) * _trans(x=L.a)
-            post = pin.SE3.Identity()
-        if L.is_revolute:
-            placement = fixed_pre * _rot_z(L.theta + L.offset) * _trans(z=L.d)
-            jmodel = pin.JointModelRZ()
-        else:
-            placement = fixed_pre * _rot_z(L.theta) * _trans(z=L.d + L.offset)
-            jmodel = pin.JointModelPZ()
-        lo, hi = L.qlim if L.qlim is not None else (-np.inf, np.inf)
-        vmax = L.vlim if L.vlim is not None else np.inf
-        tmax = L.tau_lim if L.tau_lim is not None else np.inf
-        jid = model.addJoint(
-            parent,
-            jmodel,
-            placement,
-            f"joint{i + 1}",
-            np.array([tmax]),
-            np.array([vmax]),
-            np.array([lo]),
-            np.array([hi]),
-        )
-        inertia_i = pin.Inertia(L.mass, np.array(L.com), np.array(L.inertia))
-        model.appendBodyToJoint(jid, post.act(inertia_i), pin.SE3.Identity())
-        jframe = model.addJointFrame(jid, parent_frame)
-        body = model.addFrame(
-            pin.Frame(
-                f"link{i + 1}", jid, jframe, pin.SE3.Identity(), pin.FrameType.BODY
-            )
-        )
-        fid = model.addFrame(
-            pin.Frame(f"dh{i + 1}", jid, body, post, pin.FrameType.OP_FRAME)
-        )
-        parent_frame = body
-        link_frames.append(fid)
-        armature.append(L.motor_inertia * L.gear_ratio**2)
-        posts.append(post)
-        parent = jid
-        pre = post if convention == "standard" else pin.SE3.Identity()
-    tool_fid = model.addFrame(
-        pin.Frame(
-            "tool",
-            parent,
-            link_frames[-1],
-            posts[-1] * _se3(T_tool),
-            pin.FrameType.OP_FRAME,
-        )
-    )
-    model.armature = np.array(armature, dtype=float)
+    q_home = None if default_q is None else _home(default_q, rows)
+    rows_task = None if task_rows is None else _task_rows(task_rows)
 
     def _lim(attr: str) -> NDArray[np.float64]:
         return np.array(
@@ -470,6 +414,123 @@ def from_dh(
         alim=_lim("alim"),
         jlim=_lim("jlim"),
         structure=structure,
-        default_q=default_q,
-        task_rows=task_rows,
+        default_q=q_home,
+        task_rows=rows_task,
     )
+
+
+def _dh_model(
+    rows: list[DHLink],
+    convention: str,
+    g: NDArray[np.float64],
+    T_base: NDArray[np.float64],
+    T_tool: NDArray[np.float64],
+) -> tuple[pin.Model, int, list[int]]:
+    """Return the pinocchio model, its tool frame id and the DH frame ids."""
+    model = pin.Model()
+    model.gravity = pin.Motion(np.concatenate([g, np.zeros(3)]))
+    parent, parent_frame, pre = 0, 0, _se3(T_base)
+    link_frames: list[int] = []
+    post = pin.SE3.Identity()
+    for i, L in enumerate(rows):
+        parent, parent_frame, fid, post = _add_row(
+            model, L, i, pre, parent, parent_frame, convention
+        )
+        link_frames.append(fid)
+        pre = post if convention == "standard" else pin.SE3.Identity()
+    tool = pin.Frame(
+        "tool", parent, link_frames[-1], post * _se3(T_tool), pin.FrameType.OP_FRAME
+    )
+    tool_fid = model.addFrame(tool)
+    model.armature = np.array([L.motor_inertia * L.gear_ratio**2 for L in rows])
+    return model, tool_fid, link_frames
+
+
+def _add_row(
+    model: pin.Model,
+    L: DHLink,
+    i: int,
+    pre: pin.SE3,
+    parent: int,
+    parent_frame: int,
+    convention: str,
+) -> tuple[int, int, int, pin.SE3]:
+    """Add DH row ``i`` as joint, body and frames; return (joint, body, dh, post)."""
+    if convention == "standard":
+        post = _trans(x=L.a) * _rot_x(L.alpha)
+        fixed_pre = pre
+    else:
+        fixed_pre = pre * _rot_x(L.alpha) * _trans(x=L.a)
+        post = pin.SE3.Identity()
+    if L.is_revolute:
+        placement = fixed_pre * _rot_z(L.theta + L.offset) * _trans(z=L.d)
+        jmodel = pin.JointModelRZ()
+    else:
+        placement = fixed_pre * _rot_z(L.theta) * _trans(z=L.d + L.offset)
+        jmodel = pin.JointModelPZ()
+    lo, hi = L.qlim if L.qlim is not None else (-np.inf, np.inf)
+    vmax = L.vlim if L.vlim is not None else np.inf
+    tmax = L.tau_lim if L.tau_lim is not None else np.inf
+    jid = model.addJoint(
+        parent,
+        jmodel,
+        placement,
+        f"joint{i + 1}",
+        np.array([tmax]),
+        np.array([vmax]),
+        np.array([lo]),
+        np.array([hi]),
+    )
+    inertia_i = pin.Inertia(L.mass, np.array(L.com), np.array(L.inertia))
+    model.appendBodyToJoint(jid, post.act(inertia_i), pin.SE3.Identity())
+    jframe = model.addJointFrame(jid, parent_frame)
+    body = model.addFrame(
+        pin.Frame(f"link{i + 1}", jid, jframe, pin.SE3.Identity(), pin.FrameType.BODY)
+    )
+    fid = model.addFrame(
+        pin.Frame(f"dh{i + 1}", jid, body, post, pin.FrameType.OP_FRAME)
+    )
+    return jid, body, fid, post
+
+
+def _home(default_q: Any, rows: list[DHLink]) -> NDArray[np.float64]:
+    """Validate a home configuration: length n, finite, inside each row's qlim."""
+    q = as_vector(default_q, len(rows), "default_q")
+    for i, L in enumerate(rows):
+        if L.qlim is not None and not L.qlim[0] <= q[i] <= L.qlim[1]:
+            raise InvalidArgument(
+                f"default_q of joint {i + 1} (index {i}) is {q[i]:g}, outside its "
+                f"qlim [{L.qlim[0]:g}, {L.qlim[1]:g}]",
+                argument="default_q",
+                index=i,
+            )
+    return q
+
+
+def _task_rows(task_rows: Any) -> tuple[int, ...]:
+    """Validate task rows: distinct integers in 0..5 (rows of the 6xn Jacobian)."""
+    if isinstance(task_rows, (str, bytes)) or not hasattr(task_rows, "__iter__"):
+        raise InvalidArgument(
+            f"task_rows must be a sequence of Jacobian row indices 0..5, got "
+            f"{task_rows!r}",
+            argument="task_rows",
+        )
+    out: list[int] = []
+    for r in task_rows:
+        if isinstance(r, bool) or not isinstance(r, (int, np.integer)):
+            raise InvalidArgument(
+                f"task_rows must hold integers 0..5, got {r!r}", argument="task_rows"
+            )
+        if not 0 <= int(r) <= 5:
+            raise InvalidArgument(
+                f"task_rows entries must be 0..5 (rows [vx vy vz wx wy wz] of J), "
+                f"got {int(r)}",
+                argument="task_rows",
+            )
+        out.append(int(r))
+    if not out or len(set(out)) != len(out):
+        raise InvalidArgument(
+            f"task_rows must be distinct and non-empty, got {out}",
+            argument="task_rows",
+        )
+    return tuple(out)

@@ -93,6 +93,18 @@ def _check(values: dict[str, Any]) -> dict[str, float]:
     return out
 
 
+def _decoupling_lc4(values: dict[str, float], given: bool) -> float:
+    """Return ``lc4 = m3 l2 lc3 / (m4 l1)``; refuse a given lc4 that differs."""
+    need = values["m3"] * values["l2"] * values["lc3"] / (values["m4"] * values["l1"])
+    if given and not math.isclose(values["lc4"], need, rel_tol=1e-12):
+        raise InvalidArgument(
+            f"lc4 must be m3*l2*lc3/(m4*l1) = {need:g} with decoupled=True (or "
+            f"omitted), got {values['lc4']:g}",
+            argument="lc4",
+        )
+    return need
+
+
 def _used(eom: EquationsOfMotion, values: dict[str, float]) -> dict[str, float]:
     """Return the values of the parameters that appear in D or V."""
     names = {p.name for p in eom.params}
@@ -271,36 +283,10 @@ def five_bar(
         raise InvalidArgument(
             f"decoupled must be True or False, got {decoupled!r}", argument="decoupled"
         )
-    values = _check(
-        dict(
-            l1=l1,
-            l2=l2,
-            lc1=lc1,
-            lc2=lc2,
-            lc3=lc3,
-            lc4=0.25 if lc4 is None else lc4,
-            m1=m1,
-            m2=m2,
-            m3=m3,
-            m4=m4,
-            I1=I1,
-            I2=I2,
-            I3=I3,
-            I4=I4,
-            g0=g0,
-        )
-    )
+    given = {**locals(), "lc4": 0.25 if lc4 is None else lc4}
+    values = _check({k: given[k] for k in _FIVE_BAR_PARAMS})
     if decoupled:
-        need = (
-            values["m3"] * values["l2"] * values["lc3"] / (values["m4"] * values["l1"])
-        )
-        if lc4 is not None and not math.isclose(values["lc4"], need, rel_tol=1e-12):
-            raise InvalidArgument(
-                f"lc4 must be m3*l2*lc3/(m4*l1) = {need:g} with decoupled=True (or "
-                f"omitted), got {values['lc4']:g}",
-                argument="lc4",
-            )
-        values["lc4"] = need
+        values["lc4"] = _decoupling_lc4(values, lc4 is not None)
     eom, compiled = _five_bar_equations(decoupled)
     return LagrangianModel.from_equations(
         eom,

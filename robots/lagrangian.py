@@ -23,7 +23,6 @@ This module does not import sympy at import time; building a model does.
 
 from __future__ import annotations
 
-import math
 import re
 from collections.abc import Callable, Mapping, Sequence
 from typing import TYPE_CHECKING, Any
@@ -31,6 +30,7 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 from numpy.typing import NDArray
 
+from . import joint_space
 from .errors import InvalidArgument, SingularMassMatrix
 from .validation import as_limit_vector, as_scalar, as_vector, check_bounds
 
@@ -205,34 +205,10 @@ class LagrangianModel:
         self.gravity_vector: Array = np.array(
             as_vector(gravity_vector, 3, "gravity_vector")
         )
-        inf = np.full(n, np.inf)
-        self.qlim: Array = (
-            np.column_stack([-inf, inf]) if qlim is None else _qlim(qlim, n)
+        self.qlim, self.vlim, self.alim, self.jlim, self.tau_lim = _limits(
+            n, qlim, vlim, alim, jlim, tau_lim
         )
-        self.vlim: Array = (
-            inf.copy() if vlim is None else as_limit_vector(vlim, n, "vlim")
-        )
-        self.alim: Array = (
-            inf.copy() if alim is None else as_limit_vector(alim, n, "alim")
-        )
-        self.jlim: Array = (
-            inf.copy() if jlim is None else as_limit_vector(jlim, n, "jlim")
-        )
-        self.tau_lim: Array = (
-            inf.copy() if tau_lim is None else as_limit_vector(tau_lim, n, "tau_lim")
-        )
-        if joint_types is None:
-            joint_types = ("revolute",) * n
-        joint_types = tuple(joint_types)
-        if len(joint_types) != n or any(
-            t not in ("revolute", "prismatic") for t in joint_types
-        ):
-            raise InvalidArgument(
-                f"joint_types must be {n} entries of 'revolute'/'prismatic', got "
-                f"{joint_types!r}",
-                argument="joint_types",
-            )
-        self.joint_types: tuple[str, ...] = joint_types
+        self.joint_types: tuple[str, ...] = _joint_types(joint_types, n)
         self.links = None
         self.convention = "lagrangian"
         self.default_q: Array = np.zeros(n)
@@ -462,28 +438,43 @@ class LagrangianModel:
 
     def within_limits(self, q: Any, tol: float = 0.0) -> bool:
         """Return True when ``q`` is inside ``qlim`` (widened by ``tol``)."""
-        q = as_vector(q, self.n, "q")
-        lim = self.qlim
-        return bool(np.all(q >= lim[:, 0] - tol) and np.all(q <= lim[:, 1] + tol))
+        return joint_space.within_limits(self.qlim, as_vector(q, self.n, "q"), tol)
 
     def sampling_bounds(self) -> tuple[Array, Array]:
         """Return finite (lo, hi) bounds: qlim, or ±π / ±1 m where unlimited."""
-        lim = self.qlim
-        default = np.array(
-            [math.pi if t == "revolute" else 1.0 for t in self.joint_types]
-        )
-        lo = np.where(np.isfinite(lim[:, 0]), lim[:, 0], -default)
-        hi = np.where(np.isfinite(lim[:, 1]), lim[:, 1], default)
-        return lo, hi
+        return joint_space.sampling_bounds(self.qlim, self.joint_types)
 
     def random_q(self, rng: np.random.Generator | int | None = None) -> Array:
         """Return a uniformly random configuration within :meth:`sampling_bounds`."""
-        rng = np.random.default_rng(rng)
-        lo, hi = self.sampling_bounds()
-        return rng.uniform(lo, hi)
+        return joint_space.random_q(self.qlim, self.joint_types, rng)
 
     def __repr__(self) -> str:
         return f"LagrangianModel(name={self.name!r}, n={self.n}, params={self.params})"
+
+
+def _limits(
+    n: int, qlim: Any, vlim: Any, alim: Any, jlim: Any, tau_lim: Any
+) -> tuple[Array, Array, Array, Array, Array]:
+    """Return qlim (n, 2) and the (n,) vlim, alim, jlim, tau_lim; inf where None."""
+    inf = np.full(n, np.inf)
+    q_lim = np.column_stack([-inf, inf]) if qlim is None else _qlim(qlim, n)
+    sym = [
+        inf.copy() if v is None else as_limit_vector(v, n, name)
+        for v, name in ((vlim, "vlim"), (alim, "alim"), (jlim, "jlim"))
+    ]
+    t_lim = inf.copy() if tau_lim is None else as_limit_vector(tau_lim, n, "tau_lim")
+    return q_lim, sym[0], sym[1], sym[2], t_lim
+
+
+def _joint_types(joint_types: Sequence[str] | None, n: int) -> tuple[str, ...]:
+    """Validate n entries of "revolute"/"prismatic" (default all revolute)."""
+    types = ("revolute",) * n if joint_types is None else tuple(joint_types)
+    if len(types) != n or any(t not in ("revolute", "prismatic") for t in types):
+        raise InvalidArgument(
+            f"joint_types must be {n} entries of 'revolute'/'prismatic', got {types!r}",
+            argument="joint_types",
+        )
+    return types
 
 
 def _qlim(qlim: Any, n: int) -> Array:

@@ -32,6 +32,7 @@ import numpy as np
 import pinocchio as pin
 from numpy.typing import NDArray
 
+from . import joint_space
 from .errors import InvalidArgument, SingularMassMatrix
 from .singularity import SINGULAR_THRESHOLD, SingularityReport, singularity_report
 from .validation import MAX_MAGNITUDE, as_scalar, as_vector
@@ -187,28 +188,15 @@ class Robot:
 
     def within_limits(self, q: Any, tol: float = 0.0) -> bool:
         """Return True when ``q`` is inside ``qlim`` (widened by ``tol``)."""
-        q = as_vector(q, self.n, "q")
-        lim = self.qlim
-        return bool(np.all(q >= lim[:, 0] - tol) and np.all(q <= lim[:, 1] + tol))
-
-    def random_q(self, rng: np.random.Generator | int | None = None) -> Array:
-        """Return a uniformly random configuration within the limits.
-
-        Unlimited revolute joints sample [-π, π]; unlimited prismatic [-1, 1] m.
-        """
-        rng = np.random.default_rng(rng)
-        lo, hi = self.sampling_bounds()
-        return rng.uniform(lo, hi)
+        return joint_space.within_limits(self.qlim, as_vector(q, self.n, "q"), tol)
 
     def sampling_bounds(self) -> tuple[Array, Array]:
         """Return finite (lo, hi) bounds: qlim, or ±π / ±1 m where unlimited."""
-        lim = self.qlim
-        default = np.array(
-            [math.pi if t == "revolute" else 1.0 for t in self.joint_types]
-        )
-        lo = np.where(np.isfinite(lim[:, 0]), lim[:, 0], -default)
-        hi = np.where(np.isfinite(lim[:, 1]), lim[:, 1], default)
-        return lo, hi
+        return joint_space.sampling_bounds(self.qlim, self.joint_types)
+
+    def random_q(self, rng: np.random.Generator | int | None = None) -> Array:
+        """Return a uniformly random configuration within :meth:`sampling_bounds`."""
+        return joint_space.random_q(self.qlim, self.joint_types, rng)
 
     # -------------------------------------------------------------- kinematics
     def fk(self, q: Any) -> Array:

@@ -1,4 +1,4 @@
-"""Robot description files: catalog files equal the catalog; bad files name row/field."""
+"""Robot description files: every catalog robot round-trips; bad files name row/field."""
 
 from __future__ import annotations
 
@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from robots import ArmtrackError, models
-from robots.description import DATA_DIR, from_file, resolve_robot, to_file
+from robots.description import from_file, resolve_robot, to_file
 
 NAMES = [
     "planar_2r",
@@ -35,11 +35,6 @@ def _same_robot(a, b):
 
 
 @pytest.mark.parametrize("name", NAMES)
-def test_shipped_catalog_files_equal_the_catalog(name):
-    _same_robot(from_file(DATA_DIR / f"{name}.yaml"), models.CATALOG[name]())
-
-
-@pytest.mark.parametrize("name", ["ur5", "panda", "cartesian_ppp"])
 def test_round_trip_through_a_file(name, tmp_path):
     robot = models.CATALOG[name]()
     path = to_file(robot, tmp_path / "r.yaml")
