@@ -28,75 +28,99 @@ from numpy.typing import NDArray
 
 from .errors import InvalidArgument, InvalidDHTable
 from .robot import MAX_JOINTS, Robot
-from .validation import as_transform, as_vector
+from .validation import _describe, as_transform, as_vector
 
 JointType = Literal["revolute", "prismatic"]
 _JOINT_TYPES = ("revolute", "prismatic")
 
 
-def _finite(value: Any, field_name: str, row: int | None) -> float:
-    where = f" (row {row})" if row is not None else ""
+#: Magnitude bounds of a DH row (SI units), checked at construction. Beyond them
+#: D(q), C and g overflow to inf/NaN or lose all precision; real arms are orders of
+#: magnitude inside. Lengths: ``a``, ``d``, a prismatic ``offset``, ``com`` and
+#: prismatic ``qlim`` [m]; angles: ``alpha``, ``theta``, a revolute ``offset`` and
+#: revolute ``qlim`` [rad]; masses [kg]; inertias: entries of ``inertia`` and
+#: ``motor_inertia`` [kg·m²]; ``gear_ratio``; the symmetric limits ``vlim``,
+#: ``alim``, ``jlim``, ``tau_lim``.
+MAX_LENGTH = 1e4
+MAX_ANGLE = 1e4
+MAX_MASS = 1e6
+MAX_INERTIA = 1e6
+MAX_GEAR_RATIO = 1e4
+MAX_LIMIT = 1e12
+
+
+def _number(value: Any, field_name: str, form: str) -> float:
+    """Return ``value`` as a float or raise InvalidDHTable saying ``form``."""
     if isinstance(value, (str, bytes, bool)) or value is None:
         raise InvalidDHTable(
-            f"DHLink.{field_name}{where} must be a real number, got {value!r}",
+            f"DHLink.{field_name} must be {form}, got {_describe(value)}",
             argument=field_name,
         )
     try:
-        v = float(value)
-    except (TypeError, ValueError) as err:
+        return float(value)
+    except OverflowError as err:  # a Python int beyond the float range
         raise InvalidDHTable(
-            f"DHLink.{field_name}{where} must be a real number, got {value!r}",
+            f"DHLink.{field_name} must be {form}, got an int too large for a float",
             argument=field_name,
         ) from err
-    if not math.isfinite(v):
+    except (TypeError, ValueError) as err:
         raise InvalidDHTable(
-            f"DHLink.{field_name}{where} must be finite, got {v}", argument=field_name
+            f"DHLink.{field_name} must be {form}, got {_describe(value)}",
+            argument=field_name,
+        ) from err
+
+
+def _finite(value: Any, field_name: str, bound: float, unit: str) -> float:
+    v = _number(value, field_name, "a real number")
+    if not math.isfinite(v) or abs(v) > bound:
+        raise InvalidDHTable(
+            f"DHLink.{field_name} must be finite with |{field_name}| <= {bound:g} "
+            f"{unit}, got {v!r}",
+            argument=field_name,
         )
     return v
 
 
-def _opt_pair(value: Any, field_name: str) -> tuple[float, float] | None:
+def _opt_pair(
+    value: Any, field_name: str, bound: float, unit: str
+) -> tuple[float, float] | None:
     if value is None:
         return None
-    try:
-        arr = np.asarray(value, dtype=float).reshape(-1)
-    except (TypeError, ValueError) as err:
+    form = f"(min, max) [{unit}], finite, |value| <= {bound:g}"
+    if isinstance(value, (str, bytes)) or not hasattr(value, "__len__"):
         raise InvalidDHTable(
-            f"DHLink.{field_name} must be (min, max), got {value!r}",
-            argument=field_name,
-        ) from err
-    if arr.shape != (2,) or np.isnan(arr).any():
-        raise InvalidDHTable(
-            f"DHLink.{field_name} must be (min, max) with no NaN, got {value!r}",
+            f"DHLink.{field_name} must be {form}, got {_describe(value)}",
             argument=field_name,
         )
-    if arr[0] > arr[1]:
+    if len(value) != 2:
         raise InvalidDHTable(
-            f"DHLink.{field_name} must have min <= max, "
-            f"got min {arr[0]} > max {arr[1]}",
+            f"DHLink.{field_name} must be {form}, got {len(value)} values",
             argument=field_name,
         )
-    return (float(arr[0]), float(arr[1]))
+    lo, hi = (_number(x, field_name, form) for x in value)
+    for x in (lo, hi):
+        if not (math.isfinite(x) and abs(x) <= bound):
+            raise InvalidDHTable(
+                f"DHLink.{field_name} must be {form}, got {x!r} (an unlimited "
+                "joint has qlim=None)",
+                argument=field_name,
+            )
+    if lo > hi:
+        raise InvalidDHTable(
+            f"DHLink.{field_name} must have min <= max, got min {lo} > max {hi}",
+            argument=field_name,
+        )
+    return (lo, hi)
 
 
 def _opt_positive(value: Any, field_name: str) -> float | None:
     if value is None:
         return None
-    if isinstance(value, (str, bytes, bool)):
+    v = _number(value, field_name, "a positive number or None")
+    if not 0 < v <= MAX_LIMIT:  # also catches NaN and inf
         raise InvalidDHTable(
-            f"DHLink.{field_name} must be a positive number or None, got {value!r}",
-            argument=field_name,
-        )
-    try:
-        v = float(value)
-    except (TypeError, ValueError) as err:
-        raise InvalidDHTable(
-            f"DHLink.{field_name} must be a positive number or None, got {value!r}",
-            argument=field_name,
-        ) from err
-    if not v > 0:  # also catches NaN
-        raise InvalidDHTable(
-            f"DHLink.{field_name} must be > 0 (a symmetric limit ±value), got {v}",
+            f"DHLink.{field_name} must be > 0 and <= {MAX_LIMIT:g} (a symmetric "
+            f"limit ±value; None for unlimited), got {v}",
             argument=field_name,
         )
     return v
@@ -110,10 +134,13 @@ class DHLink:
         a: link length a_i [m].
         alpha: link twist α_i [rad].
         d: link offset d_i [m] (constant part for a prismatic joint).
-        theta: joint angle θ_i [rad] (constant part for a revolute joint).
+        theta: joint angle θ_i [rad] (constant part for a revolute joint);
+            default 0.
         joint: ``"revolute"`` or ``"prismatic"``.
         offset: added to q_i (θ_i = q_i + offset + theta, or d_i = q_i + offset + d).
-        qlim: (min, max) joint position limits [rad or m]; None -> unlimited.
+        qlim: (min, max) joint position limits [rad or m], finite; None ->
+            unlimited (a continuous revolute joint). Infinite values are refused:
+            write None for no limit, or e.g. ``(-2π, 2π)`` for a bounded turn count.
         vlim: symmetric velocity limit [rad/s or m/s]; None -> unlimited.
         alim: symmetric acceleration limit [rad/s² or m/s²]; None -> unlimited.
         tau_lim: symmetric torque/force limit [N·m or N]; None -> unlimited.
@@ -126,12 +153,21 @@ class DHLink:
             ``motor_inertia * gear_ratio**2`` is added to D's diagonal.
         gear_ratio: gear reduction (> 0).
         jlim: symmetric jerk limit [rad/s³ or m/s³]; None -> unlimited.
+
+    Every number must be finite and within the module's ``MAX_*`` bounds
+    (:data:`MAX_LENGTH` m, :data:`MAX_ANGLE` rad, :data:`MAX_MASS` kg,
+    :data:`MAX_INERTIA` kg·m², :data:`MAX_GEAR_RATIO`, :data:`MAX_LIMIT` for the
+    symmetric limits); beyond them the dynamics would overflow.
+
+    Raises:
+        InvalidDHTable: a field that is not a number of the expected form, is
+            non-finite, out of its bound or range, naming the field.
     """
 
     a: float
     alpha: float
     d: float
-    theta: float
+    theta: float = 0.0
     joint: JointType = "revolute"
     offset: float = 0.0
     qlim: tuple[float, float] | None = None
@@ -147,41 +183,38 @@ class DHLink:
 
     def __post_init__(self) -> None:
         set_ = object.__setattr__
-        for name in ("a", "alpha", "d", "theta", "offset"):
-            set_(self, name, _finite(getattr(self, name), name, None))
         if self.joint not in _JOINT_TYPES:
             raise InvalidDHTable(
-                f"DHLink.joint must be 'revolute' or 'prismatic', got {self.joint!r}",
+                f"DHLink.joint must be 'revolute' or 'prismatic', got "
+                f"{_describe(self.joint)}",
                 argument="joint",
             )
-        set_(self, "qlim", _opt_pair(self.qlim, "qlim"))
+        rev = self.joint == "revolute"
+        for name, bound, unit in (
+            ("a", MAX_LENGTH, "m"),
+            ("alpha", MAX_ANGLE, "rad"),
+            ("d", MAX_LENGTH, "m"),
+            ("theta", MAX_ANGLE, "rad"),
+            ("offset", *((MAX_ANGLE, "rad") if rev else (MAX_LENGTH, "m"))),
+        ):
+            set_(self, name, _finite(getattr(self, name), name, bound, unit))
+        qbound, qunit = (MAX_ANGLE, "rad") if rev else (MAX_LENGTH, "m")
+        set_(self, "qlim", _opt_pair(self.qlim, "qlim", qbound, qunit))
         for name in ("vlim", "alim", "tau_lim", "jlim"):
             set_(self, name, _opt_positive(getattr(self, name), name))
-        mass = _finite(self.mass, "mass", None)
-        if mass < 0:
-            raise InvalidDHTable(
-                f"DHLink.mass must be >= 0, got {mass}", argument="mass"
-            )
-        set_(self, "mass", mass)
-        try:
-            com = np.asarray(self.com, dtype=float)
-        except (TypeError, ValueError) as err:
-            raise InvalidDHTable(
-                f"DHLink.com must be 3 numbers, got {self.com!r}", argument="com"
-            ) from err
-        if com.shape != (3,) or not np.isfinite(com).all():
-            raise InvalidDHTable(
-                f"DHLink.com must be 3 finite numbers, got {self.com!r}", argument="com"
-            )
-        set_(self, "com", tuple(float(c) for c in com))
+        for name, bound, unit in (
+            ("mass", MAX_MASS, "kg"),
+            ("motor_inertia", MAX_INERTIA, "kg·m²"),
+        ):
+            v = _finite(getattr(self, name), name, bound, unit)
+            if v < 0:
+                raise InvalidDHTable(
+                    f"DHLink.{name} must be >= 0, got {v}", argument=name
+                )
+            set_(self, name, v)
+        set_(self, "com", _check_com(self.com))
         set_(self, "inertia", _check_inertia(self.inertia))
-        mi = _finite(self.motor_inertia, "motor_inertia", None)
-        if mi < 0:
-            raise InvalidDHTable(
-                f"DHLink.motor_inertia must be >= 0, got {mi}", argument="motor_inertia"
-            )
-        set_(self, "motor_inertia", mi)
-        gr = _finite(self.gear_ratio, "gear_ratio", None)
+        gr = _finite(self.gear_ratio, "gear_ratio", MAX_GEAR_RATIO, "")
         if gr <= 0:
             raise InvalidDHTable(
                 f"DHLink.gear_ratio must be > 0, got {gr}", argument="gear_ratio"
@@ -221,10 +254,24 @@ class DHLink:
     __hash__ = None  # type: ignore[assignment]
 
 
+def _check_com(value: Any) -> tuple[float, float, float]:
+    form = f"3 finite numbers [m] with |value| <= {MAX_LENGTH:g}"
+    if isinstance(value, (str, bytes)) or not hasattr(value, "__len__"):
+        raise InvalidDHTable(
+            f"DHLink.com must be {form}, got {_describe(value)}", argument="com"
+        )
+    if len(value) != 3:
+        raise InvalidDHTable(
+            f"DHLink.com must be {form}, got {len(value)} values", argument="com"
+        )
+    x, y, z = (_finite(c, "com", MAX_LENGTH, "m") for c in value)
+    return (x, y, z)
+
+
 def _check_inertia(value: Any) -> NDArray[np.float64]:
     try:
         inertia = np.array(value, dtype=float)
-    except (TypeError, ValueError) as err:
+    except (TypeError, ValueError, OverflowError) as err:
         raise InvalidDHTable(
             "DHLink.inertia must be a 3x3 matrix (or 3 principal moments), "
             f"got {value!r}",
@@ -238,8 +285,11 @@ def _check_inertia(value: Any) -> NDArray[np.float64]:
             f"{inertia.shape}",
             argument="inertia",
         )
-    if not np.isfinite(inertia).all():
-        raise InvalidDHTable("DHLink.inertia must be finite", argument="inertia")
+    if not (np.isfinite(inertia).all() and np.abs(inertia).max() <= MAX_INERTIA):
+        raise InvalidDHTable(
+            f"DHLink.inertia must be finite with entries <= {MAX_INERTIA:g} kg·m²",
+            argument="inertia",
+        )
     scale = max(1.0, float(np.abs(inertia).max()))
     if np.abs(inertia - inertia.T).max() > 1e-9 * scale:
         raise InvalidDHTable(

@@ -10,6 +10,21 @@ import pinocchio as pin
 from .errors import InvalidArgument
 from .validation import as_scalar
 
+#: Largest factor :func:`perturb` accepts (and 1/MAX_FACTOR the smallest): a
+#: model-mismatch study needs factors near 1, and 1e300 made D(q) overflow to NaN.
+MAX_FACTOR = 1e6
+
+
+def _factor(value: Any, name: str) -> float:
+    k = as_scalar(value, name, positive=True)
+    if not 1.0 / MAX_FACTOR <= k <= MAX_FACTOR:
+        raise InvalidArgument(
+            f"{name} factor must be within [{1 / MAX_FACTOR:g}, {MAX_FACTOR:g}], "
+            f"got {k:g}",
+            argument=name,
+        )
+    return k
+
 
 def perturb(model: Any, mass: float = 1.10, *, inertia: float | None = None) -> Any:
     """Return a copy of ``model`` whose link masses and inertias are scaled.
@@ -19,18 +34,19 @@ def perturb(model: Any, mass: float = 1.10, *, inertia: float | None = None) -> 
     Args:
         model: a :class:`~robots.Robot` or a Lagrangian catalog model (anything
             with a ``perturbed(mass=, inertia=)`` method).
-        mass: factor on every link mass (> 0); 1.10 is a +10 % error.
+        mass: factor on every link mass, within [1e-6, 1e6] (:data:`MAX_FACTOR`);
+            1.10 is a +10 % error.
         inertia: factor on every rotational inertia about the COM (default: the
             same as ``mass``, i.e. a uniformly denser arm).
 
     Raises:
-        InvalidArgument: a factor that is not a positive finite number, or a model
-            armtrack cannot perturb.
+        InvalidArgument: a factor that is not a number within [1e-6, 1e6], or a
+            model armtrack cannot perturb.
     """
     from .robot import Robot
 
-    k_m = as_scalar(mass, "mass", positive=True)
-    k_i = k_m if inertia is None else as_scalar(inertia, "inertia", positive=True)
+    k_m = _factor(mass, "mass")
+    k_i = k_m if inertia is None else _factor(inertia, "inertia")
     if isinstance(model, Robot):
         new = model.copy()
         for j in range(1, new.model.njoints):

@@ -45,6 +45,9 @@ Array = NDArray[np.float64]
 #: have fewer than ten.
 MAX_JOINTS = 128
 
+#: Longest robot name accepted [characters] (names end up in messages and files).
+MAX_NAME_LENGTH = 200
+
 _LWA = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
 _crba = pin.crba
 _rnea = pin.rnea
@@ -118,10 +121,11 @@ class Robot:
                 f"MAX_JOINTS = {MAX_JOINTS}",
                 argument="model",
             )
+        name = _check_name(name or model.name)
         self.model: pin.Model = model
         self._tls = _ThreadData(model)
         self.n: int = int(model.nq)
-        self.name = name or model.name
+        self.name = name
         self.links = links
         self.convention = convention
         self.joint_types = tuple(joint_types)
@@ -429,6 +433,20 @@ class Robot:
             f"Robot(name={self.name!r}, n={self.n}, joints={kinds}, "
             f"convention={self.convention!r})"
         )
+
+
+def _check_name(name: Any) -> str:
+    if not isinstance(name, str) or len(name) > MAX_NAME_LENGTH:
+        got = (
+            f"{len(name)} characters starting {name[:40]!r}"
+            if isinstance(name, str)
+            else type(name).__name__
+        )
+        raise InvalidArgument(
+            f"name must be a str of at most {MAX_NAME_LENGTH} characters, got {got}",
+            argument="name",
+        )
+    return name
 
 
 def _limit(values: Array | None, n: int) -> Array:

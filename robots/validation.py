@@ -98,6 +98,12 @@ def _slow_array(x: Any, name: str, form: str) -> NDArray[np.float64]:
         )
     try:
         v = np.asarray(x, dtype=np.float64)
+    except OverflowError as err:  # a Python int beyond the float range (>= 1e309)
+        raise InvalidArgument(
+            f"{name} must be {form} of finite numbers, got an int too large for a "
+            "float",
+            argument=name,
+        ) from err
     except (TypeError, ValueError) as err:
         raise InvalidArgument(
             f"{name} must be {form} of numbers, got {_describe(x)}", argument=name
