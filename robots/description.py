@@ -15,10 +15,17 @@ A file looks like this (angles in radians unless ``angle_unit: deg``)::
          mass: 3.7, com: [0, -0.02, 0], inertia: [0.01, 0.01, 0.006],
          motor_inertia: 0, gear_ratio: 1}
 
-``inertia`` is a 3x3 matrix or three principal moments (about the COM, axes of
-the link's DH frame). With ``angle_unit: deg``, alpha, theta, revolute offsets,
-and revolute position/velocity/acceleration/jerk limits are in degrees.
-Files are read with ``yaml.safe_load`` (no arbitrary object construction).
+``theta`` may be omitted (0). ``inertia`` is a 3x3 matrix or three principal
+moments (about the COM, axes of the link's DH frame). With ``angle_unit: deg``,
+alpha, theta, revolute offsets, and revolute position/velocity/acceleration/jerk
+limits are in degrees, and errors about them quote degrees; ``default_q`` is in
+radians either way. Values obey :class:`~robots.DHLink`'s bounds.
+
+Files are read by :mod:`robots.safe_yaml`: no arbitrary object construction, at
+most 1 MB, 32 levels of nesting and 100 000 nodes with aliases expanded (an
+"alias bomb" is refused up front), and YAML 1.2 scalars (``1e3`` is a float,
+``1:30`` a string, ``012`` the integer 12, only ``true``/``false`` are booleans).
+Messages quote at most 120 characters of the file's content.
 """
 
 from __future__ import annotations
@@ -64,11 +71,26 @@ _LINK = {
     "motor_inertia",
     "gear_ratio",
 }
-_REQUIRED = ("a", "alpha", "d", "theta")
+_REQUIRED = ("a", "alpha", "d")  # theta defaults to 0
+#: Fields in degrees when ``angle_unit: deg`` (the last five for revolute joints).
+_ANGLES = ("alpha", "theta", "offset", "qlim", "vlim", "alim", "jlim")
+_ALWAYS_ANGLES = ("alpha", "theta")
+_DEG = 180.0 / math.pi
+
+
+#: Longest text of a message quoting file content [characters].
+_MAX_QUOTE = 120
 
 
 def _fail(where: str, msg: str, **data: Any) -> InvalidDescription:
-    return InvalidDescription(f"{where}: {msg}", argument="path", **data)
+    return InvalidDescription(f"{_clip(where)}: {msg}", argument="path", **data)
+
+
+def _clip(text: str) -> str:
+    """Shorten quoted file content so that a message stays one readable line."""
+    if len(text) <= _MAX_QUOTE:
+        return text
+    return f"{text[: _MAX_QUOTE - 3]}... ({len(text)} characters)"
 
 
 def load_description(path: str | os.PathLike[str]) -> dict[str, Any]:
@@ -80,6 +102,8 @@ def load_description(path: str | os.PathLike[str]) -> dict[str, Any]:
     """
     import yaml
 
+    from . import safe_yaml
+
     if not isinstance(path, (str, os.PathLike)):
         raise InvalidDescription(
             f"path must be a file path, got {type(path).__name__}", argument="path"
@@ -87,16 +111,27 @@ def load_description(path: str | os.PathLike[str]) -> dict[str, Any]:
     p = Path(path)
     if not p.is_file():
         raise InvalidDescription(f"{p}: no such description file", argument="path")
+    if p.stat().st_size > safe_yaml.MAX_BYTES:
+        raise _fail(
+            str(p),
+            f"file of {p.stat().st_size} bytes; a description file may have at most "
+            f"{safe_yaml.MAX_BYTES} bytes",
+        )
     try:
-        data = yaml.safe_load(p.read_text(encoding="utf-8"))
+        with open(p, "rb") as fh:
+            raw = fh.read(safe_yaml.MAX_BYTES + 1)
+        data = safe_yaml.load(raw.decode("utf-8"))
+    except safe_yaml.YAMLLimitError as err:
+        raise _fail(str(p), f"refused: {err}") from err
     except (yaml.YAMLError, UnicodeDecodeError) as err:
-        raise _fail(str(p), f"not valid YAML: {err}") from err
+        raise _fail(str(p), f"not valid YAML: {_clip(str(err))}") from err
     if not isinstance(data, dict):
         raise _fail(str(p), f"top level must be a mapping, got {type(data).__name__}")
-    unknown = set(data) - _TOP
+    unknown = [k for k in data if k not in _TOP]
     if unknown:
         raise _fail(
-            str(p), f"unknown key(s) {sorted(unknown)}; valid keys: {sorted(_TOP)}"
+            str(p),
+            f"unknown key(s) {_clip(repr(unknown))}; valid keys: {sorted(_TOP)}",
         )
     return data
 
@@ -106,7 +141,7 @@ def from_file(path: str | os.PathLike[str]) -> Any:
 
     Raises:
         InvalidDescription: any problem, naming the file, the row
-            (``links[i]``) and the field.
+            (``links[i]``) and the field; angles are quoted in the file's unit.
     """
     from .dh import from_dh
 
@@ -114,78 +149,118 @@ def from_file(path: str | os.PathLike[str]) -> Any:
     where = str(path)
     unit = data.get("angle_unit", "rad")
     if unit not in ("rad", "deg"):
-        raise _fail(where, f"angle_unit must be 'rad' or 'deg', got {unit!r}")
-    k = math.pi / 180 if unit == "deg" else 1.0
+        raise _fail(
+            where, f"angle_unit must be 'rad' or 'deg', got {_clip(repr(unit))}"
+        )
     rows = data.get("links")
     if not isinstance(rows, list) or not rows:
         raise _fail(where, "links must be a non-empty list of DH rows")
-    links = []
-    for i, row in enumerate(rows):
-        rw = f"{where}: links[{i}]"
-        if not isinstance(row, dict):
-            raise InvalidDescription(
-                f"{rw}: must be a mapping of DH fields, got {type(row).__name__}",
-                argument="path",
-                row=i,
-            )
-        unknown = set(row) - _LINK
-        if unknown:
-            raise InvalidDescription(
-                f"{rw}: unknown field(s) {sorted(unknown)}; "
-                f"valid fields: {sorted(_LINK)}",
-                argument="path",
-                row=i,
-                field=sorted(unknown)[0],
-            )
-        missing = [f for f in _REQUIRED if f not in row]
-        if missing:
-            raise InvalidDescription(
-                f"{rw}: missing field(s) {missing}",
-                argument="path",
-                row=i,
-                field=missing[0],
-            )
-        kw = dict(row)
-        revolute = kw.get("joint", "revolute") == "revolute"
-        try:
-            for key in ("alpha", "theta"):
-                kw[key] = float(kw[key]) * k
-            if revolute:
-                if "offset" in kw:
-                    kw["offset"] = float(kw["offset"]) * k
-                for key in ("vlim", "alim", "jlim"):
-                    if kw.get(key) is not None:
-                        kw[key] = float(kw[key]) * k
-                if kw.get("qlim") is not None:
-                    kw["qlim"] = tuple(float(x) * k for x in kw["qlim"])
-        except (TypeError, ValueError) as err:
-            raise InvalidDescription(
-                f"{rw}: angles and limits must be numbers ({err})",
-                argument="path",
-                row=i,
-            ) from err
-        try:
-            links.append(DHLink(**kw))
-        except ArmtrackError as err:
-            field = getattr(err, "argument", None)
-            raise InvalidDescription(
-                f"{rw}.{field}: {err}", argument="path", row=i, field=field
-            ) from err
+    links = [
+        _link(row, i, f"{_clip(where)}: links[{i}]", unit) for i, row in enumerate(rows)
+    ]
+    name = data.get("name", Path(where).stem)
+    if not isinstance(name, str):
+        raise _fail(where, f"name must be a string, got {type(name).__name__}")
     opts: dict[str, Any] = {}
     for key in ("gravity", "base", "tool", "default_q", "task_rows", "structure"):
         if key in data and data[key] is not None:
             opts[key] = data[key]
     try:
         return from_dh(
-            links,
-            name=str(data.get("name", Path(where).stem)),
-            convention=data.get("convention", "standard"),
-            **opts,
+            links, name=name, convention=data.get("convention", "standard"), **opts
         )
-    except InvalidDescription:
-        raise
     except ArmtrackError as err:
         raise _fail(where, str(err), field=getattr(err, "argument", None)) from err
+
+
+def _link(row: Any, i: int, rw: str, unit: str) -> DHLink:
+    """Return the DHLink of ``links[i]`` (angles converted from ``unit``)."""
+    if not isinstance(row, dict):
+        raise InvalidDescription(
+            f"{rw}: must be a mapping of DH fields, got {type(row).__name__}",
+            argument="path",
+            row=i,
+        )
+    unknown = [f for f in row if f not in _LINK]
+    if unknown:
+        raise InvalidDescription(
+            f"{rw}: unknown field(s) {_clip(repr(unknown))}; "
+            f"valid fields: {sorted(_LINK)}",
+            argument="path",
+            row=i,
+            field=_clip(str(unknown[0])),
+        )
+    missing = [f for f in _REQUIRED if f not in row]
+    if missing:
+        raise InvalidDescription(
+            f"{rw}: missing field(s) {missing}",
+            argument="path",
+            row=i,
+            field=missing[0],
+        )
+    kw = dict(row)
+    if unit == "deg":
+        revolute = kw.get("joint", "revolute") == "revolute"
+        fields = [f for f in _ANGLES if f in kw and (revolute or f in _ALWAYS_ANGLES)]
+        for f in fields:
+            kw[f] = _from_degrees(kw[f], f, rw, i)
+    try:
+        return DHLink(**kw)
+    except ArmtrackError as err:
+        field = getattr(err, "argument", None)
+        raise InvalidDescription(
+            f"{rw}.{field}: {err}", argument="path", row=i, field=field
+        ) from err
+
+
+def _from_degrees(value: Any, field: str, rw: str, i: int) -> Any:
+    """Convert a degree value (or qlim pair) to radians, checking it in degrees."""
+    from .dh import MAX_ANGLE, MAX_LIMIT
+
+    bound = (MAX_LIMIT if field in ("vlim", "alim", "jlim") else MAX_ANGLE) * _DEG
+    if value is None and field != "alpha" and field != "theta":
+        return None
+    pair = field == "qlim"
+    items = value if pair and isinstance(value, list) else [value]
+    if pair and len(items) != 2:
+        raise _row_fail(
+            rw, i, field, f"must be [min, max] in deg, got {_clip(repr(value))}"
+        )
+    out = []
+    for x in items:
+        if isinstance(x, bool) or not isinstance(x, (int, float)):
+            raise _row_fail(
+                rw, i, field, f"must be a number in deg, got {_clip(repr(x))}"
+            )
+        try:
+            v = float(x)
+        except OverflowError as err:
+            raise _row_fail(
+                rw, i, field, "must be finite, got an int too large for a float"
+            ) from err
+        if not (math.isfinite(v) and abs(v) <= bound):
+            raise _row_fail(
+                rw,
+                i,
+                field,
+                f"must be finite with |value| <= {bound:g} deg, got {v:g} deg",
+            )
+        out.append(v)
+    if pair and out[0] > out[1]:
+        raise _row_fail(
+            rw,
+            i,
+            field,
+            f"must have min <= max, got min {out[0]:g} deg > max {out[1]:g} deg",
+        )
+    rad = [v / _DEG for v in out]
+    return (rad[0], rad[1]) if pair else rad[0]
+
+
+def _row_fail(rw: str, i: int, field: str, msg: str) -> InvalidDescription:
+    return InvalidDescription(
+        f"{rw}.{field}: {msg}", argument="path", row=i, field=field
+    )
 
 
 def to_dict(robot: Any) -> dict[str, Any]:

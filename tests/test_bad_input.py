@@ -680,9 +680,9 @@ case(
 )
 case(
     "yaml-missing-field",
-    lambda t: from_file(_yaml(t, "links:\n  - {a: 1, alpha: 0, d: 0}\n")),
+    lambda t: from_file(_yaml(t, "links:\n  - {a: 1, alpha: 0}\n")),
     InvalidDescription,
-    r"links\[0\]: missing field\(s\) \['theta'\]",
+    r"links\[0\]: missing field\(s\) \['d'\]",
 )
 case(
     "yaml-joint-unknown",
@@ -724,7 +724,7 @@ case(
     "yaml-alpha-string",
     lambda t: from_file(_yaml(t, YAML_OK.replace("alpha: 0", "alpha: ninety", 1))),
     InvalidDescription,
-    r"links\[0\]: angles and limits must be numbers",
+    r"links\[0\]\.alpha: DHLink.alpha must be a real number",
 )
 case(
     "yaml-angle-unit",

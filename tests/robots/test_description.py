@@ -62,8 +62,8 @@ def test_degrees_are_converted(tmp_path):
         ("name: x\nlinkz: []\n", r"unknown key\(s\) \['linkz'\]"),
         ("name: x\nlinks: []\n", "links must be a non-empty list"),
         (
-            "links:\n  - {a: 0, alpha: 0, d: 0}\n",
-            r"links\[0\]: missing field\(s\) \['theta'\]",
+            "links:\n  - {a: 0, alpha: 0}\n",
+            r"links\[0\]: missing field\(s\) \['d'\]",
         ),
         (
             "links:\n  - {a: 0, alpha: 0, d: 0, theta: 0, mas: 1}\n",
@@ -83,7 +83,7 @@ def test_degrees_are_converted(tmp_path):
         ),
         (
             "links:\n  - {a: 0, alpha: x, d: 0, theta: 0}\n",
-            r"links\[0\]: angles and limits must be numbers",
+            r"links\[0\]\.alpha: DHLink.alpha must be a real number",
         ),
         (
             "angle_unit: grad\nlinks:\n  - {a: 0, alpha: 0, d: 0, theta: 0}\n",
