@@ -155,6 +155,10 @@ def as_scalar(
         )
     try:
         v = float(x)
+    except OverflowError as err:  # a Python int beyond the float range (>= 1e309)
+        raise InvalidArgument(
+            f"{name} must be finite, got an int too large for a float", argument=name
+        ) from err
     except (TypeError, ValueError) as err:
         raise InvalidArgument(
             f"{name} must be a real number, got {_describe(x)}", argument=name
