@@ -310,6 +310,13 @@ def puma560() -> Robot:
     only given about its joint axis (0.35 kg·m² about y1); we make it isotropic,
     which leaves the dynamics unchanged since link 1 only turns about that axis.
     Joint limits (deg): ±160, [-45, 225], [-225, 45], [-110, 170], ±100, ±266.
+
+    Frame 0 is at the shoulder: d1 = 0. Robotics Toolbox's ``Puma560`` puts frame
+    0 on the floor with the 0.67183 m pedestal in d1, so its poses are these
+    raised by 0.67183 m along z0 (same orientations); to match it, rebuild with
+    ``from_dh(puma560().links, base=T)`` where ``T`` translates by (0, 0, 0.67183)
+    — only FK and Jacobian rows of positions relative to the floor change; D, C, g
+    do not.
     """
     deg = PI / 180
     a = [0.0, 0.4318, 0.0203, 0.0, 0.0, 0.0]
