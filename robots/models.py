@@ -315,8 +315,7 @@ def puma560() -> Robot:
     0 on the floor with the 0.67183 m pedestal in d1, so its poses are these
     raised by 0.67183 m along z0 (same orientations); to match it, rebuild with
     ``from_dh(puma560().links, base=T)`` where ``T`` translates by (0, 0, 0.67183)
-    — only FK and Jacobian rows of positions relative to the floor change; D, C, g
-    do not.
+    — only the FK positions change; the Jacobian, D, C and g are the same.
     """
     deg = PI / 180
     a = [0.0, 0.4318, 0.0203, 0.0, 0.0, 0.0]
