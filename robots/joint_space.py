@@ -8,11 +8,34 @@ from __future__ import annotations
 
 import math
 from collections.abc import Sequence
+from typing import Any
 
 import numpy as np
 from numpy.typing import NDArray
 
+from .validation import as_vector
+
 Array = NDArray[np.float64]
+
+
+class JointSpace:
+    """Limit queries and sampling for a class with ``n``, ``qlim``, ``joint_types``."""
+
+    n: int
+    qlim: Array
+    joint_types: tuple[str, ...]
+
+    def within_limits(self, q: Any, tol: float = 0.0) -> bool:
+        """Return True when ``q`` is inside ``qlim`` (widened by ``tol``)."""
+        return within_limits(self.qlim, as_vector(q, self.n, "q"), tol)
+
+    def sampling_bounds(self) -> tuple[Array, Array]:
+        """Return finite (lo, hi) bounds: qlim, or ±π / ±1 m where unlimited."""
+        return sampling_bounds(self.qlim, self.joint_types)
+
+    def random_q(self, rng: np.random.Generator | int | None = None) -> Array:
+        """Return a uniformly random configuration within :meth:`sampling_bounds`."""
+        return random_q(self.qlim, self.joint_types, rng)
 
 
 def within_limits(qlim: Array, q: Array, tol: float = 0.0) -> bool:

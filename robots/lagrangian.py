@@ -30,8 +30,8 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 from numpy.typing import NDArray
 
-from . import joint_space
 from .errors import InvalidArgument, SingularMassMatrix
+from .joint_space import JointSpace
 from .validation import as_limit_vector, as_scalar, as_vector, check_bounds
 
 if TYPE_CHECKING:
@@ -43,7 +43,7 @@ _MASS_NAME = re.compile(r"^m(\d+|_\w*)?$")
 _INERTIA_NAME = re.compile(r"^[IJ](\d+|_\w*)?$")
 
 
-class LagrangianModel:
+class LagrangianModel(JointSpace):
     r"""Fast numeric dynamics ``D(q) q̈ + C(q, q̇) q̇ + g(q) = τ`` from D(q) and V(q).
 
     Args:
@@ -435,18 +435,6 @@ class LagrangianModel:
             factory=self.factory,
             factory_kwargs=kwargs,
         )
-
-    def within_limits(self, q: Any, tol: float = 0.0) -> bool:
-        """Return True when ``q`` is inside ``qlim`` (widened by ``tol``)."""
-        return joint_space.within_limits(self.qlim, as_vector(q, self.n, "q"), tol)
-
-    def sampling_bounds(self) -> tuple[Array, Array]:
-        """Return finite (lo, hi) bounds: qlim, or ±π / ±1 m where unlimited."""
-        return joint_space.sampling_bounds(self.qlim, self.joint_types)
-
-    def random_q(self, rng: np.random.Generator | int | None = None) -> Array:
-        """Return a uniformly random configuration within :meth:`sampling_bounds`."""
-        return joint_space.random_q(self.qlim, self.joint_types, rng)
 
     def __repr__(self) -> str:
         return f"LagrangianModel(name={self.name!r}, n={self.n}, params={self.params})"

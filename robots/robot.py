@@ -32,8 +32,8 @@ import numpy as np
 import pinocchio as pin
 from numpy.typing import NDArray
 
-from . import joint_space
 from .errors import InvalidArgument, SingularMassMatrix
+from .joint_space import JointSpace
 from .singularity import SINGULAR_THRESHOLD, SingularityReport, singularity_report
 from .validation import MAX_MAGNITUDE, as_scalar, as_vector
 
@@ -66,7 +66,7 @@ class _ThreadData(threading.local):
         self.data: pin.Data = model.createData()
 
 
-class Robot:
+class Robot(JointSpace):
     """A serial manipulator: FK, Jacobians, singularity measures and dynamics.
 
     Build one with :func:`robots.from_dh`, :func:`robots.from_urdf` or the catalog
@@ -189,18 +189,6 @@ class Robot:
     def tool_frame_id(self) -> int:
         """Pinocchio frame index of the tool frame."""
         return self._tool_id
-
-    def within_limits(self, q: Any, tol: float = 0.0) -> bool:
-        """Return True when ``q`` is inside ``qlim`` (widened by ``tol``)."""
-        return joint_space.within_limits(self.qlim, as_vector(q, self.n, "q"), tol)
-
-    def sampling_bounds(self) -> tuple[Array, Array]:
-        """Return finite (lo, hi) bounds: qlim, or ±π / ±1 m where unlimited."""
-        return joint_space.sampling_bounds(self.qlim, self.joint_types)
-
-    def random_q(self, rng: np.random.Generator | int | None = None) -> Array:
-        """Return a uniformly random configuration within :meth:`sampling_bounds`."""
-        return joint_space.random_q(self.qlim, self.joint_types, rng)
 
     # -------------------------------------------------------------- kinematics
     def fk(self, q: Any) -> Array:
