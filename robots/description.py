@@ -215,7 +215,7 @@ def _link(row: Any, i: int, rw: str, unit: str) -> DHLink:
 
 def _from_degrees(value: Any, field: str, rw: str, i: int) -> Any:
     """Convert a degree value (or qlim pair) to radians, checking it in degrees."""
-    from .dh import MAX_ANGLE, MAX_LIMIT
+    from .dh_checks import MAX_ANGLE, MAX_LIMIT
 
     bound = (MAX_LIMIT if field in ("vlim", "alim", "jlim") else MAX_ANGLE) * _DEG
     if value is None and field != "alpha" and field != "theta":

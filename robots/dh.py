@@ -26,104 +26,24 @@ import numpy as np
 import pinocchio as pin
 from numpy.typing import NDArray
 
+from .dh_checks import (
+    MAX_ANGLE,
+    MAX_GEAR_RATIO,
+    MAX_INERTIA,
+    MAX_LENGTH,
+    MAX_MASS,
+    check_com,
+    check_inertia,
+    finite,
+    opt_pair,
+    opt_positive,
+)
 from .errors import InvalidArgument, InvalidDHTable
 from .robot import MAX_JOINTS, Robot
 from .validation import _describe, as_transform, as_vector
 
 JointType = Literal["revolute", "prismatic"]
 _JOINT_TYPES = ("revolute", "prismatic")
-
-
-#: Magnitude bounds of a DH row (SI units), checked at construction. Beyond them
-#: D(q), C and g overflow to inf/NaN or lose all precision; real arms are orders of
-#: magnitude inside. Lengths: ``a``, ``d``, a prismatic ``offset``, ``com`` and
-#: prismatic ``qlim`` [m]; angles: ``alpha``, ``theta``, a revolute ``offset`` and
-#: revolute ``qlim`` [rad]; masses [kg]; inertias: entries of ``inertia`` and
-#: ``motor_inertia`` [kg·m²]; ``gear_ratio``; the symmetric limits ``vlim``,
-#: ``alim``, ``jlim``, ``tau_lim``.
-MAX_LENGTH = 1e4
-MAX_ANGLE = 1e4
-MAX_MASS = 1e6
-MAX_INERTIA = 1e6
-MAX_GEAR_RATIO = 1e4
-MAX_LIMIT = 1e12
-
-
-def _number(value: Any, field_name: str, form: str) -> float:
-    """Return ``value`` as a float or raise InvalidDHTable saying ``form``."""
-    if isinstance(value, (str, bytes, bool)) or value is None:
-        raise InvalidDHTable(
-            f"DHLink.{field_name} must be {form}, got {_describe(value)}",
-            argument=field_name,
-        )
-    try:
-        return float(value)
-    except OverflowError as err:  # a Python int beyond the float range
-        raise InvalidDHTable(
-            f"DHLink.{field_name} must be {form}, got an int too large for a float",
-            argument=field_name,
-        ) from err
-    except (TypeError, ValueError) as err:
-        raise InvalidDHTable(
-            f"DHLink.{field_name} must be {form}, got {_describe(value)}",
-            argument=field_name,
-        ) from err
-
-
-def _finite(value: Any, field_name: str, bound: float, unit: str) -> float:
-    v = _number(value, field_name, "a real number")
-    if not math.isfinite(v) or abs(v) > bound:
-        raise InvalidDHTable(
-            f"DHLink.{field_name} must be finite with |{field_name}| <= {bound:g} "
-            f"{unit}, got {v!r}",
-            argument=field_name,
-        )
-    return v
-
-
-def _opt_pair(
-    value: Any, field_name: str, bound: float, unit: str
-) -> tuple[float, float] | None:
-    if value is None:
-        return None
-    form = f"(min, max) [{unit}], finite, |value| <= {bound:g}"
-    if isinstance(value, (str, bytes)) or not hasattr(value, "__len__"):
-        raise InvalidDHTable(
-            f"DHLink.{field_name} must be {form}, got {_describe(value)}",
-            argument=field_name,
-        )
-    if len(value) != 2:
-        raise InvalidDHTable(
-            f"DHLink.{field_name} must be {form}, got {len(value)} values",
-            argument=field_name,
-        )
-    lo, hi = (_number(x, field_name, form) for x in value)
-    for x in (lo, hi):
-        if not (math.isfinite(x) and abs(x) <= bound):
-            raise InvalidDHTable(
-                f"DHLink.{field_name} must be {form}, got {x!r} (an unlimited "
-                "joint has qlim=None)",
-                argument=field_name,
-            )
-    if lo > hi:
-        raise InvalidDHTable(
-            f"DHLink.{field_name} must have min <= max, got min {lo} > max {hi}",
-            argument=field_name,
-        )
-    return (lo, hi)
-
-
-def _opt_positive(value: Any, field_name: str) -> float | None:
-    if value is None:
-        return None
-    v = _number(value, field_name, "a positive number or None")
-    if not 0 < v <= MAX_LIMIT:  # also catches NaN and inf
-        raise InvalidDHTable(
-            f"DHLink.{field_name} must be > 0 and <= {MAX_LIMIT:g} (a symmetric "
-            f"limit ±value; None for unlimited), got {v}",
-            argument=field_name,
-        )
-    return v
 
 
 @dataclass(frozen=True)
@@ -154,7 +74,7 @@ class DHLink:
         gear_ratio: gear reduction (> 0).
         jlim: symmetric jerk limit [rad/s³ or m/s³]; None -> unlimited.
 
-    Every number must be finite and within the module's ``MAX_*`` bounds
+    Every number must be finite and within the bounds of :mod:`robots.dh_checks`
     (:data:`MAX_LENGTH` m, :data:`MAX_ANGLE` rad, :data:`MAX_MASS` kg,
     :data:`MAX_INERTIA` kg·m², :data:`MAX_GEAR_RATIO`, :data:`MAX_LIMIT` for the
     symmetric limits); beyond them the dynamics would overflow.
@@ -197,24 +117,24 @@ class DHLink:
             ("theta", MAX_ANGLE, "rad"),
             ("offset", *((MAX_ANGLE, "rad") if rev else (MAX_LENGTH, "m"))),
         ):
-            set_(self, name, _finite(getattr(self, name), name, bound, unit))
+            set_(self, name, finite(getattr(self, name), name, bound, unit))
         qbound, qunit = (MAX_ANGLE, "rad") if rev else (MAX_LENGTH, "m")
-        set_(self, "qlim", _opt_pair(self.qlim, "qlim", qbound, qunit))
+        set_(self, "qlim", opt_pair(self.qlim, "qlim", qbound, qunit))
         for name in ("vlim", "alim", "tau_lim", "jlim"):
-            set_(self, name, _opt_positive(getattr(self, name), name))
+            set_(self, name, opt_positive(getattr(self, name), name))
         for name, bound, unit in (
             ("mass", MAX_MASS, "kg"),
             ("motor_inertia", MAX_INERTIA, "kg·m²"),
         ):
-            v = _finite(getattr(self, name), name, bound, unit)
+            v = finite(getattr(self, name), name, bound, unit)
             if v < 0:
                 raise InvalidDHTable(
                     f"DHLink.{name} must be >= 0, got {v}", argument=name
                 )
             set_(self, name, v)
-        set_(self, "com", _check_com(self.com))
-        set_(self, "inertia", _check_inertia(self.inertia))
-        gr = _finite(self.gear_ratio, "gear_ratio", MAX_GEAR_RATIO, "")
+        set_(self, "com", check_com(self.com))
+        set_(self, "inertia", check_inertia(self.inertia))
+        gr = finite(self.gear_ratio, "gear_ratio", MAX_GEAR_RATIO, "")
         if gr <= 0:
             raise InvalidDHTable(
                 f"DHLink.gear_ratio must be > 0, got {gr}", argument="gear_ratio"
@@ -254,62 +174,6 @@ class DHLink:
     __hash__ = None  # type: ignore[assignment]
 
 
-def _check_com(value: Any) -> tuple[float, float, float]:
-    form = f"3 finite numbers [m] with |value| <= {MAX_LENGTH:g}"
-    if isinstance(value, (str, bytes)) or not hasattr(value, "__len__"):
-        raise InvalidDHTable(
-            f"DHLink.com must be {form}, got {_describe(value)}", argument="com"
-        )
-    if len(value) != 3:
-        raise InvalidDHTable(
-            f"DHLink.com must be {form}, got {len(value)} values", argument="com"
-        )
-    x, y, z = (_finite(c, "com", MAX_LENGTH, "m") for c in value)
-    return (x, y, z)
-
-
-def _check_inertia(value: Any) -> NDArray[np.float64]:
-    try:
-        inertia = np.array(value, dtype=float)
-    except (TypeError, ValueError, OverflowError) as err:
-        raise InvalidDHTable(
-            "DHLink.inertia must be a 3x3 matrix (or 3 principal moments), "
-            f"got {value!r}",
-            argument="inertia",
-        ) from err
-    if inertia.shape == (3,):
-        inertia = np.diag(inertia)
-    if inertia.shape != (3, 3):
-        raise InvalidDHTable(
-            f"DHLink.inertia must be a 3x3 matrix (or 3 principal moments), got shape "
-            f"{inertia.shape}",
-            argument="inertia",
-        )
-    if not (np.isfinite(inertia).all() and np.abs(inertia).max() <= MAX_INERTIA):
-        raise InvalidDHTable(
-            f"DHLink.inertia must be finite with entries <= {MAX_INERTIA:g} kg·m²",
-            argument="inertia",
-        )
-    scale = max(1.0, float(np.abs(inertia).max()))
-    if np.abs(inertia - inertia.T).max() > 1e-9 * scale:
-        raise InvalidDHTable(
-            "DHLink.inertia must be symmetric, got\n" + np.array2string(inertia),
-            argument="inertia",
-        )
-    inertia = 0.5 * (inertia + inertia.T)
-    eig = np.linalg.eigvalsh(inertia)
-    tol = 1e-12 * scale
-    if eig[0] < -tol:
-        raise InvalidDHTable(
-            f"DHLink.inertia must be positive semi-definite, got eigenvalues {eig}",
-            argument="inertia",
-        )
-    # The triangle inequality of principal moments (I1 + I2 >= I3) is not enforced:
-    # published data (Corke's PUMA 560 link 3) violate it, and pinocchio accepts it.
-    inertia.setflags(write=False)
-    return inertia
-
-
 def dh_standard(a: float, alpha: float, d: float, theta: float) -> NDArray[np.float64]:
     """Return ``Rot_z(θ) Trans_z(d) Trans_x(a) Rot_x(α)`` as a 4x4 array."""
     ct, st = math.cos(theta), math.sin(theta)
@@ -342,7 +206,8 @@ def as_links(links: Sequence[DHLink] | Any) -> list[DHLink]:
     """Validate a DH table given as a sequence of :class:`DHLink`.
 
     Raises:
-        InvalidDHTable: empty, or an element that is not a DHLink.
+        InvalidDHTable: empty, longer than :data:`robots.robot.MAX_JOINTS`, or an
+            element that is not a DHLink.
     """
     if isinstance(links, (str, bytes)) or not hasattr(links, "__iter__"):
         raise InvalidDHTable(
@@ -350,6 +215,12 @@ def as_links(links: Sequence[DHLink] | Any) -> list[DHLink]:
             argument="links",
         )
     out = list(links)
+    if len(out) > MAX_JOINTS:
+        raise InvalidDHTable(
+            f"links has {len(out)} rows; armtrack handles at most "
+            f"MAX_JOINTS = {MAX_JOINTS} joints",
+            argument="links",
+        )
     if not out:
         raise InvalidDHTable(
             "links must contain at least one DHLink, got none", argument="links"
@@ -426,12 +297,6 @@ def from_dh(
             task_rows.
     """
     rows = as_links(links)
-    if len(rows) > MAX_JOINTS:
-        raise InvalidDHTable(
-            f"links has {len(rows)} rows; armtrack handles at most "
-            f"MAX_JOINTS = {MAX_JOINTS} joints",
-            argument="links",
-        )
     if convention not in ("standard", "modified"):
         raise InvalidArgument(
             f"convention must be 'standard' or 'modified', got {convention!r}",

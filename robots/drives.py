@@ -93,6 +93,14 @@ def _check(values: dict[str, Any]) -> dict[str, float]:
     return out
 
 
+def _flag(value: Any, name: str) -> bool:
+    if not isinstance(value, bool):
+        raise InvalidArgument(
+            f"{name} must be True or False, got {value!r}", argument=name
+        )
+    return value
+
+
 def _decoupling_lc4(values: dict[str, float], given: bool) -> float:
     """Return ``lc4 = m3 l2 lc3 / (m4 l1)``; refuse a given lc4 that differs."""
     need = values["m3"] * values["l2"] * values["lc3"] / (values["m4"] * values["l1"])
@@ -279,13 +287,9 @@ def five_bar(
         InvalidArgument: a length or mass <= 0, an inertia < 0, a non-finite value,
             or ``decoupled=True`` together with an lc4 that violates the condition.
     """
-    if not isinstance(decoupled, bool):
-        raise InvalidArgument(
-            f"decoupled must be True or False, got {decoupled!r}", argument="decoupled"
-        )
     given = {**locals(), "lc4": 0.25 if lc4 is None else lc4}
     values = _check({k: given[k] for k in _FIVE_BAR_PARAMS})
-    if decoupled:
+    if _flag(decoupled, "decoupled"):
         values["lc4"] = _decoupling_lc4(values, lc4 is not None)
     eom, compiled = _five_bar_equations(decoupled)
     return LagrangianModel.from_equations(

@@ -14,7 +14,7 @@ import numpy as np
 import pytest
 
 from robots import ArmtrackError, DHLink, from_dh, from_file, models, perturb
-from robots import dh as dh_module
+from robots import dh_checks as dh_module
 from robots.dh import dh_standard
 from robots.robot import MAX_JOINTS, MAX_NAME_LENGTH
 from robots.safe_yaml import MAX_BYTES, MAX_NODES, expanded_size
