@@ -84,7 +84,17 @@ class Robot:
         qlim: (n, 2) position limits [rad or m]; ±inf where unlimited.
         vlim, alim, jlim, tau_lim: (n,) symmetric limits; inf where unlimited.
         gravity_vector: (3,) gravity in the world frame [m/s²].
-        base, tool: 4x4 base pose and tool transform (flange -> tool).
+        base, tool: 4x4 base pose and tool transform (flange -> tool; for URDF
+            robots tip frame -> tool).
+        viscous, coulomb: (n,) joint friction (URDF ``<dynamics damping
+            friction>``) [N·m·s/rad, N·m]; zeros where not given.
+        limits_source: where each limit comes from, e.g. ``{"acceleration":
+            "derived: ..."}`` (URDF robots).
+        tip_frame: name of the frame the tool is attached to.
+        locked_joints: {joint name: value} of the URDF joints locked out of the arm.
+        collision_model: the pinocchio ``GeometryModel`` of the ``<collision>``
+            geometry (URDF robots; None otherwise).
+        disabled_collision_pairs: SRDF ``disable_collisions`` link-name pairs.
         model, data: the pinocchio Model and Data.
     """
 
@@ -107,6 +117,13 @@ class Robot:
         default_q: Array | None = None,
         task_rows: Sequence[int] | None = None,
         package_dirs: list[str] | None = None,
+        viscous: Array | None = None,
+        coulomb: Array | None = None,
+        limits_source: dict[str, str] | None = None,
+        tip_frame: str | None = None,
+        locked_joints: dict[str, float] | None = None,
+        collision_model: Any = None,
+        disabled_collision_pairs: Sequence[tuple[str, str]] = (),
     ) -> None:
         self.model: pin.Model = model
         self.data: pin.Data = model.createData()
@@ -145,6 +162,21 @@ class Robot:
         self._n_gt1 = n > 1
         self.task_rows: tuple[int, ...] | None = (
             None if task_rows is None else tuple(int(r) for r in task_rows)
+        )
+        self.viscous = (
+            np.zeros(n) if viscous is None else np.asarray(viscous, float).copy()
+        )
+        self.coulomb = (
+            np.zeros(n) if coulomb is None else np.asarray(coulomb, float).copy()
+        )
+        self.limits_source: dict[str, str] = dict(limits_source or {})
+        self.tip_frame: str = (
+            tip_frame if tip_frame is not None else model.frames[self._tool_id].name
+        )
+        self.locked_joints: dict[str, float] = dict(locked_joints or {})
+        self.collision_model = collision_model
+        self.disabled_collision_pairs: tuple[tuple[str, str], ...] = tuple(
+            (str(a), str(b)) for a, b in disabled_collision_pairs
         )
 
     # ------------------------------------------------------------------ limits

@@ -1,102 +1,94 @@
-"""URDF in and out: :func:`from_urdf` (pinocchio's parser) and :func:`to_urdf`.
+"""URDF in: :func:`from_urdf` (pinocchio's parser); :func:`to_urdf` is re-exported.
 
-``from_urdf`` accepts serial chains of revolute, continuous and prismatic joints
-(fixed joints are merged by pinocchio). Continuous joints are read as revolute
-joints without position limits so that joint vectors stay of length ``n``.
+``from_urdf`` loads any fixed-base URDF tree of revolute, continuous and
+prismatic joints (fixed joints are merged by pinocchio), with grippers, branches
+and mimic joints: the arm is a chain of its joints (``joints=``, or the chain
+from the root to the tip frame), and every other movable joint is locked through
+pinocchio's reduced model (:func:`pinocchio.buildReducedModel`, the collision
+``GeometryModel`` reduced with it). The choice of tip frame and joints is
+documented in :mod:`robots.urdf_select`, the value checks in
+:mod:`robots.urdf_checks`, the derived acceleration and jerk limits in
+:mod:`robots.limits_defaults`. Continuous joints are read as revolute joints
+without position limits so that joint vectors stay of length ``n``.
 """
 
 from __future__ import annotations
 
 import math
 import os
+import warnings
 import xml.etree.ElementTree as ET
+from collections.abc import Mapping
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
 import pinocchio as pin
 
 from .errors import InvalidURDF
+from .limits_defaults import (
+    JERK_RAMP_TIME,
+    SOURCE_DERIVED_ACC,
+    SOURCE_DERIVED_JERK,
+    derived_limits,
+)
+from .srdf import SRDF, home_values, read_srdf
+from .urdf_checks import check_values, parse_root, read_xml, unlimit_continuous
+from .urdf_export import to_urdf
+from .urdf_select import (
+    _support,
+    check_chain,
+    default_tip,
+    find_frame,
+    lock_values,
+    resolve_joints,
+    rest_value,
+)
 
 if TYPE_CHECKING:
     from .robot import Robot
 
-
-def _read_xml(path: Any) -> tuple[str, str | None]:
-    if not isinstance(path, (str, os.PathLike)):
-        raise InvalidURDF(
-            "path must be a URDF file path or a URDF XML string, "
-            f"got {type(path).__name__}",
-            argument="path",
-        )
-    text = os.fspath(path)
-    if text.lstrip().startswith("<"):
-        return text, None
-    if not os.path.isfile(text):
-        raise InvalidURDF(f"path: no URDF file at {text!r}", argument="path")
-    try:
-        with open(text, encoding="utf-8") as fh:
-            return fh.read(), text
-    except (OSError, UnicodeDecodeError) as err:
-        raise InvalidURDF(
-            f"path: cannot read URDF file {text!r}: {err}", argument="path"
-        ) from err
+#: Name of the frame added at ``tip_frame · tool`` when ``tool`` is given.
+TOOL_FRAME = "armtrack_tool"
 
 
-def from_urdf(
-    path: Any,
-    *,
-    tip_frame: str | None = None,
-    gravity: Any = (0.0, 0.0, -9.81),
-    package_dirs: list[str] | None = None,
-) -> Robot:
-    """Build a :class:`Robot` from a URDF file (or an XML string).
+class DerivedLimitsWarning(UserWarning):
+    """A robot file gave no acceleration/jerk limits: armtrack derived them."""
 
-    Args:
-        path: path to a ``.urdf`` file, or the URDF XML text itself.
-        tip_frame: name of the frame used as the tool (default: the frame named
-            ``tool`` if present, else the last frame of the chain).
-        gravity: (3,) gravity in the world frame [m/s²].
-        package_dirs: directories to resolve ``package://`` mesh paths (viewer only).
 
-    Raises:
-        InvalidURDF: the file does not exist or does not parse, has a floating or
-            multi-DOF joint, or ``tip_frame`` is not a frame of the model.
-    """
-    from .robot import Robot
-    from .validation import as_vector
-
-    xml, file_path = _read_xml(path)
-    try:
-        root = ET.fromstring(xml)
-    except ET.ParseError as err:
-        raise InvalidURDF(
-            f"path: URDF does not parse as XML: {err}", argument="path"
-        ) from err
-    if root.tag != "robot":
-        raise InvalidURDF(
-            f"path: URDF root element must be <robot>, got <{root.tag}>",
-            argument="path",
-        )
-    for joint in root.iter("joint"):
-        jtype = joint.get("type")
-        if jtype == "continuous":
-            joint.set("type", "revolute")
-            lim = joint.find("limit")
-            if lim is None:
-                lim = ET.SubElement(joint, "limit")
-            lim.set("lower", str(-1e10))
-            lim.set("upper", str(1e10))
-            lim.set("effort", lim.get("effort", "0"))
-            lim.set("velocity", lim.get("velocity", "0"))
-        elif jtype in ("floating", "planar"):
+def _package_dirs(package_dirs: Any, file_path: str | None) -> list[str]:
+    """User dirs first, then the URDF's folder and its ancestors (``package://``)."""
+    if package_dirs is None:
+        dirs: list[str] = []
+    elif isinstance(package_dirs, (str, os.PathLike)):
+        dirs = [os.fspath(package_dirs)]
+    else:
+        try:
+            dirs = [os.fspath(d) for d in package_dirs]
+        except TypeError as err:
             raise InvalidURDF(
-                f"path: joint {joint.get('name')!r} is {jtype}; armtrack handles "
-                "fixed-base "
-                "serial chains of revolute, continuous and prismatic joints",
-                argument="path",
+                "package_dirs must be a directory path or a list of them, got "
+                f"{package_dirs!r}",
+                argument="package_dirs",
+            ) from err
+    for d in dirs:
+        if not isinstance(d, str) or not os.path.isdir(d):
+            raise InvalidURDF(
+                f"package_dirs: {d!r} is not a directory", argument="package_dirs"
             )
+    if file_path is not None:
+        folder = os.path.dirname(os.path.abspath(file_path))
+        for _ in range(8):
+            dirs.append(folder)
+            parent = os.path.dirname(folder)
+            if parent == folder:
+                break
+            folder = parent
+    return dirs
+
+
+def _build_models(xml: str, collision: bool, dirs: list[str]) -> tuple[pin.Model, Any]:
     try:
-        model = pin.buildModelFromXML(ET.tostring(root, encoding="unicode"))
+        model = pin.buildModelFromXML(xml)
     except (RuntimeError, ValueError) as err:
         raise InvalidURDF(
             f"path: pinocchio could not build the URDF model: {err}", argument="path"
@@ -107,175 +99,291 @@ def from_urdf(
         raise InvalidURDF(
             "path: the URDF has multi-DOF joints (nq != nv)", argument="path"
         )
-    # unlimited continuous joints back to ±inf
+    geom = None
+    if collision:
+        try:
+            geom = pin.buildGeomFromUrdfString(
+                model, xml, pin.GeometryType.COLLISION, package_dirs=dirs
+            )
+        except (RuntimeError, ValueError) as err:
+            raise InvalidURDF(
+                f"path: the collision geometry does not load: {err} (searched "
+                f"package_dirs {dirs}; pass package_dirs=[...] or collision=False)",
+                argument="package_dirs",
+            ) from err
+    return model, geom
+
+
+def _select(
+    model: pin.Model,
+    infos: Mapping[str, Any],
+    tip_frame: Any,
+    joints: Any,
+    srdf: SRDF | None,
+) -> tuple[list[int], int]:
+    """Return (kept joint ids, tip frame id) of the full model."""
+    if joints is not None:
+        kept = resolve_joints(model, infos, joints, srdf)
+        if tip_frame is None:
+            tip = default_tip(model, infos, kept[-1])
+        else:
+            tip = find_frame(model, tip_frame)
+            if kept[-1] not in _support(model, tip):
+                raise InvalidURDF(
+                    f"tip_frame {tip_frame!r} does not move with the last kept joint "
+                    f"{model.names[kept[-1]]!r}",
+                    argument="tip_frame",
+                )
+    else:
+        tip = (
+            default_tip(model, infos, None)
+            if tip_frame is None
+            else find_frame(model, tip_frame)
+        )
+        kept = _support(model, tip)
+        if not kept:
+            raise InvalidURDF(
+                f"tip_frame {model.frames[tip].name!r} does not move (no movable "
+                "joint between it and the root)",
+                argument="tip_frame",
+            )
+    check_chain(model, kept, infos)
+    return kept, tip
+
+
+def _reduce(
+    model: pin.Model, geom: Any, locked: dict[str, float]
+) -> tuple[pin.Model, Any]:
+    q_ref = pin.neutral(model)
+    ids = []
+    for name, value in locked.items():
+        j = model.getJointId(name)
+        q_ref[model.idx_qs[j]] = value
+        ids.append(int(j))
+    if not ids:
+        return model, geom
+    if geom is None:
+        return pin.buildReducedModel(model, ids, q_ref), None
+    return pin.buildReducedModel(model, geom, ids, q_ref)
+
+
+def _clean_limits(model: pin.Model) -> None:
+    """±1e10 (continuous) back to ±inf; zero effort/velocity means not given."""
     lo = np.array(model.lowerPositionLimit)
     hi = np.array(model.upperPositionLimit)
     lo[lo <= -1e9] = -np.inf
     hi[hi >= 1e9] = np.inf
     model.lowerPositionLimit = lo
     model.upperPositionLimit = hi
-    # zero effort/velocity in URDF means "not given"
     eff = np.array(model.effortLimit)
     eff[eff <= 0] = np.inf
     model.effortLimit = eff
     vel = np.array(model.velocityLimit)
     vel[vel <= 0] = np.inf
     model.velocityLimit = vel
+
+
+def _default_q(
+    model: pin.Model, srdf: SRDF | None, lo: np.ndarray, hi: np.ndarray
+) -> np.ndarray:
+    """SRDF home/ready/default values, else 0, else mid-range (checked)."""
+    names = [model.names[j] for j in range(1, model.njoints)]
+    home = home_values(srdf, names)
+    q = np.array([rest_value(a, b) for a, b in zip(lo, hi, strict=True)])
+    for i, name in enumerate(names):
+        if name in home:
+            if not lo[i] - 1e-9 <= home[name] <= hi[i] + 1e-9:
+                raise InvalidURDF(
+                    f"srdf: group_state value {home[name]:.6g} of joint {name!r} "
+                    f"(joint {i + 1} (index {i})) is outside its limits "
+                    f"[{lo[i]:.6g}, {hi[i]:.6g}]",
+                    argument="srdf",
+                    index=i,
+                )
+            q[i] = min(max(home[name], lo[i]), hi[i])
+    return q
+
+
+def _limits(
+    model: pin.Model, q_home: np.ndarray, alim: Any, jlim: Any, name: str
+) -> tuple[np.ndarray, np.ndarray, dict[str, str]]:
+    from .validation import as_limit_vector
+
+    n = model.nv
+    lim = np.column_stack([model.lowerPositionLimit, model.upperPositionLimit])
+    lo = np.where(np.isfinite(lim[:, 0]), lim[:, 0], -math.pi)
+    hi = np.where(np.isfinite(lim[:, 1]), lim[:, 1], math.pi)
+    a_der, j_der, fallback = derived_limits(model, lo, hi, q_home)
+    source = {
+        "position": "URDF <limit lower upper> (continuous joints: unlimited)",
+        "velocity": "URDF <limit velocity>",
+        "torque": "URDF <limit effort>",
+    }
+    a = a_der if alim is None else as_limit_vector(alim, n, "alim")
+    if jlim is not None:
+        j = as_limit_vector(jlim, n, "jlim")
+    else:
+        j = j_der if alim is None else a / JERK_RAMP_TIME
+    source["acceleration"] = "given (alim=)" if alim is not None else SOURCE_DERIVED_ACC
+    source["jerk"] = "given (jlim=)" if jlim is not None else SOURCE_DERIVED_JERK
+    if fallback and alim is None:
+        source["acceleration"] += (
+            "; fallback constant for joints "
+            + ", ".join(str(i + 1) for i in fallback)
+            + " (no effort limit or no inertia)"
+        )
+    if alim is None or jlim is None:
+        warnings.warn(
+            f"{name}: the URDF gives no acceleration/jerk limits; armtrack derived "
+            f"them (alim {np.array2string(a, precision=3)}, jlim "
+            f"{np.array2string(j, precision=1)}); see robot.limits_source, or pass "
+            "alim=/jlim=",
+            DerivedLimitsWarning,
+            stacklevel=3,
+        )
+    return a, j, source
+
+
+def _add_tool(model: pin.Model, tip: int, T: np.ndarray) -> int:
+    frame = model.frames[tip]
+    M = frame.placement * pin.SE3(
+        np.ascontiguousarray(T[:3, :3]), np.ascontiguousarray(T[:3, 3])
+    )
+    return int(
+        model.addFrame(
+            pin.Frame(TOOL_FRAME, frame.parentJoint, tip, M, pin.FrameType.OP_FRAME)
+        )
+    )
+
+
+def from_urdf(
+    path: Any,
+    *,
+    tip_frame: Any = None,
+    tool: Any = None,
+    joints: Any = None,
+    lock: Mapping[str, float] | None = None,
+    srdf: Any = None,
+    package_dirs: Any = None,
+    gravity: Any = (0.0, 0.0, -9.81),
+    alim: Any = None,
+    jlim: Any = None,
+    collision: bool = True,
+) -> Robot:
+    """Build a :class:`Robot` from a URDF file (or an XML string).
+
+    Args:
+        path: path to a ``.urdf`` file, or the URDF XML text itself (a string
+            starting with ``<``, after an optional byte-order mark).
+        tip_frame: the frame the tool is attached to: a frame name of any type, or
+            ``(name, type)`` when the name is shared (e.g. ``("gripperStator",
+            "BODY")``). Default: see :mod:`robots.urdf_select` (``tool0``,
+            ``tcp``, ``*_tcp``, ``ee_link``, ... else the end of the longest chain).
+        tool: 4x4 offset from the tip frame to the tool frame (default identity).
+        joints: the arm joints to keep: a list of joint names, or the name of an
+            SRDF group (needs ``srdf``). Default: the movable joints between the
+            root and the tip frame. Every other movable joint is locked.
+        lock: {joint name: value} [rad or m] for locked joints; others are locked
+            at their SRDF group_state value, else 0, else mid-range.
+        srdf: SRDF path or XML: groups, group_states (``default_q`` from "home",
+            "ready" or "default") and ``disable_collisions`` pairs.
+        package_dirs: directories where ``package://`` meshes resolve; the URDF's
+            folder and its ancestors are searched after them.
+        gravity: (3,) gravity in the world (URDF root) frame [m/s²].
+        alim: (n,) acceleration limits [rad/s² or m/s²]; default derived (see
+            :mod:`robots.limits_defaults`; a :class:`DerivedLimitsWarning` says so).
+        jlim: (n,) jerk limits [rad/s³ or m/s³]; default derived likewise (from
+            ``alim`` when that is given).
+        collision: load the ``<collision>`` geometry into
+            ``robot.collision_model`` (a pinocchio ``GeometryModel``).
+
+    Returns:
+        The robot. ``robot.tip_frame``, ``robot.locked_joints``,
+        ``robot.limits_source``, ``robot.viscous``/``robot.coulomb`` (URDF
+        ``<dynamics damping friction>``), ``robot.collision_model`` and
+        ``robot.disabled_collision_pairs`` describe what was loaded.
+
+    Raises:
+        InvalidURDF: the file does not exist or does not parse; a bad value
+            (naming the link or joint: lower > upper, negative or NaN mass, non-PSD
+            inertia, zero axis); more than ``MAX_URDF_JOINTS`` movable joints; a
+            floating or planar joint; a missing mesh; an unknown or branching
+            ``joints`` entry; a kept mimic joint; a locked joint outside its
+            limits; an unknown or ambiguous ``tip_frame``.
+    """
+    from .robot import Robot
+    from .validation import as_transform, as_vector
+
+    xml, file_path = read_xml(path)
+    root = parse_root(xml)
+    infos = check_values(root)
+    unlimit_continuous(root)
+    xml = ET.tostring(root, encoding="unicode")
+    sem = None if srdf is None else read_srdf(srdf)
+    dirs = _package_dirs(package_dirs, file_path)
+    if not isinstance(collision, bool):
+        raise InvalidURDF("collision must be True or False", argument="collision")
     g = as_vector(gravity, 3, "gravity")
+    full, geom = _build_models(xml, collision, dirs)
+    kept, tip = _select(full, infos, tip_frame, joints, sem)
+    locked = [j for j in range(1, full.njoints) if j not in kept]
+    locked_values = lock_values(full, infos, locked, lock, sem)
+    tip_name = full.frames[tip].name
+    tip_type = full.frames[tip].type
+    model, geom = _reduce(full, geom, locked_values)
     model.gravity = pin.Motion(np.concatenate([g, np.zeros(3)]))
-
-    joint_types = []
-    for j in range(1, model.njoints):
-        short = model.joints[j].shortname()
-        if short.startswith("JointModelP"):
-            joint_types.append("prismatic")
-        elif short.startswith("JointModelR"):
-            joint_types.append("revolute")
-        else:
-            raise InvalidURDF(f"path: unsupported joint type {short}", argument="path")
-    parents = [model.parents[j] for j in range(1, model.njoints)]
-    if any(p != j for j, p in enumerate(parents)):
-        raise InvalidURDF(
-            "path: the URDF is not a serial chain (a joint has two children)",
-            argument="path",
-        )
-
-    names = [f.name for f in model.frames]
-    if tip_frame is None:
-        tip_frame = "tool" if "tool" in names else names[-1]
-    if not isinstance(tip_frame, str) or not model.existFrame(tip_frame):
-        raise InvalidURDF(
-            f"tip_frame {tip_frame!r} is not a frame of the URDF; frames are {names}",
-            argument="tip_frame",
-        )
-    tool_id = model.getFrameId(tip_frame)
-    link_ids = []
-    for j in range(1, model.njoints):
-        jname = model.names[j]
-        link_ids.append(model.getFrameId(jname))
+    _clean_limits(model)
+    tool_id = int(model.getFrameId(tip_name, tip_type))
+    T_tool = np.eye(4) if tool is None else as_transform(tool, "tool")
+    if tool is not None:
+        tool_id = _add_tool(model, tool_id, T_tool)
+    lim = np.column_stack([model.lowerPositionLimit, model.upperPositionLimit])
+    q_home = _default_q(model, sem, lim[:, 0], lim[:, 1])
+    a, j, source = _limits(model, q_home, alim, jlim, model.name)
     return Robot(
         model,
         tool_frame_id=tool_id,
-        link_frame_ids=link_ids,
-        joint_types=joint_types,
+        link_frame_ids=[
+            model.getFrameId(model.names[k], pin.FrameType.JOINT)
+            for k in range(1, model.njoints)
+        ],
+        joint_types=_joint_types(model),
         name=model.name,
         links=None,
         convention="urdf",
         urdf_path=file_path,
-        package_dirs=list(package_dirs) if package_dirs else None,
+        package_dirs=dirs or None,
+        tool=T_tool,
+        alim=a,
+        jlim=j,
+        default_q=q_home,
+        viscous=np.array(model.damping, dtype=float),
+        coulomb=np.array(model.friction, dtype=float),
+        limits_source=source,
+        tip_frame=tip_name,
+        locked_joints=locked_values,
+        collision_model=geom,
+        disabled_collision_pairs=() if sem is None else sem.disabled_collisions,
     )
 
 
-def _origin(parent: ET.Element, M: pin.SE3) -> None:
-    rpy = pin.rpy.matrixToRpy(M.rotation)
-    ET.SubElement(
-        parent,
-        "origin",
-        xyz=" ".join(repr(float(x)) for x in M.translation),
-        rpy=" ".join(repr(float(x)) for x in rpy),
-    )
-
-
-def _fmt(x: float) -> str:
-    return repr(float(x)) if math.isfinite(x) else "0"
-
-
-def to_urdf(robot: Robot, path: str | None = None) -> str:
-    """Return a URDF describing ``robot`` (joints, inertias, limits, simple visuals).
-
-    Joint origins are pinocchio's joint placements, so ``from_urdf(to_urdf(r))``
-    has the same FK, Jacobian and dynamics as ``r``; the tool becomes a fixed
-    child link named ``tool``. Visuals are cylinders along each link's a and d.
-    Reflected motor inertia is not representable in URDF and is dropped (a note is
-    written as an XML comment).
-
-    Args:
-        robot: the robot.
-        path: if given, the file to write (its directory must exist).
-    """
-    model = robot.model
-    root = ET.Element("robot", name=robot.name or "armtrack_robot")
-    ET.SubElement(root, "link", name="base_link")
-    parent_link = "base_link"
+def _joint_types(model: pin.Model) -> list[str]:
+    out = []
     for j in range(1, model.njoints):
-        link_name = f"link{j}"
-        link = ET.SubElement(root, "link", name=link_name)
-        Y = model.inertias[j]
-        inertial = ET.SubElement(link, "inertial")
-        ET.SubElement(
-            inertial,
-            "origin",
-            xyz=" ".join(repr(float(c)) for c in Y.lever),
-            rpy="0 0 0",
-        )
-        ET.SubElement(inertial, "mass", value=repr(float(Y.mass)))
-        I = Y.inertia
-        ET.SubElement(
-            inertial,
-            "inertia",
-            ixx=repr(float(I[0, 0])),
-            ixy=repr(float(I[0, 1])),
-            ixz=repr(float(I[0, 2])),
-            iyy=repr(float(I[1, 1])),
-            iyz=repr(float(I[1, 2])),
-            izz=repr(float(I[2, 2])),
-        )
-        if robot.links is not None:
-            _dh_visuals(link, robot, j - 1)
-        jtype = "prismatic" if robot.joint_types[j - 1] == "prismatic" else "revolute"
-        joint = ET.SubElement(root, "joint", name=model.names[j], type=jtype)
-        _origin(joint, model.jointPlacements[j])
-        ET.SubElement(joint, "parent", link=parent_link)
-        ET.SubElement(joint, "child", link=link_name)
-        ET.SubElement(joint, "axis", xyz="0 0 1")
-        lo = model.lowerPositionLimit[j - 1]
-        hi = model.upperPositionLimit[j - 1]
-        if not (math.isfinite(lo) and math.isfinite(hi)):
-            if jtype == "revolute":
-                joint.set("type", "continuous")
-                lo = hi = 0.0
-            else:
-                lo, hi = -1e3, 1e3
-        ET.SubElement(
-            joint,
-            "limit",
-            lower=_fmt(lo),
-            upper=_fmt(hi),
-            effort=_fmt(model.effortLimit[j - 1]),
-            velocity=_fmt(model.velocityLimit[j - 1]),
-        )
-        parent_link = link_name
-    # tool frame as a fixed link
-    tool_frame = model.frames[robot.tool_frame_id]
-    ET.SubElement(root, "link", name="tool")
-    fixed = ET.SubElement(root, "joint", name="tool_joint", type="fixed")
-    _origin(fixed, tool_frame.placement)
-    ET.SubElement(fixed, "parent", link=parent_link)
-    ET.SubElement(fixed, "child", link="tool")
-    if np.any(np.asarray(model.armature) != 0):
-        root.insert(
-            0, ET.Comment("armtrack: reflected motor inertia (armature) not in URDF")
-        )
-    ET.indent(root)
-    text = '<?xml version="1.0"?>\n' + ET.tostring(root, encoding="unicode") + "\n"
-    if path is not None:
-        from .validation import as_output_path
-
-        with open(as_output_path(path, "path"), "w", encoding="utf-8") as fh:
-            fh.write(text)
-    return text
+        short = model.joints[j].shortname()
+        if short.startswith("JointModelP"):
+            out.append("prismatic")
+        elif short.startswith("JointModelR"):
+            out.append("revolute")
+        else:
+            raise InvalidURDF(f"path: unsupported joint type {short}", argument="path")
+    for j in range(1, model.njoints):
+        if model.parents[j] != j - 1:
+            raise InvalidURDF(
+                f"path: joint {model.names[j]!r} is not on the chain of the arm",
+                argument="joints",
+            )
+    return out
 
 
-def _dh_visuals(link: ET.Element, robot: Robot, i: int) -> None:
-    """Cylinders for link i: the joint axis, and segments along d and a."""
-    L = robot.links[i]  # type: ignore[index]
-    radius = 0.03
-    vis = ET.SubElement(link, "visual")
-    ET.SubElement(vis, "origin", xyz="0 0 0", rpy="0 0 0")
-    geom = ET.SubElement(vis, "geometry")
-    ET.SubElement(geom, "cylinder", radius=repr(radius * 1.3), length=repr(radius * 3))
-    if abs(L.a) > 1e-9:
-        vis = ET.SubElement(link, "visual")
-        ET.SubElement(vis, "origin", xyz=f"{L.a / 2!r} 0 0", rpy=f"0 {math.pi / 2!r} 0")
-        geom = ET.SubElement(vis, "geometry")
-        ET.SubElement(geom, "cylinder", radius=repr(radius), length=repr(abs(L.a)))
+__all__ = ["DerivedLimitsWarning", "from_urdf", "to_urdf"]
