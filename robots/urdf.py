@@ -162,9 +162,63 @@ def _reduce(
         ids.append(int(j))
     if not ids:
         return model, geom
-    if geom is None:
-        return pin.buildReducedModel(model, ids, q_ref), None
-    return pin.buildReducedModel(model, geom, ids, q_ref)
+    renamed = _unique_frame_names(model)
+    reduced = pin.buildReducedModel(model, ids, q_ref)
+    for model_ in (model, reduced):
+        for i, name in renamed.items():
+            frame = model_.frames[i]
+            frame.name = name
+            model_.frames[i] = frame
+    return reduced, None if geom is None else _reduce_geometry(model, reduced, geom)
+
+
+def _unique_frame_names(model: pin.Model) -> dict[int, str]:
+    """Rename (in place) non-joint frames whose name another frame has.
+
+    ``buildReducedModel`` looks frames up by name and raises "Several frames
+    match" when a fixed joint and its child link share a name (the Z1's
+    ``gripperStator``). Returns {frame index: original name} to restore.
+    """
+    count: dict[str, int] = {}
+    for f in model.frames:
+        count[f.name] = count.get(f.name, 0) + 1
+    renamed = {}
+    for i, f in enumerate(model.frames):
+        if count[f.name] > 1 and f.type != pin.FrameType.JOINT:
+            renamed[i] = f.name
+            f.name = f"{f.name}#armtrack{i}"
+            model.frames[i] = f
+    return renamed
+
+
+def _reduce_geometry(full: pin.Model, reduced: pin.Model, geom: Any) -> Any:
+    """Move each geometry object onto the reduced model's joints.
+
+    ``buildReducedModel`` keeps every frame at its index (locked joints become
+    fixed-joint frames), so an object on frame f moves to f's new parent joint
+    with placement ``M_f^red · (M_f^full)⁻¹ · M_obj``. (Pinocchio's own geometry
+    reduction looks frames up by name and fails when a fixed joint and its child
+    link share a name, as the Z1's ``gripperStator`` does.)
+    """
+    same = reduced.nframes == full.nframes and all(
+        a.name == b.name for a, b in zip(full.frames, reduced.frames, strict=True)
+    )
+    if not same:  # pragma: no cover - pinocchio changed its frame bookkeeping
+        raise InvalidURDF(
+            "path: cannot reduce the collision geometry with this pinocchio "
+            "version; pass collision=False",
+            argument="collision",
+        )
+    out = geom.copy()
+    for obj in out.geometryObjects:
+        f = obj.parentFrame
+        obj.placement = (
+            reduced.frames[f].placement
+            * full.frames[f].placement.inverse()
+            * obj.placement
+        )
+        obj.parentJoint = reduced.frames[f].parentJoint
+    return out
 
 
 def _clean_limits(model: pin.Model) -> None:

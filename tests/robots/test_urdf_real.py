@@ -271,3 +271,30 @@ def test_collision_model_is_reduced_with_the_arm(loaded):
     pin.forwardKinematics(robot.model, robot.data, q)
     pin.updateGeometryPlacements(robot.model, robot.data, geom, gdata)
     assert all(np.isfinite(M.homogeneous).all() for M in gdata.oMg)
+
+
+def test_panda_collision_geometry_equals_pinocchios_own_reduction():
+    robot, path = load("panda")
+    full = pin.buildModelFromUrdf(path)
+    geom = pin.buildGeomFromUrdf(
+        full, path, pin.GeometryType.COLLISION, package_dirs=[share_dir()]
+    )
+    q_ref = pin.neutral(full)
+    ids = [full.getJointId(n) for n in robot.locked_joints]
+    for n, v in robot.locked_joints.items():
+        q_ref[full.idx_qs[full.getJointId(n)]] = v
+    model, ref = pin.buildReducedModel(full, geom, ids, q_ref)
+    ours = robot.collision_model
+    assert [o.name for o in ours.geometryObjects] == [
+        o.name for o in ref.geometryObjects
+    ]
+    q = robot.random_q(7)
+    placed = []
+    for m, g in ((robot.model, ours), (model, ref)):
+        d, gd = m.createData(), g.createData()
+        pin.updateGeometryPlacements(m, d, g, gd, q)
+        placed.append([M.homogeneous.copy() for M in gd.oMg])
+    for a, b in zip(*placed, strict=True):
+        np.testing.assert_allclose(a, b, atol=1e-12)
+    assert robot.disabled_collision_pairs[0] == ("panda_hand", "panda_leftfinger")
+    assert len(robot.disabled_collision_pairs) == 35
