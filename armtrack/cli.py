@@ -1,19 +1,24 @@
 """The ``armtrack`` command line.
 
     armtrack demo [--out DIR]
-    armtrack info ROBOT
+    armtrack info ROBOT [URDF OPTIONS]
     armtrack derive ROBOT [--latex]
-    armtrack ik ROBOT --xyz X Y Z [--rpy R P Y] [--deg] [--q0 ...]
+    armtrack ik ROBOT --xyz X Y Z [--rpy R P Y] [--deg] [--q0 ...] [URDF OPTIONS]
     armtrack plan ROBOT --waypoints FILE.csv --out TRAJ.npz [--jerk-limited]
+                  [URDF OPTIONS]
 
 ``ROBOT`` is a catalog name (``armtrack info --list``) or a robot description file
-(``.yaml``) or a ``.urdf``. Errors are one line on stderr with exit code 2.
+(``.yaml``) or a ``.urdf``. URDF OPTIONS (``.urdf`` robots only): ``--tip FRAME``
+(the tip frame), ``--joints NAME [NAME ...]`` (the arm joints; one name with
+``--srdf`` is an SRDF group), ``--srdf FILE``. Errors are one line on stderr with
+exit code 2; notes (derived limits) are one line each on stderr.
 """
 
 from __future__ import annotations
 
 import argparse
 import sys
+import warnings
 from collections.abc import Sequence
 from pathlib import Path
 
@@ -27,9 +32,48 @@ def _fmt_row(values: Sequence[object], widths: Sequence[int]) -> str:
     return "  ".join(f"{str(v):>{w}}" for v, w in zip(values, widths, strict=True))
 
 
+def _load(args: argparse.Namespace) -> object:
+    """Resolve ``args.robot``, passing the URDF options to ``from_urdf``."""
+    tip = getattr(args, "tip", None)
+    joints = getattr(args, "joints", None)
+    srdf = getattr(args, "srdf", None)
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        if tip is None and joints is None and srdf is None:
+            robot = resolve_robot(args.robot)
+        elif not str(args.robot).lower().endswith(".urdf"):
+            raise ArmtrackError(
+                "--tip, --joints and --srdf apply to .urdf robots only, got "
+                f"{str(args.robot)[:200]!r}",
+                argument="robot",
+            )
+        else:
+            from robots import from_urdf
+
+            if tip is not None and "@" in tip:
+                tip = tuple(tip.rsplit("@", 1))  # NAME@TYPE: (name, frame type)
+            if joints is not None and len(joints) == 1 and srdf is not None:
+                joints = joints[0]  # an SRDF group name
+            robot = from_urdf(args.robot, tip_frame=tip, joints=joints, srdf=srdf)
+    for w in caught:
+        print(f"armtrack: note: {w.message}".splitlines()[0], file=sys.stderr)
+    return robot
+
+
+def _print_urdf_info(robot: object) -> None:
+    tool = getattr(robot, "tool", None)
+    offset = "" if tool is None or np.allclose(tool, np.eye(4)) else " + tool offset"
+    print(f"tip frame {getattr(robot, 'tip_frame', '-')}{offset}")
+    locked = getattr(robot, "locked_joints", {}) or {}
+    text = ", ".join(f"{k}={v:.6g}" for k, v in locked.items()) or "none"
+    print(f"locked joints ({len(locked)}): {text}")
+    for key, value in (getattr(robot, "limits_source", {}) or {}).items():
+        print(f"limits source {key}: {value}")
+
+
 def cmd_info(args: argparse.Namespace) -> int:
     """Print the DH table, limits, masses and reach of a robot."""
-    robot = resolve_robot(args.robot)
+    robot = _load(args)
     print(f"robot {robot.name}: {robot.n} joints, convention {robot.convention}")
     kinds = "".join("R" if t == "revolute" else "P" for t in robot.joint_types)
     print(f"joints {kinds}; gravity {robot.gravity_vector.tolist()} m/s^2")
@@ -77,6 +121,7 @@ def cmd_info(args: argparse.Namespace) -> int:
             )
         )
     print(f"total mass {sum(masses):.3f} kg")
+    _print_urdf_info(robot)
     rng = np.random.default_rng(0)
     pts = np.array([robot.fk(robot.random_q(rng))[:3, 3] for _ in range(2000)])
     base = robot.base[:3, 3]
@@ -116,7 +161,7 @@ def cmd_ik(args: argparse.Namespace) -> int:
 
     from planner import ik
 
-    robot = resolve_robot(args.robot)
+    robot = _load(args)
     rpy = np.array(args.rpy, dtype=float)
     if args.deg:
         rpy = np.deg2rad(rpy)
@@ -139,7 +184,7 @@ def cmd_plan(args: argparse.Namespace) -> int:
     """Plan a time-optimal trajectory through CSV waypoints and save it."""
     from planner import through
 
-    robot = resolve_robot(args.robot)
+    robot = _load(args)
     path = Path(args.waypoints)
     if not path.is_file():
         raise ArmtrackError(f"--waypoints: no such file {path}", argument="waypoints")
@@ -168,6 +213,20 @@ def cmd_demo(args: argparse.Namespace) -> int:
     return run_demo(out_dir=args.out, quiet=args.quiet)
 
 
+def _urdf_options(p: argparse.ArgumentParser) -> None:
+    g = p.add_argument_group("URDF options (.urdf robots)")
+    g.add_argument(
+        "--tip", metavar="FRAME", help="tip frame; NAME@BODY if the name is shared"
+    )
+    g.add_argument(
+        "--joints",
+        nargs="+",
+        metavar="NAME",
+        help="arm joints to keep (others locked); one name with --srdf: a group",
+    )
+    g.add_argument("--srdf", metavar="FILE", help="SRDF: groups, states, pairs")
+
+
 def build_parser() -> argparse.ArgumentParser:
     """Return the argument parser of the ``armtrack`` command."""
     ap = argparse.ArgumentParser(
@@ -184,6 +243,7 @@ def build_parser() -> argparse.ArgumentParser:
 
     p = sub.add_parser("info", help="DH table, limits, mass and reach of a robot")
     p.add_argument("robot", help="catalog name, .yaml description or .urdf file")
+    _urdf_options(p)
     p.set_defaults(func=cmd_info)
 
     p = sub.add_parser("derive", help="symbolic equations of motion of a DH robot")
@@ -213,6 +273,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--deg", action="store_true", help="--rpy in degrees")
     p.add_argument("--q0", nargs="+", type=float, help="initial guess")
     p.add_argument("--seed", type=int, default=0, help="seed of the random restarts")
+    _urdf_options(p)
     p.set_defaults(func=cmd_ik)
 
     p = sub.add_parser("plan", help="time-optimal trajectory through CSV waypoints")
@@ -222,6 +283,7 @@ def build_parser() -> argparse.ArgumentParser:
     )
     p.add_argument("--out", required=True, help="output .npz trajectory")
     p.add_argument("--jerk-limited", action="store_true", help="ruckig segments")
+    _urdf_options(p)
     p.set_defaults(func=cmd_plan)
     return ap
 

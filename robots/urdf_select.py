@@ -105,7 +105,8 @@ def find_frame(model: pin.Model, tip_frame: Any) -> int:
         )
         raise InvalidURDF(
             f"tip_frame {tip_frame!r} matches {len(hits)} frames: {kinds}; pass "
-            f"tip_frame=({tip_frame!r}, TYPE) with TYPE one of those types",
+            f"tip_frame=({tip_frame!r}, TYPE) with TYPE one of those types (CLI: "
+            f"--tip {tip_frame}@TYPE)",
             argument="tip_frame",
         )
     return hits[0]
