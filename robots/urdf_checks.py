@@ -152,9 +152,9 @@ def _check_joint(joint: ET.Element, links: set[str]) -> JointInfo:
     where = f"joint {name!r}:"
     if jtype in ("floating", "planar"):
         raise _bad(
-            where,
-            f"is {jtype}; armtrack handles fixed-base chains of revolute, "
-            "continuous and prismatic joints",
+            f"joint {name!r} is {jtype};",
+            "armtrack handles fixed-base chains of revolute, continuous and "
+            "prismatic joints",
         )
     parent = joint.find("parent")
     child = joint.find("child")

@@ -574,15 +574,15 @@ case(
 )
 case(
     "urdf-branching",
-    lambda t: from_urdf(URDF_BRANCH),
+    lambda t: from_urdf(URDF_BRANCH, joints=["j1", "j2"]),
     InvalidURDF,
-    "path: the URDF is not a serial chain",
+    "joints: 'j1' and 'j2' are on different branches",
 )
 case(
     "urdf-missing-link",
     lambda t: from_urdf(URDF_MISSING_LINK),
     InvalidURDF,
-    "path: pinocchio could not build",
+    "path: joint 'j2': names link 'ghost', which is not a <link>",
 )
 case(
     "urdf-random-bytes-file",
