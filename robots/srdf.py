@@ -11,12 +11,12 @@ Joint names are resolved against the URDF's joint tree by :func:`group_joints`.
 from __future__ import annotations
 
 import math
-import os
 import xml.etree.ElementTree as ET
 from dataclasses import dataclass, field
 from typing import Any
 
 from .errors import InvalidURDF
+from .urdf_checks import read_xml
 
 #: Largest SRDF accepted [bytes] (the biggest example-robot-data SRDF is 0.1 MB).
 MAX_SRDF_BYTES = 20_000_000
@@ -45,32 +45,6 @@ class SRDF:
     end_effectors: list[tuple[str, str, str]] = field(default_factory=list)
 
 
-def _read_text(srdf: Any) -> str:
-    if not isinstance(srdf, (str, os.PathLike)):
-        raise InvalidURDF(
-            f"srdf must be an SRDF file path or XML string, got {type(srdf).__name__}",
-            argument="srdf",
-        )
-    text = os.fspath(srdf)
-    if isinstance(text, bytes):
-        raise InvalidURDF("srdf must be a str path, not bytes", argument="srdf")
-    if text.lstrip("\ufeff \t\r\n").startswith("<"):
-        return text.lstrip("\ufeff")
-    if not os.path.isfile(text):
-        raise InvalidURDF(f"srdf: no SRDF file at {text!r}", argument="srdf")
-    if os.path.getsize(text) > MAX_SRDF_BYTES:
-        raise InvalidURDF(
-            f"srdf: {text!r} is larger than {MAX_SRDF_BYTES} bytes", argument="srdf"
-        )
-    try:
-        with open(text, encoding="utf-8-sig") as fh:
-            return fh.read()
-    except (OSError, UnicodeDecodeError) as err:
-        raise InvalidURDF(
-            f"srdf: cannot read {text!r}: {err}", argument="srdf"
-        ) from err
-
-
 def _value(text: str | None, where: str) -> float:
     try:
         value = float(text if text is not None else "nan")
@@ -90,7 +64,7 @@ def read_srdf(srdf: Any) -> SRDF:
         InvalidURDF: the file is missing, does not parse, or a group_state value is
             not a finite number (``argument="srdf"``).
     """
-    text = _read_text(srdf)
+    text = read_xml(srdf, "srdf", "SRDF", MAX_SRDF_BYTES)[0]
     try:
         root = ET.fromstring(text)
     except ET.ParseError as err:

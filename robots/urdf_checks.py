@@ -44,40 +44,49 @@ class JointInfo:
     mimic: tuple[str, float, float] | None  # (leader, multiplier, offset)
 
 
-def read_xml(path: Any) -> tuple[str, str | None]:
-    """Return ``(xml text, file path or None)`` for a URDF path or XML string.
+def read_xml(
+    path: Any,
+    argument: str = "path",
+    kind: str = "URDF",
+    max_bytes: int = MAX_URDF_BYTES,
+) -> tuple[str, str | None]:
+    """Return ``(xml text, file path or None)`` for a file path or XML string.
 
     A string whose first non-blank character (after an optional byte-order mark)
     is ``<`` is XML text; anything else is a file path.
+
+    Args:
+        path: the path or the XML text.
+        argument: argument name in error messages.
+        kind: "URDF" or "SRDF", for messages.
+        max_bytes: largest text accepted.
     """
+    a = argument
     if not isinstance(path, (str, os.PathLike)):
         raise InvalidURDF(
-            "path must be a URDF file path or a URDF XML string, "
+            f"{a} must be a {kind} file path or a {kind} XML string, "
             f"got {type(path).__name__}",
-            argument="path",
+            argument=a,
         )
     text = os.fspath(path)
     if not isinstance(text, str):
-        raise InvalidURDF("path must be a str path, not bytes", argument="path")
+        raise InvalidURDF(f"{a} must be a str path, not bytes", argument=a)
     if text.lstrip("\ufeff \t\r\n").startswith("<"):
-        if len(text) > MAX_URDF_BYTES:
+        if len(text) > max_bytes:
             raise InvalidURDF(
-                f"path: URDF text longer than {MAX_URDF_BYTES} characters",
-                argument="path",
+                f"{a}: {kind} text longer than {max_bytes} characters", argument=a
             )
         return text.lstrip("\ufeff"), None
     if "\x00" in text or not os.path.isfile(text):
-        raise InvalidURDF(f"path: no URDF file at {text[:200]!r}", argument="path")
-    if os.path.getsize(text) > MAX_URDF_BYTES:
-        raise InvalidURDF(
-            f"path: {text!r} is larger than {MAX_URDF_BYTES} bytes", argument="path"
-        )
+        raise InvalidURDF(f"{a}: no {kind} file at {text[:200]!r}", argument=a)
+    if os.path.getsize(text) > max_bytes:
+        raise InvalidURDF(f"{a}: {text!r} is larger than {max_bytes} bytes", argument=a)
     try:
         with open(text, encoding="utf-8-sig") as fh:
             return fh.read(), text
     except (OSError, UnicodeDecodeError) as err:
         raise InvalidURDF(
-            f"path: cannot read URDF file {text!r}: {err}", argument="path"
+            f"{a}: cannot read {kind} file {text!r}: {err}", argument=a
         ) from err
 
 
