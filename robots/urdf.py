@@ -55,8 +55,11 @@ class DerivedLimitsWarning(UserWarning):
     """A robot file gave no acceleration/jerk limits: armtrack derived them."""
 
 
-def _package_dirs(package_dirs: Any, file_path: str | None) -> list[str]:
-    """User dirs first, then the URDF's folder and its ancestors (``package://``)."""
+def _package_dirs(package_dirs: Any, file_path: str | None) -> tuple[list[str], int]:
+    """User dirs first, then the URDF's folder and its ancestors (``package://``).
+
+    Returns the list and the number of user-given directories at its head.
+    """
     if package_dirs is None:
         dirs: list[str] = []
     elif isinstance(package_dirs, (str, os.PathLike)):
@@ -75,6 +78,7 @@ def _package_dirs(package_dirs: Any, file_path: str | None) -> list[str]:
             raise InvalidURDF(
                 f"package_dirs: {d!r} is not a directory", argument="package_dirs"
             )
+    n_user = len(dirs)
     if file_path is not None:
         folder = os.path.dirname(os.path.abspath(file_path))
         for _ in range(8):
@@ -83,7 +87,7 @@ def _package_dirs(package_dirs: Any, file_path: str | None) -> list[str]:
             if parent == folder:
                 break
             folder = parent
-    return dirs
+    return dirs, n_user
 
 
 def _build_models(xml: str, collision: bool, dirs: list[str]) -> tuple[pin.Model, Any]:
@@ -374,7 +378,7 @@ def from_urdf(
     unlimit_continuous(root)
     xml = ET.tostring(root, encoding="unicode")
     sem = None if srdf is None else read_srdf(srdf)
-    dirs = _package_dirs(package_dirs, file_path)
+    dirs, n_user = _package_dirs(package_dirs, file_path)
     if not isinstance(collision, bool):
         raise InvalidURDF("collision must be True or False", argument="collision")
     g = as_vector(gravity, 3, "gravity")
@@ -406,7 +410,7 @@ def from_urdf(
         links=None,
         convention="urdf",
         urdf_path=file_path,
-        package_dirs=dirs or None,
+        package_dirs=dirs[:n_user] or None,  # the viewer confines meshes to these
         tool=T_tool,
         alim=a,
         jlim=j,

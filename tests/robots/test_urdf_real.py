@@ -298,3 +298,14 @@ def test_panda_collision_geometry_equals_pinocchios_own_reduction():
         np.testing.assert_allclose(a, b, atol=1e-12)
     assert robot.disabled_collision_pairs[0] == ("panda_hand", "panda_leftfinger")
     assert len(robot.disabled_collision_pairs) == 35
+
+
+def test_package_meshes_resolve_from_the_urdfs_own_folders():
+    # example-robot-data's meshes are package://example-robot-data/...: the
+    # URDF lives inside that package, so its ancestors resolve them
+    robot, path = load("panda")
+    with pytest.warns(UserWarning, match="derived"):
+        alone = from_urdf(path)
+    assert alone.collision_model.ngeoms == robot.collision_model.ngeoms
+    assert alone.package_dirs is None  # the viewer's confinement stays the user's
+    assert robot.package_dirs == [share_dir()]
