@@ -23,6 +23,14 @@ def _origin(parent: ET.Element, M: pin.SE3) -> None:
     )
 
 
+def _axis(joint: pin.JointModel) -> str:
+    """The joint axis in its frame: RX/RY/RZ (PX/...) or an unaligned joint's."""
+    short = joint.shortname()
+    if "Unaligned" in short:
+        return " ".join(repr(float(c)) for c in joint.extract().axis)
+    return {"X": "1 0 0", "Y": "0 1 0"}.get(short[-1], "0 0 1")
+
+
 def _fmt(x: float) -> str:
     return repr(float(x)) if math.isfinite(x) else "0"
 
@@ -30,11 +38,12 @@ def _fmt(x: float) -> str:
 def to_urdf(robot: Robot, path: str | None = None) -> str:
     """Return a URDF describing ``robot`` (joints, inertias, limits, simple visuals).
 
-    Joint origins are pinocchio's joint placements, so ``from_urdf(to_urdf(r))``
-    has the same FK, Jacobian and dynamics as ``r``; the tool becomes a fixed
-    child link named ``tool``. Visuals are cylinders along each link's a and d.
-    Reflected motor inertia is not representable in URDF and is dropped (a note is
-    written as an XML comment).
+    Joint origins and axes are pinocchio's joint placements and axes, so
+    ``from_urdf(to_urdf(r))`` has the same FK, Jacobian and dynamics as ``r``
+    (joint friction ``robot.viscous``/``robot.coulomb`` as ``<dynamics>``); the
+    tool becomes a fixed child link named ``tool``. Visuals (DH robots) are
+    cylinders along each link's a and d. Reflected motor inertia is not
+    representable in URDF and is dropped (a note is written as an XML comment).
 
     Args:
         robot: the robot.
@@ -74,7 +83,11 @@ def to_urdf(robot: Robot, path: str | None = None) -> str:
         _origin(joint, model.jointPlacements[j])
         ET.SubElement(joint, "parent", link=parent_link)
         ET.SubElement(joint, "child", link=link_name)
-        ET.SubElement(joint, "axis", xyz="0 0 1")
+        ET.SubElement(joint, "axis", xyz=_axis(model.joints[j]))
+        b = float(getattr(robot, "viscous", np.zeros(robot.n))[j - 1])
+        c = float(getattr(robot, "coulomb", np.zeros(robot.n))[j - 1])
+        if b or c:
+            ET.SubElement(joint, "dynamics", damping=repr(b), friction=repr(c))
         lo = model.lowerPositionLimit[j - 1]
         hi = model.upperPositionLimit[j - 1]
         if not (math.isfinite(lo) and math.isfinite(hi)):

@@ -309,3 +309,23 @@ def test_package_meshes_resolve_from_the_urdfs_own_folders():
     assert alone.collision_model.ngeoms == robot.collision_model.ngeoms
     assert alone.package_dirs is None  # the viewer's confinement stays the user's
     assert robot.package_dirs == [share_dir()]
+
+
+def test_to_urdf_round_trip_of_a_loaded_robot(loaded):
+    # axes other than z (UR: RY joints) and friction survive the round trip
+    _key, robot, _raw = loaded
+    with pytest.warns(UserWarning, match="derived"):
+        back = from_urdf(robot.to_urdf(), collision=False)
+    assert back.n == robot.n
+    np.testing.assert_array_equal(back.viscous, robot.viscous)
+    np.testing.assert_array_equal(back.coulomb, robot.coulomb)
+    rng = np.random.default_rng(4)
+    for _ in range(3):
+        q, v = robot.random_q(rng), rng.normal(size=robot.n)
+        np.testing.assert_allclose(back.fk(q), robot.fk(q), atol=1e-12)
+        np.testing.assert_allclose(
+            back.mass_matrix(q), robot.mass_matrix(q), atol=1e-12
+        )
+        np.testing.assert_allclose(
+            back.coriolis(q, v) @ v, robot.coriolis(q, v) @ v, atol=1e-12
+        )
