@@ -16,20 +16,25 @@ from __future__ import annotations
 
 import argparse
 import os
-import sys
 import tempfile
 import time
 import warnings
+from importlib.metadata import distribution
 
 import numpy as np
 
-sys.path.insert(0, os.path.join(os.path.dirname(__file__), "..", "tests", "robots"))
-from erd import robot_file, share_dir  # noqa: E402
-
-from planner import ik  # noqa: E402
-from robots import from_urdf  # noqa: E402
+from planner import ik
+from robots import from_urdf
 
 POS_OK, ROT_OK = 1e-5, 1e-4
+
+
+def share_dir():
+    return str(distribution("example-robot-data").locate_file("cmeel.prefix/share"))
+
+
+def robot_file(relative):
+    return os.path.join(share_dir(), "example-robot-data", "robots", relative)
 
 
 def ok(robot, q, T):

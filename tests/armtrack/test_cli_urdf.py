@@ -117,3 +117,18 @@ def test_plan_jerk_limited_on_the_ur10_respects_the_derived_limits(tmp_path):
     jerk = np.diff(qdd, axis=0) / np.diff(t)[:, None]
     assert (np.abs(jerk) <= robot.jlim * (1 + 1e-3)).all()
     assert abs(qd[1]).max() < 1e-2  # no velocity step at the start
+
+
+def test_info_on_a_reversed_limit_urdf_is_one_line_naming_the_joint(tmp_path):
+    bad = tmp_path / "bad.urdf"
+    bad.write_text(
+        '<robot name="r"><link name="a"/><link name="b"/>'
+        '<joint name="j1" type="revolute"><parent link="a"/><child link="b"/>'
+        '<axis xyz="0 0 1"/><limit lower="1" upper="-1" effort="1" velocity="1"/>'
+        "</joint></robot>"
+    )
+    proc = run("info", str(bad))
+    assert proc.returncode == 2
+    assert proc.stderr.strip() == (
+        "armtrack: error: path: joint 'j1': limit lower 1.0 is greater than upper -1.0"
+    )

@@ -2,12 +2,8 @@
 
 from __future__ import annotations
 
-import glob
 import os
-import site
-import sys
-
-ROBOTS_SUBDIR = os.path.join("cmeel.prefix", "share", "example-robot-data", "robots")
+from importlib.metadata import PackageNotFoundError, distribution
 
 
 def share_dir() -> str:
@@ -17,15 +13,17 @@ def share_dir() -> str:
         AssertionError: example-robot-data is not installed (it is in the dev
             extra: ``pip install -e .[dev]``); the tests never skip for it.
     """
-    roots = [*site.getsitepackages(), *sys.path]
-    for root in roots:
-        hits = glob.glob(os.path.join(root, ROBOTS_SUBDIR))
-        if hits:
-            return os.path.dirname(os.path.dirname(hits[0]))
-    raise AssertionError(
-        "example-robot-data is not installed (looked for "
-        f"{ROBOTS_SUBDIR} under {roots}); install the dev extra"
-    )
+    try:
+        share = str(
+            distribution("example-robot-data").locate_file("cmeel.prefix/share")
+        )
+    except PackageNotFoundError as err:
+        raise AssertionError(
+            "example-robot-data is not installed; install the dev extra"
+        ) from err
+    robots = os.path.join(share, "example-robot-data", "robots")
+    assert os.path.isdir(robots), f"example-robot-data has no robots folder: {robots}"
+    return share
 
 
 def robot_file(relative: str) -> str:
