@@ -362,32 +362,23 @@ def from_urdf(
         ``robot.disabled_collision_pairs`` describe what was loaded.
 
     Raises:
-        InvalidURDF: the file does not exist or does not parse; a bad value
-            (naming the link or joint: lower > upper, negative or NaN mass, non-PSD
-            inertia, zero axis); more than ``MAX_URDF_JOINTS`` movable joints; a
-            floating or planar joint; a missing mesh; an unknown or branching
-            ``joints`` entry; a kept mimic joint; a locked joint outside its
-            limits; an unknown or ambiguous ``tip_frame``.
+        InvalidURDF: naming what is wrong: the file (missing, not XML, more than
+            ``MAX_URDF_JOINTS`` movable joints, a floating joint, a missing mesh),
+            a link or joint value (lower > upper, bad mass/inertia, zero axis), a
+            ``joints`` entry (unknown, on two branches, a kept mimic joint), a
+            locked joint outside its limits, an unknown or ambiguous ``tip_frame``.
     """
     from .robot import Robot
     from .validation import as_transform, as_vector
 
-    xml, file_path = read_xml(path)
-    root = parse_root(xml)
-    infos = check_values(root)
-    unlimit_continuous(root)
-    xml = ET.tostring(root, encoding="unicode")
-    sem = None if srdf is None else read_srdf(srdf)
-    dirs, n_user = _package_dirs(package_dirs, file_path)
-    if not isinstance(collision, bool):
-        raise InvalidURDF("collision must be True or False", argument="collision")
+    full, geom, infos, sem, file_path, user_dirs = _parse(
+        path, srdf, package_dirs, collision
+    )
     g = as_vector(gravity, 3, "gravity")
-    full, geom = _build_models(xml, collision, dirs)
     kept, tip = _select(full, infos, tip_frame, joints, sem)
     locked = [j for j in range(1, full.njoints) if j not in kept]
     locked_values = lock_values(full, infos, locked, lock, sem)
-    tip_name = full.frames[tip].name
-    tip_type = full.frames[tip].type
+    tip_name, tip_type = full.frames[tip].name, full.frames[tip].type
     model, geom = _reduce(full, geom, locked_values)
     model.gravity = pin.Motion(np.concatenate([g, np.zeros(3)]))
     _clean_limits(model)
@@ -401,28 +392,54 @@ def from_urdf(
     return Robot(
         model,
         tool_frame_id=tool_id,
-        link_frame_ids=[
-            model.getFrameId(model.names[k], pin.FrameType.JOINT)
-            for k in range(1, model.njoints)
-        ],
         joint_types=_joint_types(model),
         name=model.name,
-        links=None,
         convention="urdf",
         urdf_path=file_path,
-        package_dirs=dirs[:n_user] or None,  # the viewer confines meshes to these
+        package_dirs=user_dirs or None,  # the viewer confines meshes to these
         tool=T_tool,
         alim=a,
         jlim=j,
         default_q=q_home,
-        viscous=np.array(model.damping, dtype=float),
-        coulomb=np.array(model.friction, dtype=float),
         limits_source=source,
         tip_frame=tip_name,
         locked_joints=locked_values,
-        collision_model=geom,
-        disabled_collision_pairs=() if sem is None else sem.disabled_collisions,
+        **_extras(model, geom, sem),
     )
+
+
+def _parse(path: Any, srdf: Any, package_dirs: Any, collision: Any) -> tuple:
+    """Read and check the files; return the full model and what describes it.
+
+    Returns:
+        (full pinocchio model, GeometryModel or None, {joint name: JointInfo},
+        SRDF or None, URDF file path or None, the user's package dirs).
+    """
+    xml, file_path = read_xml(path)
+    root = parse_root(xml)
+    infos = check_values(root)
+    unlimit_continuous(root)
+    xml = ET.tostring(root, encoding="unicode")
+    sem = None if srdf is None else read_srdf(srdf)
+    dirs, n_user = _package_dirs(package_dirs, file_path)
+    if not isinstance(collision, bool):
+        raise InvalidURDF("collision must be True or False", argument="collision")
+    full, geom = _build_models(xml, collision, dirs)
+    return full, geom, infos, sem, file_path, dirs[:n_user]
+
+
+def _extras(model: pin.Model, geom: Any, sem: SRDF | None) -> dict[str, Any]:
+    """Robot keywords: joint frames, URDF friction, collision geometry, SRDF pairs."""
+    return {
+        "link_frame_ids": [
+            model.getFrameId(model.names[k], pin.FrameType.JOINT)
+            for k in range(1, model.njoints)
+        ],
+        "viscous": np.array(model.damping, dtype=float),
+        "coulomb": np.array(model.friction, dtype=float),
+        "collision_model": geom,
+        "disabled_collision_pairs": () if sem is None else sem.disabled_collisions,
+    }
 
 
 def _joint_types(model: pin.Model) -> list[str]:

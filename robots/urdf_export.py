@@ -23,6 +23,20 @@ def _origin(parent: ET.Element, M: pin.SE3) -> None:
     )
 
 
+def _inertial(link: ET.Element, Y: pin.Inertia) -> None:
+    """Write ``<inertial>``: COM origin, mass and the inertia about the COM."""
+    inertial = ET.SubElement(link, "inertial")
+    xyz = " ".join(repr(float(c)) for c in Y.lever)
+    ET.SubElement(inertial, "origin", xyz=xyz, rpy="0 0 0")
+    ET.SubElement(inertial, "mass", value=repr(float(Y.mass)))
+    I = Y.inertia
+    keys = {"ixx": (0, 0), "ixy": (0, 1), "ixz": (0, 2), "iyy": (1, 1)}
+    keys.update({"iyz": (1, 2), "izz": (2, 2)})
+    ET.SubElement(
+        inertial, "inertia", **{k: repr(float(I[ij])) for k, ij in keys.items()}
+    )
+
+
 def _axis(joint: pin.JointModel) -> str:
     """The joint axis in its frame: RX/RY/RZ (PX/...) or an unaligned joint's."""
     short = joint.shortname()
@@ -56,26 +70,7 @@ def to_urdf(robot: Robot, path: str | None = None) -> str:
     for j in range(1, model.njoints):
         link_name = f"link{j}"
         link = ET.SubElement(root, "link", name=link_name)
-        Y = model.inertias[j]
-        inertial = ET.SubElement(link, "inertial")
-        ET.SubElement(
-            inertial,
-            "origin",
-            xyz=" ".join(repr(float(c)) for c in Y.lever),
-            rpy="0 0 0",
-        )
-        ET.SubElement(inertial, "mass", value=repr(float(Y.mass)))
-        I = Y.inertia
-        ET.SubElement(
-            inertial,
-            "inertia",
-            ixx=repr(float(I[0, 0])),
-            ixy=repr(float(I[0, 1])),
-            ixz=repr(float(I[0, 2])),
-            iyy=repr(float(I[1, 1])),
-            iyz=repr(float(I[1, 2])),
-            izz=repr(float(I[2, 2])),
-        )
+        _inertial(link, model.inertias[j])
         if robot.links is not None:
             _dh_visuals(link, robot, j - 1)
         jtype = "prismatic" if robot.joint_types[j - 1] == "prismatic" else "revolute"
