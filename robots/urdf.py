@@ -274,8 +274,8 @@ def _limits(
     a_der, j_der, fallback = derived_limits(model, lo, hi, q_home)
     source = {
         "position": "URDF <limit lower upper> (continuous joints: unlimited)",
-        "velocity": "URDF <limit velocity>",
-        "torque": "URDF <limit effort>",
+        "velocity": "URDF <limit velocity>" + _absent(model.velocityLimit),
+        "torque": "URDF <limit effort>" + _absent(model.effortLimit),
     }
     a = a_der if alim is None else as_limit_vector(alim, n, "alim")
     if jlim is not None:
@@ -300,6 +300,12 @@ def _limits(
             stacklevel=3,
         )
     return a, j, source
+
+
+def _absent(values: Any) -> str:
+    """'; absent (unlimited) for joints 2, 3' where a limit is inf, else ''."""
+    missing = [str(i + 1) for i, v in enumerate(values) if not math.isfinite(v)]
+    return f"; absent (unlimited) for joints {', '.join(missing)}" if missing else ""
 
 
 def _add_tool(model: pin.Model, tip: int, T: np.ndarray) -> int:

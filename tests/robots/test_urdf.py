@@ -8,7 +8,7 @@ import pytest
 
 from robots import ArmtrackError, from_urdf, models
 from robots.errors import InvalidURDF
-from robots.limits_defaults import ACCEL_SHARE, JERK_RAMP_TIME
+from robots.limits_defaults import ACCEL_SHARE, ALIM_FALLBACK, JERK_RAMP_TIME
 from robots.urdf import DerivedLimitsWarning
 from robots.urdf_checks import MAX_URDF_JOINTS
 
@@ -251,6 +251,7 @@ def test_derived_limits_follow_the_documented_formula():
     np.testing.assert_allclose(robot.alim, [alim], rtol=1e-12)
     np.testing.assert_allclose(robot.jlim, [alim / JERK_RAMP_TIME], rtol=1e-12)
     assert robot.limits_source["acceleration"].startswith("derived")
+    assert robot.limits_source["torque"] == "URDF <limit effort>"
     given = from_urdf(xml, alim=[3.0], jlim=[30.0])
     np.testing.assert_array_equal(given.alim, [3.0])
     np.testing.assert_array_equal(given.jlim, [30.0])
@@ -414,3 +415,15 @@ def test_long_chains_are_refused_before_pinocchio():
 def test_xml_string_with_a_bom_is_xml_not_a_path():
     robot = load("\ufeff" + gripper_arm())
     assert robot.n == 3
+
+
+def test_absent_limits_are_said_in_limits_source():
+    # HAND_2R's joint 2 is continuous with no <limit>: no velocity, effort limit
+    robot = load(HAND_2R, tip_frame="tip")
+    src = robot.limits_source
+    assert src["velocity"] == "URDF <limit velocity>; absent (unlimited) for joints 2"
+    assert src["torque"] == "URDF <limit effort>; absent (unlimited) for joints 2"
+    assert src["acceleration"].endswith(
+        "fallback constant for joints 2 (no effort limit or no inertia)"
+    )
+    assert robot.alim[1] == ALIM_FALLBACK and robot.jlim[1] == ALIM_FALLBACK / 0.05
