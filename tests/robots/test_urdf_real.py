@@ -127,14 +127,10 @@ def test_tip_frame_locked_joints_and_default_q(loaded):
     assert robot.n == n
     assert set(robot.locked_joints) == locked
     assert robot.within_limits(robot.default_q)
+    full = pin.buildModelFromUrdf(robot.urdf_path)
     for name, value in robot.locked_joints.items():
-        full = pin.buildModelFromUrdf(robot.urdf_path)
-        j = full.getJointId(name)
-        lo, hi = (
-            full.lowerPositionLimit[full.idx_qs[j]],
-            full.upperPositionLimit[full.idx_qs[j]],
-        )
-        assert lo <= value <= hi
+        i = full.idx_qs[full.getJointId(name)]
+        assert full.lowerPositionLimit[i] <= value <= full.upperPositionLimit[i]
     assert np.isfinite(robot.alim).all() and (robot.alim > 0).all()
     assert np.isfinite(robot.jlim).all() and (robot.jlim > 0).all()
     assert robot.limits_source["acceleration"].startswith("derived")
