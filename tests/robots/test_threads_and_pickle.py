@@ -136,3 +136,22 @@ def test_a_perturbed_robot_pickles_and_copies_keep_their_own_data():
     twin = robot.copy()
     assert twin.data is not robot.data
     np.testing.assert_array_equal(twin.fk(q), robot.fk(q))
+
+
+def test_a_urdf_robot_with_collision_geometry_pickles():
+    import warnings
+
+    from robots import from_urdf
+    from tests.robots.erd import robot_file
+
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")  # derived-limit notes
+        robot = from_urdf(robot_file("ur_description/urdf/ur5_robot.urdf"))
+    clone = pickle.loads(pickle.dumps(robot))
+    q = robot.random_q(6)
+    np.testing.assert_array_equal(clone.fk(q), robot.fk(q))
+    np.testing.assert_array_equal(clone.mass_matrix(q), robot.mass_matrix(q))
+    assert clone.collision_model.ngeoms == robot.collision_model.ngeoms > 0
+    assert [g.name for g in clone.collision_model.geometryObjects] == [
+        g.name for g in robot.collision_model.geometryObjects
+    ]
