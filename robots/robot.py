@@ -159,7 +159,6 @@ class Robot(JointSpace):
         self.default_q = (
             np.zeros(n) if default_q is None else np.asarray(default_q, float).copy()
         )
-        self._shape = (n,)
         self.task_rows: tuple[int, ...] | None = (
             None if task_rows is None else tuple(int(r) for r in task_rows)
         )
@@ -282,12 +281,14 @@ class Robot(JointSpace):
     # ---------------------------------------------------------------- dynamics
     # The hot calls check their inputs inline rather than through as_vector: the
     # call overhead alone would break the 1.5x floor over raw pinocchio
-    # (benchmarks/bench_dynamics.py). ``hypot(*x.tolist())`` never overflows and
-    # is below MAX_MAGNITUDE only for a 1-D array of finite, sane numbers (a 2-D
-    # array makes it raise TypeError); the ``dtype is`` test rejects byte-swapped
-    # arrays, which pinocchio would misread; pinocchio raises on a wrong length.
-    # Anything unusual goes to as_vector, which raises the ArmtrackError.
-    # ``_check_vectors`` in tests/robots/test_dynamics.py compares both paths.
+    # (benchmarks/bench_dynamics.py). ``hypot(*x.tolist(), ...)`` never overflows
+    # and is below MAX_MAGNITUDE only for 1-D arrays of finite numbers whose
+    # combined norm is below it (a 2-D array makes it raise TypeError); the
+    # ``dtype is`` tests reject byte-swapped arrays, which pinocchio would misread;
+    # pinocchio raises on a wrong length. Anything unusual goes to as_vector,
+    # which raises the ArmtrackError. test_fast_and_validated_paths_agree
+    # (tests/robots/test_dynamics.py) checks that both paths give the same numbers
+    # and errors.
     def mass_matrix(self, q: Any) -> Array:
         """Return the (n, n) joint-space inertia matrix D(q) (symmetric, PD)."""
         data = self._tls.data
@@ -342,21 +343,15 @@ class Robot(JointSpace):
 
     def inverse_dynamics(self, q: Any, qd: Any, qdd: Any) -> Array:
         """Return τ = D(q) q̈ + C(q, q̇) q̇ + g(q), (n,), by RNEA."""
-        # RNEA carries any NaN/inf of its inputs into τ (NaN·0 = NaN), so on the
-        # fast path one check of the output stands for three of the inputs.
-        data, shp = self._tls.data, self._shape
+        data = self._tls.data
         try:
             if (
                 q.dtype is _f64
                 and qd.dtype is _f64
                 and qdd.dtype is _f64
-                and q.shape == shp
-                and qd.shape == shp
-                and qdd.shape == shp
+                and _hypot(*q.tolist(), *qd.tolist(), *qdd.tolist()) < _BIG
             ):
-                tau = _rnea(self.model, data, q, qd, qdd)
-                if _hypot(*tau.tolist()) < _BIG:
-                    return tau
+                return _rnea(self.model, data, q, qd, qdd)
         except Exception:  # noqa: BLE001
             pass
         n = self.n
@@ -373,18 +368,16 @@ class Robot(JointSpace):
                 no motor inertia), so q̈ is undefined.
             InvalidArgument: a bad input, or q̈ overflowing for finite inputs.
         """
-        data, shp = self._tls.data, self._shape
+        data = self._tls.data
         try:
             if (
                 q.dtype is _f64
                 and qd.dtype is _f64
                 and tau.dtype is _f64
-                and q.shape == shp
-                and qd.shape == shp
-                and tau.shape == shp
+                and _hypot(*q.tolist(), *qd.tolist(), *tau.tolist()) < _BIG
             ):
                 qdd = _aba(self.model, data, q, qd, tau)
-                if _hypot(*qdd.tolist()) < _BIG:
+                if _hypot(*qdd.tolist()) < _BIG:  # a singular D gives inf/NaN
                     return qdd
         except Exception:  # noqa: BLE001
             pass

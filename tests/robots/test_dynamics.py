@@ -7,7 +7,7 @@ import math
 import numpy as np
 import pytest
 
-from robots import DHLink, from_dh, models, perturb
+from robots import ArmtrackError, DHLink, from_dh, models, perturb
 from robots.errors import SingularMassMatrix
 
 RNG_SEED = 7
@@ -274,3 +274,51 @@ def test_forward_dynamics_of_a_massless_arm_raises():
     robot = from_dh([DHLink(0.5, 0, 0, 0), DHLink(0.5, 0, 0, 0)])
     with pytest.raises(SingularMassMatrix, match="mass matrix"):
         robot.forward_dynamics([0.1, 0.2], [0, 0], [0, 0])
+
+
+def _same_inputs(x):
+    """The same vector in forms that miss the inline fast path of Robot's calls."""
+    return [
+        list(x),  # a list
+        x.astype(">f8"),  # byte-swapped (pinocchio would misread it)
+        np.repeat(x, 2)[::2],  # a strided view
+        x.astype(np.float32).astype(np.float64) * 0 + x,  # a fresh float64 copy
+    ]
+
+
+@pytest.mark.parametrize("name", ["ur5", "panda", "cartesian_ppp"])
+def test_fast_and_validated_paths_agree(name):
+    # Robot's hot calls check float64 arrays inline and send anything else to
+    # robots.validation.as_vector: both paths must give the same numbers and the
+    # same errors (the inline check is the speed kernel, as_vector the reference)
+    robot = models.CATALOG[name]()
+    rng = np.random.default_rng(11)
+    q, qd, qdd = robot.random_q(rng), rng.normal(size=robot.n), rng.normal(size=robot.n)
+    calls = {
+        "mass_matrix": lambda a, b, c: robot.mass_matrix(a),
+        "coriolis": lambda a, b, c: robot.coriolis(a, b),
+        "gravity": lambda a, b, c: robot.gravity(a),
+        "inverse_dynamics": robot.inverse_dynamics,
+        "forward_dynamics": robot.forward_dynamics,
+    }
+    for call in calls.values():
+        expected = np.array(call(q, qd, qdd))
+        for a, b, c in zip(*(_same_inputs(v) for v in (q, qd, qdd)), strict=True):
+            np.testing.assert_array_equal(call(a, b, c), expected)
+    n = robot.n
+    bad = [
+        (np.zeros(n + 1), "length"),
+        (np.zeros((2, n)), "length"),
+        (np.full(n, np.nan), "finite"),
+        (np.full(n, 1e300), "magnitude"),
+        (np.array(["a"] * n), "numbers"),
+    ]
+    for name_, call in calls.items():
+        for x, match in bad:
+            for args in ((x, qd, qdd), (q, x, qdd), (q, qd, x)):
+                if name_ in ("mass_matrix", "gravity") and args[0] is not x:
+                    continue
+                if name_ == "coriolis" and args[2] is x:
+                    continue
+                with pytest.raises(ArmtrackError, match=match):
+                    call(*args)
