@@ -18,7 +18,7 @@ import pytest
 from robots import models, perturb
 
 N_THREADS = 4
-N_CALLS = 1500  # per thread and per method
+N_CALLS = 2000  # per thread and per method
 
 
 def _calls(robot):
