@@ -144,6 +144,7 @@ def from_file(path: str | os.PathLike[str]) -> Any:
             (``links[i]``) and the field; angles are quoted in the file's unit.
     """
     from .dh import from_dh
+    from .robot import MAX_JOINTS
 
     data = load_description(path)
     where = str(path)
@@ -155,6 +156,12 @@ def from_file(path: str | os.PathLike[str]) -> Any:
     rows = data.get("links")
     if not isinstance(rows, list) or not rows:
         raise _fail(where, "links must be a non-empty list of DH rows")
+    if len(rows) > MAX_JOINTS:
+        raise _fail(
+            where,
+            f"links has {len(rows)} rows; armtrack handles at most MAX_JOINTS = "
+            f"{MAX_JOINTS} joints",
+        )
     links = [
         _link(row, i, f"{_clip(where)}: links[{i}]", unit) for i, row in enumerate(rows)
     ]

@@ -110,7 +110,8 @@ def test_resolve_robot_by_name_file_or_error(tmp_path):
     assert resolve_robot(str(path)).n == 2
     urdf = tmp_path / "p.urdf"
     models.planar_2r().to_urdf(str(urdf))
-    assert resolve_robot(str(urdf)).n == 2
+    with pytest.warns(UserWarning, match="derived"):  # URDFs carry no alim/jlim
+        assert resolve_robot(str(urdf)).n == 2
     with pytest.raises(ArmtrackError, match="neither a catalog name"):
         resolve_robot("nonexistent_bot")
     with pytest.raises(ArmtrackError, match="no such description file"):

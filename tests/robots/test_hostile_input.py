@@ -277,6 +277,7 @@ def _expanded_oracle(data):
         ("links:\n" + ROW + "default_q: [0, 0]\n", "default_q must be a vector"),
         ("links:\n" + ROW + "default_q: [.nan]\n", "default_q must be finite"),
         ("links:\n" + ROW + "task_rows: [-1]\n", "task_rows entries must be 0..5"),
+        ("links:\n" + ROW * (MAX_JOINTS + 1), "at most MAX_JOINTS = 128"),
         ("k" * 300 + ": 1\nlinks:\n" + ROW, r"unknown key.*\(3\d\d characters\)"),
     ],
 )
