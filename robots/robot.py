@@ -159,6 +159,7 @@ class Robot(JointSpace):
         self.default_q = (
             np.zeros(n) if default_q is None else np.asarray(default_q, float).copy()
         )
+        self._shape = (n,)
         self.task_rows: tuple[int, ...] | None = (
             None if task_rows is None else tuple(int(r) for r in task_rows)
         )
@@ -285,10 +286,11 @@ class Robot(JointSpace):
     # and is below MAX_MAGNITUDE only for 1-D arrays of finite numbers whose
     # combined norm is below it (a 2-D array makes it raise TypeError); the
     # ``dtype is`` tests reject byte-swapped arrays, which pinocchio would misread;
-    # pinocchio raises on a wrong length. Anything unusual goes to as_vector,
-    # which raises the ArmtrackError. test_fast_and_validated_paths_agree
-    # (tests/robots/test_dynamics.py) checks that both paths give the same numbers
-    # and errors.
+    # pinocchio raises on a wrong length. Anything unusual goes to the validated
+    # path, which raises the ArmtrackError. inverse/forward_dynamics check their
+    # result instead of the magnitudes of their inputs, on both paths.
+    # test_fast_and_validated_paths_agree (tests/robots/test_dynamics.py) checks
+    # that both paths give the same numbers and errors.
     def mass_matrix(self, q: Any) -> Array:
         """Return the (n, n) joint-space inertia matrix D(q) (symmetric, PD)."""
         data = self._tls.data
@@ -342,23 +344,39 @@ class Robot(JointSpace):
         return _gravity(self.model, data, as_vector(q, self.n, "q"))
 
     def inverse_dynamics(self, q: Any, qd: Any, qdd: Any) -> Array:
-        """Return τ = D(q) q̈ + C(q, q̇) q̇ + g(q), (n,), by RNEA."""
-        data = self._tls.data
+        """Return τ = D(q) q̈ + C(q, q̇) q̇ + g(q), (n,), by RNEA.
+
+        Raises:
+            InvalidArgument: an input that is not a finite (n,) vector, or
+                ``|τ| >= MAX_MAGNITUDE`` (1e50; how huge velocities or
+                accelerations show).
+        """
+        # RNEA carries any NaN/inf of its inputs into τ (NaN·0 = NaN) and huge
+        # inputs into a huge τ, so one check of τ stands for three of the inputs;
+        # the validated path below applies the same rule.
+        data, shp = self._tls.data, self._shape
         try:
             if (
                 q.dtype is _f64
                 and qd.dtype is _f64
                 and qdd.dtype is _f64
-                and _hypot(*q.tolist(), *qd.tolist(), *qdd.tolist()) < _BIG
+                and q.shape == shp
+                and qd.shape == shp
+                and qdd.shape == shp
             ):
-                return _rnea(self.model, data, q, qd, qdd)
+                tau = _rnea(self.model, data, q, qd, qdd)
+                if _hypot(*tau.tolist()) < _BIG:
+                    return tau
         except Exception:  # noqa: BLE001
             pass
         n = self.n
-        q = as_vector(q, n, "q")
-        qd = as_vector(qd, n, "qd")
-        qdd = as_vector(qdd, n, "qdd")
-        return _finite(_rnea(self.model, data, q, qd, qdd))
+        q = as_vector(q, n, "q", max_norm=math.inf)
+        qd = as_vector(qd, n, "qd", max_norm=math.inf)
+        qdd = as_vector(qdd, n, "qdd", max_norm=math.inf)
+        tau = _rnea(self.model, data, q, qd, qdd)
+        if not _hypot(*tau.tolist()) < _BIG:
+            _blame("inverse_dynamics: τ", (q, "q"), (qd, "qd"), (qdd, "qdd"))
+        return tau
 
     def forward_dynamics(self, q: Any, qd: Any, tau: Any) -> Array:
         """Return q̈ = D⁻¹(τ − C q̇ − g), (n,), by ABA.
@@ -366,31 +384,37 @@ class Robot(JointSpace):
         Raises:
             SingularMassMatrix: D(q) is singular (e.g. massless distal links with
                 no motor inertia), so q̈ is undefined.
-            InvalidArgument: a bad input, or q̈ overflowing for finite inputs.
+            InvalidArgument: an input that is not a finite (n,) vector, or q̈
+                overflowing (``|q̈| >= MAX_MAGNITUDE``) for finite inputs.
         """
-        data = self._tls.data
+        data, shp = self._tls.data, self._shape
         try:
             if (
                 q.dtype is _f64
                 and qd.dtype is _f64
                 and tau.dtype is _f64
-                and _hypot(*q.tolist(), *qd.tolist(), *tau.tolist()) < _BIG
+                and q.shape == shp
+                and qd.shape == shp
+                and tau.shape == shp
             ):
                 qdd = _aba(self.model, data, q, qd, tau)
-                if _hypot(*qdd.tolist()) < _BIG:  # a singular D gives inf/NaN
+                if _hypot(*qdd.tolist()) < _BIG:
                     return qdd
         except Exception:  # noqa: BLE001
             pass
         n = self.n
-        q = as_vector(q, n, "q")
-        qd = as_vector(qd, n, "qd")
-        tau = as_vector(tau, n, "tau")
+        q = as_vector(q, n, "q", max_norm=math.inf)
+        qd = as_vector(qd, n, "qd", max_norm=math.inf)
+        tau = as_vector(tau, n, "tau", max_norm=math.inf)
         qdd = _aba(self.model, data, q, qd, tau)
         if not _hypot(*qdd.tolist()) < _BIG:
-            self._raise_singular(data, q)
+            self._raise_singular(data, q, qd, tau)
         return qdd
 
-    def _raise_singular(self, data: pin.Data, q: Array) -> None:
+    def _raise_singular(self, data: pin.Data, q: Array, qd: Array, tau: Array) -> None:
+        n = self.n
+        for v, name in ((q, "q"), (qd, "qd"), (tau, "tau")):
+            as_vector(v, n, name)  # a huge input: named error
         D = _crba(self.model, data, q)
         eig = np.linalg.eigvalsh(D) if np.isfinite(D).all() else np.zeros(1)
         if eig[0] <= 1e-12 * max(1.0, float(eig[-1])):
@@ -400,11 +424,7 @@ class Robot(JointSpace):
                 "link mass/inertia or a motor inertia",
                 argument="q",
             )
-        raise InvalidArgument(
-            "forward_dynamics: q̈ overflowed for finite inputs (|q̈| >= "
-            f"{MAX_MAGNITUDE:.0e}); check the magnitudes of qd and tau",
-            argument="tau",
-        )
+        _blame("forward_dynamics: q̈", (tau, "tau"))
 
     def nonlinear_effects(self, q: Any, qd: Any) -> Array:
         """Return C(q, q̇) q̇ + g(q), (n,)."""
@@ -466,12 +486,12 @@ def _limit(values: Array | None, n: int) -> Array:
     return np.full(n, np.inf) if values is None else np.asarray(values, float).copy()
 
 
-def _finite(out: Array) -> Array:
-    # RNEA carries any overflow of finite inputs into its output
-    if not _hypot(*out.tolist()) < _BIG:
-        raise InvalidArgument(
-            f"inverse_dynamics overflowed (|τ| >= {_BIG:.0e}) for finite inputs; "
-            "check the magnitudes of the arguments",
-            argument="qdd",
-        )
-    return out
+def _blame(what: str, *named: tuple[Array, str]) -> None:
+    """Raise for a result of magnitude >= MAX_MAGNITUDE, naming the huge input."""
+    for v, name in named:
+        as_vector(v, v.size, name)  # raises naming the first input of norm >= 1e50
+    raise InvalidArgument(
+        f"{what} overflowed (magnitude >= {_BIG:.0e}) for inputs below "
+        f"{_BIG:.0e}; check their magnitudes",
+        argument=named[-1][1],
+    )

@@ -33,20 +33,24 @@ def _describe(x: Any) -> str:
     return f"{type(x).__name__} {text}"
 
 
-def as_vector(x: Any, n: int, name: str) -> NDArray[np.float64]:
+def as_vector(
+    x: Any, n: int, name: str, *, max_norm: float = MAX_MAGNITUDE
+) -> NDArray[np.float64]:
     """Return ``x`` as a finite float64 vector of shape ``(n,)``.
 
     Args:
         x: array-like of length ``n``.
         n: expected length.
         name: argument name used in the error message.
+        max_norm: bound on the vector's norm (default ``MAX_MAGNITUDE``); ``inf``
+            checks finiteness only.
 
     Returns:
         The vector (``x`` itself when it already is a float64 ndarray of shape (n,)).
 
     Raises:
         InvalidArgument: wrong shape, non-numeric, NaN or inf, or a norm of
-            ``MAX_MAGNITUDE`` (1e50) or more.
+            ``max_norm`` (default 1e50) or more.
     """
     if type(x) is _ndarray and x.dtype is _f64 and x.shape == (n,):
         v = x
@@ -62,12 +66,12 @@ def as_vector(x: Any, n: int, name: str) -> NDArray[np.float64]:
         v = np.ascontiguousarray(v)
     # hypot never overflows: it is finite and below MAX_MAGNITUDE exactly when
     # every entry is finite and no larger than MAX_MAGNITUDE / sqrt(n)
-    if not _hypot(*v.tolist()) < MAX_MAGNITUDE:
-        _raise_not_finite(v, name)
+    if not _hypot(*v.tolist()) < max_norm:
+        _raise_not_finite(v, name, max_norm)
     return v
 
 
-def _raise_not_finite(v: NDArray[np.float64], name: str) -> None:
+def _raise_not_finite(v: NDArray[np.float64], name: str, max_norm: float) -> None:
     finite = np.isfinite(v)
     if not finite.all():
         bad = int(np.flatnonzero(~finite)[0])
@@ -76,11 +80,11 @@ def _raise_not_finite(v: NDArray[np.float64], name: str) -> None:
             argument=name,
             index=bad,
         )
-    big = np.abs(v) >= MAX_MAGNITUDE / math.sqrt(max(v.size, 1))
+    big = np.abs(v) >= max_norm / math.sqrt(max(v.size, 1))
     if big.any():
         bad = int(np.flatnonzero(big)[0])
         raise InvalidArgument(
-            f"{name} must have entries of magnitude below {MAX_MAGNITUDE:.0e} "
+            f"{name} must have entries of magnitude below {max_norm:.0e} "
             f"(SI units), got {v[bad]!r} at index {bad}",
             argument=name,
             index=bad,

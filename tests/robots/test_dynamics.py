@@ -286,39 +286,77 @@ def _same_inputs(x):
     ]
 
 
+def _outcome(call, args):
+    try:
+        return np.array(call(*args))
+    except ArmtrackError as err:
+        return (type(err), err.argument)
+
+
 @pytest.mark.parametrize("name", ["ur5", "panda", "cartesian_ppp"])
 def test_fast_and_validated_paths_agree(name):
-    # Robot's hot calls check float64 arrays inline and send anything else to
-    # robots.validation.as_vector: both paths must give the same numbers and the
-    # same errors (the inline check is the speed kernel, as_vector the reference)
+    # Robot's hot calls check float64 arrays inline and send anything else to the
+    # validated path (robots.validation): both paths must give the same numbers
+    # and the same errors (the inline check is the speed kernel, the validated
+    # path the reference). A list takes the validated path.
     robot = models.CATALOG[name]()
     rng = np.random.default_rng(11)
     q, qd, qdd = robot.random_q(rng), rng.normal(size=robot.n), rng.normal(size=robot.n)
     calls = {
-        "mass_matrix": lambda a, b, c: robot.mass_matrix(a),
-        "coriolis": lambda a, b, c: robot.coriolis(a, b),
-        "gravity": lambda a, b, c: robot.gravity(a),
-        "inverse_dynamics": robot.inverse_dynamics,
-        "forward_dynamics": robot.forward_dynamics,
+        "mass_matrix": (lambda a, b, c: robot.mass_matrix(a), 1),
+        "coriolis": (lambda a, b, c: robot.coriolis(a, b), 2),
+        "gravity": (lambda a, b, c: robot.gravity(a), 1),
+        "inverse_dynamics": (robot.inverse_dynamics, 3),
+        "forward_dynamics": (robot.forward_dynamics, 3),
     }
-    for call in calls.values():
+    for call, _ in calls.values():
         expected = np.array(call(q, qd, qdd))
         for a, b, c in zip(*(_same_inputs(v) for v in (q, qd, qdd)), strict=True):
             np.testing.assert_array_equal(call(a, b, c), expected)
     n = robot.n
-    bad = [
-        (np.zeros(n + 1), "length"),
-        (np.zeros((2, n)), "length"),
-        (np.full(n, np.nan), "finite"),
-        (np.full(n, 1e300), "magnitude"),
-        (np.array(["a"] * n), "numbers"),
-    ]
-    for name_, call in calls.items():
-        for x, match in bad:
-            for args in ((x, qd, qdd), (q, x, qdd), (q, qd, x)):
-                if name_ in ("mass_matrix", "gravity") and args[0] is not x:
-                    continue
-                if name_ == "coriolis" and args[2] is x:
-                    continue
-                with pytest.raises(ArmtrackError, match=match):
+    for call, used in calls.values():
+        for value in (1e300, 1e49, 1e51, -1e60, np.nan, np.inf):
+            for k in range(used):
+                fast = [q, qd, qdd]
+                fast[k] = np.full(n, value)
+                slow = [list(v) for v in fast]
+                a, b = _outcome(call, fast), _outcome(call, slow)
+                if isinstance(a, tuple) or isinstance(b, tuple):
+                    assert a == b, (value, k)
+                else:
+                    np.testing.assert_array_equal(a, b)
+                if not np.isfinite(value):
+                    assert isinstance(a, tuple) and a[1] in ("q", "qd", "qdd", "tau")
+        for bad in (np.zeros(n + 1), np.zeros((2, n)), np.array(["a"] * n)):
+            for k in range(used):
+                args = [q, qd, qdd]
+                args[k] = bad
+                with pytest.raises(ArmtrackError):
                     call(*args)
+
+
+def test_huge_inputs_are_refused_where_they_matter():
+    # mass_matrix, gravity, coriolis bound their inputs (|x| < 1e50); inverse and
+    # forward dynamics bound their result (which huge velocities or accelerations
+    # show in) and then name the huge input
+    robot = models.ur5()
+    q = robot.random_q(3)
+    with pytest.raises(ArmtrackError, match="magnitude below") as info:
+        robot.mass_matrix(np.full(6, 1e60))
+    assert info.value.argument == "q"
+    for k, name in ((1, "qd"), (2, "qdd")):
+        args = [q, np.zeros(6), np.zeros(6)]
+        args[k] = np.full(6, 1e60)
+        with pytest.raises(ArmtrackError, match="magnitude below") as info:
+            robot.inverse_dynamics(*args)
+        assert info.value.argument == name
+    tau = robot.inverse_dynamics(q, np.zeros(6), np.zeros(6))
+    with pytest.raises(ArmtrackError, match="magnitude below") as info:
+        robot.forward_dynamics(q, np.zeros(6), tau + 1e60)
+    assert info.value.argument == "tau"
+    # a huge angle of a revolute joint is only an angle: both paths accept it
+    far = q + 2 * np.pi * 1e60
+    np.testing.assert_array_equal(
+        robot.inverse_dynamics(far, np.zeros(6), np.zeros(6)),
+        robot.inverse_dynamics(list(far), [0.0] * 6, [0.0] * 6),
+    )
