@@ -157,8 +157,8 @@ def test_save_html_failures_are_named_errors(tmp_path: Path, target: str) -> Non
         v.save_html(path)
 
 
-def test_save_html_rejects_bytes_paths(tmp_path: Path) -> None:
+def test_save_html_to_a_bytes_path_writes_that_file(tmp_path: Path) -> None:
     v = Viewer(robots.models.planar_2r())
-    with pytest.raises(ArmtrackError, match="path"):
-        v.save_html(bytes(tmp_path / "out.html"))
-    assert list(tmp_path.iterdir()) == []
+    out = v.save_html(bytes(tmp_path / "out.html"))
+    assert [p.name for p in tmp_path.iterdir()] == ["out.html"]
+    assert out == str(tmp_path / "out.html")
