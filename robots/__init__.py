@@ -1,7 +1,9 @@
 """armtrack ``robots``: robot models — kinematics, singularity measures, dynamics.
 
 Public API: :class:`DHLink`, :class:`Robot`, :func:`from_dh`, :func:`from_urdf`,
-:mod:`models`, :func:`perturb`, :class:`ArmtrackError`.
+:mod:`models`, :func:`perturb`, :class:`ArmtrackError`; collision scenes:
+:class:`Scene` with the shapes :class:`Box`, :class:`Sphere`, :class:`Cylinder`,
+:class:`Capsule`, :class:`Mesh`.
 """
 
 from __future__ import annotations
@@ -12,6 +14,8 @@ from .dh import DHLink
 from .errors import ArmtrackError
 from .perturb import perturb
 from .robot import Robot, from_dh
+from .scene import Scene
+from .shapes import Box, Capsule, Cylinder, Mesh, Sphere
 from .singularity import SingularityReport
 from .urdf import from_urdf, to_urdf
 
@@ -19,6 +23,12 @@ __version__ = "0.1.0"
 
 __all__ = [
     "ArmtrackError",
+    "Box",
+    "Capsule",
+    "Cylinder",
+    "Mesh",
+    "Scene",
+    "Sphere",
     "DHLink",
     "Robot",
     "SingularityReport",

@@ -30,7 +30,7 @@ from typing import Any
 
 import numpy as np
 
-from .dh import DHLink
+from .dh import DEFAULT_RADIUS, DHLink
 from .errors import ArmtrackError, InvalidDescription
 
 _TOP = {
@@ -63,6 +63,7 @@ _LINK = {
     "inertia",
     "motor_inertia",
     "gear_ratio",
+    "radius",
 }
 _REQUIRED = ("a", "alpha", "d", "theta")
 DATA_DIR = Path(__file__).resolve().parent / "data"
@@ -232,6 +233,8 @@ def to_dict(robot: Any) -> dict[str, Any]:
             row["motor_inertia"] = L.motor_inertia
         if L.gear_ratio != 1.0:
             row["gear_ratio"] = L.gear_ratio
+        if L.radius != DEFAULT_RADIUS:
+            row["radius"] = L.radius
         rows.append(row)
     out: dict[str, Any] = {
         "name": robot.name,

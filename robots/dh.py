@@ -29,6 +29,8 @@ from .errors import InvalidArgument, InvalidDHTable
 
 JointType = Literal["revolute", "prismatic"]
 _JOINT_TYPES = ("revolute", "prismatic")
+#: Default collision radius of a DH link [m] (see :mod:`robots.collision`).
+DEFAULT_RADIUS = 0.05
 
 
 def _finite(value: Any, field_name: str, row: int | None) -> float:
@@ -123,6 +125,9 @@ class DHLink:
             ``motor_inertia * gear_ratio**2`` is added to D's diagonal.
         gear_ratio: gear reduction (> 0).
         jlim: symmetric jerk limit [rad/s³ or m/s³]; None -> unlimited.
+        radius: collision radius [m] of the link's capsules (around its ``a`` and
+            ``d`` segments, see :mod:`robots.collision`), >= 0; 0 gives the link
+            no collision geometry.
     """
 
     a: float
@@ -141,6 +146,7 @@ class DHLink:
     motor_inertia: float = 0.0
     gear_ratio: float = 1.0
     jlim: float | None = None
+    radius: float = DEFAULT_RADIUS
 
     def __post_init__(self) -> None:
         set_ = object.__setattr__
@@ -184,6 +190,12 @@ class DHLink:
                 f"DHLink.gear_ratio must be > 0, got {gr}", argument="gear_ratio"
             )
         set_(self, "gear_ratio", gr)
+        radius = _finite(self.radius, "radius", None)
+        if radius < 0:
+            raise InvalidDHTable(
+                f"DHLink.radius must be >= 0 [m], got {radius}", argument="radius"
+            )
+        set_(self, "radius", radius)
 
     @property
     def is_revolute(self) -> bool:

@@ -41,6 +41,13 @@ class InvalidDescription(ArmtrackError):
     """A robot description file (YAML/TOML) is malformed; names file, row, field."""
 
 
+class InvalidScene(ArmtrackError):
+    """A scene request or file is malformed (name clash, unknown name, bad field).
+
+    Scene-file errors name the file, the entry and the field.
+    """
+
+
 class SingularMassMatrix(ArmtrackError):
     """The mass matrix D(q) is singular, so forward dynamics is undefined."""
 

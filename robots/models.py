@@ -183,13 +183,16 @@ def elbow_6dof(a2: float = 0.5, a3: float = 0.5, d6: float = 0.1) -> Robot:
     ``(a3, 0, 0, θ3)``, ``(0, -90°, 0, θ4)``, ``(0, 90°, 0, θ5)``,
     ``(0, 0, d6, θ6)``; joint limits ±π. Inertial data are illustrative (solid
     aluminium-like cylinders), not from a real product; limits: 2 rad/s, 10 rad/s²,
-    200 rad/s³ and 200/200/100/20/20/10 N·m.
+    200 rad/s³ and 200/200/100/20/20/10 N·m. Collision radii: 40 mm for the arm
+    links (the radius of the cylinders of the inertia model), 60 mm for the base
+    joint, 35/35/30 mm for the wrist.
     """
     a2 = as_scalar(a2, "a2", positive=True)
     a3 = as_scalar(a3, "a3", positive=True)
     d6 = as_scalar(d6, "d6", nonnegative=True)
     masses = [4.0, 3.0, 2.5, 0.8, 0.6, 0.3]
     taus = [200.0, 200.0, 100.0, 20.0, 20.0, 10.0]
+    radii = [0.06, 0.04, 0.04, 0.035, 0.035, 0.03]
     geo = [
         (0, PI / 2, 0),
         (a2, 0, 0),
@@ -223,6 +226,7 @@ def elbow_6dof(a2: float = 0.5, a3: float = 0.5, d6: float = 0.1) -> Robot:
                 inertia=inertia,
                 motor_inertia=1e-4,
                 gear_ratio=50.0 if i < 3 else 30.0,
+                radius=radii[i],
             )
         )
     return from_dh(
@@ -244,7 +248,10 @@ def ur5() -> Robot:
     tensors; they are approximated as solid cylinders of the link's length and
     radius, as ``ur_description`` does. Joint limits ±2π, speed π rad/s (UR5
     datasheet: 180°/s), torque 150/150/150/28/28/28 N·m (UR5 joint sizes 3/3/3/1/1/1);
-    acceleration 15 rad/s² and jerk 150 rad/s³ are our defaults.
+    acceleration 15 rad/s² and jerk 150 rad/s³ are our defaults. Collision radii
+    (capsules, :mod:`robots.collision`) are the same cylinder radii: 60/54/60 mm
+    for the size-3 shoulder, upper arm and elbow housings, 40/40/37.5 mm for the
+    size-1 wrists and the flange (UR5 housings are 120 mm and 80-90 mm across).
     """
     d = [0.089159, 0.0, 0.0, 0.10915, 0.09465, 0.0823]
     a = [0.0, -0.425, -0.39225, 0.0, 0.0, 0.0]
@@ -287,6 +294,7 @@ def ur5() -> Robot:
             mass=m[i],
             com=com[i],
             inertia=inertias[i],
+            radius=r[i],
         )
         for i in range(6)
     ]
@@ -310,6 +318,9 @@ def puma560() -> Robot:
     only given about its joint axis (0.35 kg·m² about y1); we make it isotropic,
     which leaves the dynamics unchanged since link 1 only turns about that axis.
     Joint limits (deg): ±160, [-45, 225], [-225, 45], [-110, 170], ±100, ±266.
+    Collision radii 100/80/60/50/40/30 mm: the trunk and shoulder housing (about
+    0.2 m across), the upper arm (about 0.16 m deep), the elbow, the forearm tube
+    (about 0.1 m) and the wrist (about 0.08 and 0.06 m).
     """
     deg = PI / 180
     a = [0.0, 0.4318, 0.0203, 0.0, 0.0, 0.0]
@@ -337,6 +348,7 @@ def puma560() -> Robot:
     qlim = [(-160, 160), (-45, 225), (-225, 45), (-110, 170), (-100, 100), (-266, 266)]
     vlim = [8.0, 10.0, 10.0, 5.0, 5.0, 5.0]
     taus = [97.6, 186.4, 89.4, 24.2, 20.1, 21.3]
+    radii = [0.10, 0.08, 0.06, 0.05, 0.04, 0.03]
     links = [
         DHLink(
             a[i],
@@ -353,6 +365,7 @@ def puma560() -> Robot:
             inertia=inertia[i],
             motor_inertia=jm[i],
             gear_ratio=gr[i],
+            radius=radii[i],
         )
         for i in range(6)
     ]
@@ -373,7 +386,9 @@ def panda() -> Robot:
     Gaz, Cognetti, Oliva, Robuffo Giordano & De Luca, "Dynamic Identification of
     the Franka Emika Panda Robot With Retrieval of Feasible Parameters Using
     Penalty-Based Optimization", IEEE RA-L 2019 (as used in franka_description),
-    in the modified-DH link frames.
+    in the modified-DH link frames. Collision radii 60 mm for links 1-5, 50 and
+    40 mm for links 6-7 (the radii of franka_description's collision cylinders
+    and capsules: the arm's housings are about 0.12 m across).
     """
     a = [0.0, 0.0, 0.0, 0.0825, -0.0825, 0.0, 0.088]
     d = [0.333, 0.0, 0.316, 0.0, 0.384, 0.0, 0.0]
@@ -391,6 +406,7 @@ def panda() -> Robot:
     alim = [15.0, 7.5, 10.0, 12.5, 15.0, 20.0, 20.0]
     jlim = [7500.0, 3750.0, 5000.0, 6250.0, 7500.0, 10000.0, 10000.0]
     taus = [87.0, 87.0, 87.0, 87.0, 12.0, 12.0, 12.0]
+    radii = [0.06, 0.06, 0.06, 0.06, 0.06, 0.05, 0.04]
     m = [4.970684, 0.646926, 3.228604, 3.587895, 1.225946, 1.666555, 0.735522]
     com = [
         (3.875e-03, 2.081e-03, -4.762e-02),
@@ -429,6 +445,7 @@ def panda() -> Robot:
                 mass=m[i],
                 com=com[i],
                 inertia=inertia,
+                radius=radii[i],
             )
         )
     tool = np.eye(4)

@@ -20,6 +20,7 @@ links:
   inertia: [0.012, 0.012, 0.012]
   motor_inertia: 0.0001
   gear_ratio: 50.0
+  radius: 0.06
 - a: 0.5
   alpha: 0.0
   d: 0.0
@@ -35,6 +36,7 @@ links:
   inertia: [0.0024000000000000002, 0.0637, 0.0637]
   motor_inertia: 0.0001
   gear_ratio: 50.0
+  radius: 0.04
 - a: 0.5
   alpha: 0.0
   d: 0.0
@@ -50,6 +52,7 @@ links:
   inertia: [0.002, 0.05308333333333334, 0.05308333333333334]
   motor_inertia: 0.0001
   gear_ratio: 50.0
+  radius: 0.04
 - a: 0.0
   alpha: -1.5707963267948966
   d: 0.0
@@ -65,6 +68,7 @@ links:
   inertia: [0.0024000000000000002, 0.0024000000000000002, 0.0024000000000000002]
   motor_inertia: 0.0001
   gear_ratio: 30.0
+  radius: 0.035
 - a: 0.0
   alpha: 1.5707963267948966
   d: 0.0
@@ -80,6 +84,7 @@ links:
   inertia: [0.0018, 0.0018, 0.0018]
   motor_inertia: 0.0001
   gear_ratio: 30.0
+  radius: 0.035
 - a: 0.0
   alpha: 0.0
   d: 0.1
@@ -95,3 +100,4 @@ links:
   inertia: [0.0009, 0.0009, 0.0009]
   motor_inertia: 0.0001
   gear_ratio: 30.0
+  radius: 0.03

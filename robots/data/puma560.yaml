@@ -20,6 +20,7 @@ links:
   inertia: [0.35, 0.35, 0.35]
   motor_inertia: 0.0002
   gear_ratio: 62.6111
+  radius: 0.1
 - a: 0.4318
   alpha: 0.0
   d: 0.0
@@ -35,6 +36,7 @@ links:
   inertia: [0.13, 0.524, 0.539]
   motor_inertia: 0.0002
   gear_ratio: 107.815
+  radius: 0.08
 - a: 0.0203
   alpha: -1.5707963267948966
   d: 0.15005
@@ -50,6 +52,7 @@ links:
   inertia: [0.066, 0.086, 0.0125]
   motor_inertia: 0.0002
   gear_ratio: 53.7063
+  radius: 0.06
 - a: 0.0
   alpha: 1.5707963267948966
   d: 0.4318
@@ -80,6 +83,7 @@ links:
   inertia: [0.0003, 0.0004, 0.0003]
   motor_inertia: 3.3e-05
   gear_ratio: 71.923
+  radius: 0.04
 - a: 0.0
   alpha: 0.0
   d: 0.0
@@ -95,3 +99,4 @@ links:
   inertia: [0.00015, 0.00015, 4.0e-05]
   motor_inertia: 3.3e-05
   gear_ratio: 76.686
+  radius: 0.03

@@ -1,0 +1,604 @@
+r"""A :class:`Scene`: the robot, obstacles and held objects, with collision queries.
+
+``Scene(robot)`` starts from the robot's collision geometry and self-collision
+pairs (:mod:`robots.collision`). Obstacles are shapes (:mod:`robots.shapes`) at
+4x4 poses in the world frame (the frame of ``robot.base``); objects attached to
+the tool move with it. Which pairs are checked:
+
+* robot–robot: the self-collision pairs of :func:`robots.collision.robot_geometry`;
+* robot–obstacle: every moving robot body against every obstacle (the fixed base
+  is not checked against obstacles: that distance never changes, so an obstacle
+  touching the base is allowed);
+* attached–obstacle, and attached–robot except the tool's own link (the body
+  the tool frame is on) and the bodies named in ``touch_links``;
+* obstacle–obstacle: never (obstacles may touch or overlap each other).
+
+Distances are signed (negative in penetration for primitive pairs; see
+:mod:`robots.shapes` for meshes) and computed by coal through pinocchio
+(``pin.computeDistances``/``pin.computeCollisions``). ``check_motion`` is the
+certified segment check of :mod:`robots.motion_check`.
+
+An attached object's ``mass``, ``com`` (in the object's frame) and ``inertia``
+(about the COM, axes of the object's frame) are a payload: :attr:`Scene.robot` is a
+copy of the robot with those bodies appended to the tool's joint, so its
+dynamics, torque-limit checks and computed torque see the payload; the robot
+passed in is never modified (:attr:`Scene.base_robot`).
+
+Reads (every query) may run from several threads at once: each thread gets its
+own pinocchio ``Data`` and ``GeometryData``. Mutations (add, remove, attach,
+detach) must not race with queries. Scenes pickle (the robot and the object
+list; geometry is rebuilt on load).
+"""
+
+from __future__ import annotations
+
+import os
+import threading
+from collections.abc import Sequence
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+import pinocchio as pin
+from numpy.typing import NDArray
+
+from .collision import RobotGeometry, robot_geometry
+from .errors import InvalidArgument, InvalidScene
+from .motion_check import MotionReport, certify_path, joint_radii
+from .shapes import (
+    Box,
+    Capsule,
+    Cylinder,
+    Mesh,
+    Shape,
+    Sphere,
+    check_shape,
+    coal_geometry,
+)
+from .validation import as_array, as_scalar, as_transform, as_vector
+
+Array = NDArray[np.float64]
+
+
+def _frozen(a: Array) -> Array:
+    a = np.array(a, dtype=float)
+    a.setflags(write=False)
+    return a
+
+
+@dataclass(frozen=True)
+class Obstacle:
+    """An obstacle: ``shape`` at ``pose`` (4x4, world frame), called ``name``."""
+
+    name: str
+    shape: Shape
+    pose: Array
+
+
+@dataclass(frozen=True)
+class Attached:
+    """An object held by the tool: ``shape`` at ``pose_in_tool`` and its payload.
+
+    ``com`` [m] is in the object's frame, ``inertia`` [kg·m²] about the COM in the
+    object's axes, ``mass`` [kg]. ``touch_links``: robot bodies it may touch.
+    """
+
+    name: str
+    shape: Shape
+    pose_in_tool: Array
+    mass: float
+    com: Array
+    inertia: Array
+    touch_links: tuple[str, ...] = ()
+
+
+@dataclass(frozen=True)
+class DistanceReport:
+    """The smallest signed distance and where it is.
+
+    Attributes:
+        distance: smallest signed distance [m] over the checked pairs (negative in
+            penetration; inf when nothing is checked).
+        pair: the names of the two bodies (robot link, obstacle or attached
+            object), or None when nothing is checked.
+        points: the witness points (2, 3) on each body, world frame [m] (None when
+            nothing is checked).
+    """
+
+    distance: float
+    pair: tuple[str, str] | None
+    points: Array | None
+
+
+@dataclass(frozen=True)
+class PlacedShape:
+    """A piece of geometry for drawing: ``shape`` at ``pose`` (world) on ``body``.
+
+    ``kind`` is ``"robot"``, ``"attached"`` or ``"obstacle"``.
+    """
+
+    name: str
+    body: str
+    kind: str
+    shape: Shape
+    pose: Array
+
+
+class _Built:
+    """The combined geometry model of one scene state (immutable once built)."""
+
+    def __init__(self, scene: Scene) -> None:
+        robot, geo = scene.base_robot, scene.geometry
+        gm = geo.model.copy()
+        gm.removeAllCollisionPairs()
+        names = list(geo.body_names)
+        n_robot = len(names)
+        moving = [i for i in range(n_robot) if gm.geometryObjects[i].parentJoint]
+        frame = robot.model.frames[robot.tool_frame_id]
+        tool_joint = frame.parentJoint
+        pieces = [
+            (g.parentJoint, g.placement, g.geometry)
+            for g in gm.geometryObjects
+            if g.parentJoint
+        ]
+        attached_ids = []
+        for a in scene.attached:
+            placement = frame.placement * pin.SE3(a.pose_in_tool)
+            geom = coal_geometry(a.shape)
+            gm.addGeometryObject(
+                pin.GeometryObject(a.name, tool_joint, placement, geom)
+            )
+            attached_ids.append(len(names))
+            names.append(a.name)
+            pieces.append((tool_joint, placement, geom))
+        obstacle_ids = []
+        for o in scene.obstacles:
+            gm.addGeometryObject(
+                pin.GeometryObject(o.name, 0, pin.SE3(o.pose), coal_geometry(o.shape))
+            )
+            obstacle_ids.append(len(names))
+            names.append(o.name)
+        pairs = list(geo.self_pairs)
+        pairs += [(i, k) for i in moving for k in obstacle_ids]
+        for a, i in zip(scene.attached, attached_ids, strict=True):
+            pairs += [(i, k) for k in obstacle_ids]
+            skip = set(a.touch_links)
+            pairs += [
+                (r, i)
+                for r in range(n_robot)
+                if gm.geometryObjects[r].parentJoint != tool_joint
+                and names[r] not in skip
+            ]
+        for i, j in pairs:
+            gm.addCollisionPair(pin.CollisionPair(i, j))
+        self.model = robot.model
+        self.gm = gm
+        self.names = tuple(names)
+        self.n_pairs = len(pairs)
+        self.pieces = pieces
+        lim = robot.qlim
+        prismatic = np.array([t == "prismatic" for t in robot.joint_types])
+        self.open_prismatic = prismatic & ~np.isfinite(lim).all(axis=1)
+        extent = np.where(prismatic, np.abs(lim).max(axis=1), 0.0)
+        extent[self.open_prismatic] = 0.0
+        self.extent = extent
+        self.radii = joint_radii(robot.model, pieces, extent)
+
+    def radii_for(self, q_lo: Array, q_hi: Array) -> Array:
+        if not self.open_prismatic.any():
+            return self.radii
+        extent = self.extent.copy()
+        reach = np.maximum(np.abs(q_lo), np.abs(q_hi))
+        extent[self.open_prismatic] = reach[self.open_prismatic]
+        return joint_radii(self.model, self.pieces, extent)
+
+
+class Scene:
+    """The robot plus named obstacles and attached objects (see module docstring).
+
+    Args:
+        robot: a :class:`~robots.Robot` (DH or URDF) with collision geometry.
+
+    Raises:
+        InvalidArgument: ``robot`` is not a Robot or has no collision geometry.
+    """
+
+    def __init__(self, robot: Any) -> None:
+        if not hasattr(robot, "model") or not hasattr(robot, "tool_frame_id"):
+            raise InvalidArgument(
+                f"robot must be a robots.Robot, got {type(robot).__name__}",
+                argument="robot",
+            )
+        self.base_robot = robot
+        self.geometry: RobotGeometry = robot_geometry(robot)
+        self._obstacles: dict[str, Obstacle] = {}
+        self._attached: dict[str, Attached] = {}
+        self._init_caches()
+
+    def _init_caches(self) -> None:
+        self._local = threading.local()
+        self._built: _Built | None = None
+        self._payload_robot: Any = None
+        self._lock = threading.Lock()
+
+    # ------------------------------------------------------------ contents
+    @property
+    def obstacles(self) -> tuple[Obstacle, ...]:
+        """The obstacles, in the order they were added."""
+        return tuple(self._obstacles.values())
+
+    @property
+    def attached(self) -> tuple[Attached, ...]:
+        """The attached objects, in the order they were attached."""
+        return tuple(self._attached.values())
+
+    @property
+    def robot(self) -> Any:
+        """The robot whose dynamics include the attached objects' payload.
+
+        A copy with the payload bodies appended to the tool's joint; the input
+        robot itself when nothing with mass is attached.
+        """
+        if self._payload_robot is None:
+            self._payload_robot = self._make_payload_robot()
+        return self._payload_robot
+
+    def _make_payload_robot(self) -> Any:
+        robot = self.base_robot
+        heavy = [a for a in self._attached.values() if a.mass > 0]
+        if not heavy:
+            return robot
+        new = robot.copy()
+        frame = new.model.frames[new.tool_frame_id]
+        for a in heavy:
+            inertia = pin.Inertia(a.mass, np.array(a.com), np.array(a.inertia))
+            placement = frame.placement * pin.SE3(a.pose_in_tool)
+            new.model.appendBodyToJoint(frame.parentJoint, inertia, placement)
+        return new
+
+    def _check_name(self, name: Any) -> str:
+        if not isinstance(name, str) or not name:
+            raise InvalidArgument(
+                f"name must be a non-empty string, got {name!r}", argument="name"
+            )
+        taken = (
+            set(self._obstacles) | set(self._attached) | set(self.geometry.body_names)
+        )
+        if name in taken:
+            raise InvalidScene(
+                f"name {name!r} is already used in this scene (obstacles, attached "
+                "objects and robot bodies share one name space)",
+                argument="name",
+            )
+        return name
+
+    def add(self, shape: Shape, pose: Any = None, *, name: str) -> None:
+        """Add an obstacle ``shape`` at ``pose`` (4x4, world frame; default I).
+
+        Raises:
+            InvalidArgument: not a shape, a pose that is not a rigid transform, or
+                an empty name.
+            InvalidScene: the name is already used.
+        """
+        shape = check_shape(shape)
+        T = np.eye(4) if pose is None else as_transform(pose, "pose")
+        name = self._check_name(name)
+        coal_geometry(shape)  # a mesh that coal cannot read fails here
+        self._obstacles[name] = Obstacle(name, shape, _frozen(T))
+        self._changed(payload=False)
+
+    def remove(self, name: str) -> None:
+        """Remove the obstacle called ``name``.
+
+        Raises:
+            InvalidScene: no obstacle of that name (the message lists them).
+        """
+        if name not in self._obstacles:
+            raise InvalidScene(
+                f"remove: no obstacle named {name!r}; obstacles: "
+                f"{sorted(self._obstacles)}",
+                argument="name",
+            )
+        del self._obstacles[name]
+        self._changed(payload=False)
+
+    def attach(
+        self,
+        shape: Shape,
+        pose_in_tool: Any = None,
+        *,
+        name: str,
+        mass: float = 0.0,
+        com: Any = (0.0, 0.0, 0.0),
+        inertia: Any = None,
+        touch_links: Sequence[str] = (),
+    ) -> None:
+        """Attach ``shape`` to the tool at ``pose_in_tool`` (4x4, tool frame).
+
+        Args:
+            shape: the held object's shape.
+            pose_in_tool: its pose in the tool frame (default I).
+            name: its name (unique in the scene).
+            mass: payload mass [kg], >= 0.
+            com: (3,) centre of mass in the object's frame [m].
+            inertia: (3, 3) symmetric PSD inertia about the COM, object axes
+                [kg·m²] (default zeros: a point mass).
+            touch_links: robot body names the object may touch (not checked).
+
+        Raises:
+            InvalidArgument: bad shape, pose, mass, com, inertia or touch_links.
+            InvalidScene: the name is already used.
+        """
+        shape = check_shape(shape)
+        T = (
+            np.eye(4)
+            if pose_in_tool is None
+            else as_transform(pose_in_tool, "pose_in_tool")
+        )
+        mass = as_scalar(mass, "mass", nonnegative=True)
+        c = as_vector(
+            np.asarray(com, dtype=float) if not isinstance(com, str) else com, 3, "com"
+        )
+        I = (
+            np.zeros((3, 3))
+            if inertia is None
+            else as_array(inertia, (3, 3), "inertia")
+        )
+        if np.abs(I - I.T).max() > 1e-9 * max(1.0, np.abs(I).max()) or (
+            np.linalg.eigvalsh(0.5 * (I + I.T))[0] < -1e-12
+        ):
+            raise InvalidArgument(
+                "inertia must be a symmetric positive semi-definite 3x3 matrix",
+                argument="inertia",
+            )
+        links = tuple(touch_links)
+        unknown = [t for t in links if t not in self.geometry.body_names]
+        if unknown:
+            raise InvalidArgument(
+                f"touch_links: unknown robot bodies {unknown}; bodies: "
+                f"{sorted(set(self.geometry.body_names))}",
+                argument="touch_links",
+            )
+        name = self._check_name(name)
+        coal_geometry(shape)
+        self._attached[name] = Attached(
+            name,
+            shape,
+            _frozen(T),
+            mass,
+            _frozen(c),
+            _frozen(0.5 * (I + I.T)),
+            links,
+        )
+        self._changed(payload=True)
+
+    def detach(self, name: str) -> Attached:
+        """Detach the object called ``name`` and return it.
+
+        Raises:
+            InvalidScene: nothing of that name is attached.
+        """
+        if name not in self._attached:
+            raise InvalidScene(
+                f"detach: no attached object named {name!r}; attached: "
+                f"{sorted(self._attached)}",
+                argument="name",
+            )
+        out = self._attached.pop(name)
+        self._changed(payload=True)
+        return out
+
+    def _changed(self, *, payload: bool) -> None:
+        with self._lock:
+            self._built = None
+            if payload:
+                self._payload_robot = None
+
+    # -------------------------------------------------------------- workers
+    def _state(self) -> tuple[_Built, Any, Any]:
+        built = self._built
+        if built is None:
+            with self._lock:
+                if self._built is None:
+                    self._built = _Built(self)
+                built = self._built
+        local = self._local
+        if getattr(local, "built", None) is not built:
+            local.built = built
+            local.data = built.model.createData()
+            local.gdata = pin.GeometryData(built.gm)
+        return built, local.data, local.gdata
+
+    def _distance_fn(self) -> tuple[_Built, Any]:
+        built, data, gdata = self._state()
+        model, gm, results = built.model, built.gm, gdata.distanceResults
+        compute = pin.computeDistances
+        if built.n_pairs == 0:
+            return built, lambda q: np.inf
+
+        def distance(q: Array) -> float:
+            return results[compute(model, data, gm, gdata, q)].min_distance
+
+        return built, distance
+
+    def _q(self, q: Any, name: str = "q") -> Array:
+        return as_vector(q, self.base_robot.n, name)
+
+    # -------------------------------------------------------------- queries
+    def in_collision(self, q: Any) -> bool:
+        """Return True when any checked pair is in contact at ``q`` (n,)."""
+        q = self._q(q)
+        built, data, gdata = self._state()
+        if built.n_pairs == 0:
+            return False
+        return bool(pin.computeCollisions(built.model, data, built.gm, gdata, q, True))
+
+    def collisions(self, q: Any) -> list[tuple[str, str]]:
+        """Return the colliding body pairs at ``q`` by name (each pair once)."""
+        q = self._q(q)
+        built, data, gdata = self._state()
+        if built.n_pairs == 0:
+            return []
+        pin.computeCollisions(built.model, data, built.gm, gdata, q, False)
+        out: list[tuple[str, str]] = []
+        for cp, res in zip(
+            built.gm.collisionPairs, gdata.collisionResults, strict=True
+        ):
+            if res.isCollision():
+                pair = (built.names[cp.first], built.names[cp.second])
+                if pair not in out:
+                    out.append(pair)
+        return out
+
+    def distance(self, q: Any) -> float:
+        """Return the smallest signed distance [m] at ``q`` (n,).
+
+        Negative in penetration; inf when the scene checks no pair.
+        """
+        q = self._q(q)
+        return float(self._distance_fn()[1](q))
+
+    def distance_report(self, q: Any) -> DistanceReport:
+        """Return the smallest signed distance at ``q`` with its pair and points."""
+        q = self._q(q)
+        built, data, gdata = self._state()
+        if built.n_pairs == 0:
+            return DistanceReport(np.inf, None, None)
+        k = pin.computeDistances(built.model, data, built.gm, gdata, q)
+        res, cp = gdata.distanceResults[k], built.gm.collisionPairs[k]
+        points = _frozen(np.array([res.getNearestPoint1(), res.getNearestPoint2()]))
+        pair = (built.names[cp.first], built.names[cp.second])
+        return DistanceReport(float(res.min_distance), pair, points)
+
+    @property
+    def joint_radii(self) -> Array:
+        """(n,) r_i of the displacement bound [m/rad; 1 for prismatic joints]."""
+        built = self._state()[0]
+        return built.radii_for(
+            np.zeros(self.base_robot.n), np.zeros(self.base_robot.n)
+        ).copy()
+
+    def displacement_bound(self, dq: Any, q: Any = None) -> float:
+        """Return Σ r_i |Δq_i| [m], a bound on any point's motion along ``dq``.
+
+        No robot or attached point moves farther along the straight joint step
+        ``dq`` (n,) (see :mod:`robots.motion_check`). ``q`` (the step's start) is
+        needed only for unlimited prismatic joints.
+        """
+        dq = self._q(dq, "dq")
+        q0 = np.zeros_like(dq) if q is None else self._q(q)
+        built = self._state()[0]
+        return float(np.abs(dq) @ built.radii_for(q0, q0 + dq))
+
+    def certify_path(self, Q: Any) -> MotionReport:
+        """Certify the piecewise-linear joint path through the rows of ``Q`` (m, n).
+
+        Returns:
+            a :class:`~robots.motion_check.MotionReport`: free, or the first
+            segment and parameter where the check stopped.
+        """
+        Q = as_array(Q, (None, self.base_robot.n), "Q")
+        if len(Q) == 0:
+            raise InvalidArgument("Q must have at least one row", argument="Q")
+        built, distance = self._distance_fn()
+        radii = built.radii_for(Q.min(axis=0), Q.max(axis=0))
+        if not np.isfinite(radii).all():  # pragma: no cover - guarded by extent
+            radii = np.full_like(radii, np.inf)
+        return certify_path(distance, np.ascontiguousarray(Q), radii)
+
+    def check_motion(self, q_a: Any, q_b: Any) -> bool:
+        """Return True only if the straight joint segment is proved collision-free.
+
+        Certified, not sampled (:mod:`robots.motion_check`): ``q_a → q_b``, (n,)
+        each.
+        """
+        q_a = self._q(q_a, "q_a")
+        q_b = self._q(q_b, "q_b")
+        return self.certify_path(np.stack([q_a, q_b])).free
+
+    def check_path(self, Q: Any) -> bool:
+        """Return True only if every segment of the joint path is proved free.
+
+        ``Q`` (m, n): the path's vertices, joined by straight joint segments.
+        """
+        return self.certify_path(Q).free
+
+    def shapes(self, q: Any) -> list[PlacedShape]:
+        """Return every piece of geometry placed at ``q`` (n,), for drawing.
+
+        Robot geometry, attached objects and obstacles, with world poses.
+        """
+        q = self._q(q)
+        built, data, gdata = self._state()
+        pin.forwardKinematics(built.model, data, q)
+        pin.updateGeometryPlacements(built.model, data, built.gm, gdata)
+        n_robot = len(self.geometry.body_names)
+        objects = built.gm.geometryObjects
+        kinds = ["robot"] * n_robot + ["attached"] * len(self._attached)
+        kinds += ["obstacle"] * len(self._obstacles)
+        own = [_shape_of(objects[k]) for k in range(n_robot)]
+        own += [a.shape for a in self._attached.values()]
+        own += [o.shape for o in self._obstacles.values()]
+        return [
+            PlacedShape(
+                g.name,
+                built.names[k],
+                kinds[k],
+                own[k],
+                _frozen(gdata.oMg[k].homogeneous),
+            )
+            for k, g in enumerate(objects)
+        ]
+
+    # ------------------------------------------------------------ files, pickle
+    @classmethod
+    def from_file(cls, path: str | os.PathLike[str], robot: Any = None) -> Scene:
+        """Load a scene from YAML (see :mod:`robots.scene_io`)."""
+        from .scene_io import load_scene
+
+        return load_scene(path, robot)
+
+    def to_file(self, path: str | os.PathLike[str]) -> str:
+        """Write the scene as YAML (see :mod:`robots.scene_io`); returns the path."""
+        from .scene_io import save_scene
+
+        return save_scene(self, path)
+
+    def __getstate__(self) -> dict[str, Any]:
+        return {
+            "robot": self.base_robot,
+            "obstacles": list(self._obstacles.values()),
+            "attached": list(self._attached.values()),
+        }
+
+    def __setstate__(self, state: dict[str, Any]) -> None:
+        self.base_robot = state["robot"]
+        self.geometry = robot_geometry(self.base_robot)
+        self._obstacles = {o.name: o for o in state["obstacles"]}
+        self._attached = {a.name: a for a in state["attached"]}
+        self._init_caches()
+
+    def __repr__(self) -> str:
+        return (
+            f"Scene(robot={self.base_robot.name!r}, obstacles="
+            f"{list(self._obstacles)}, attached={list(self._attached)})"
+        )
+
+
+def _shape_of(g: Any) -> Shape:
+    """Return our shape for a coal geometry (meshes: the GeometryObject's file)."""
+    import coal
+
+    geom = g.geometry
+    if isinstance(geom, coal.Sphere):
+        return Sphere(geom.radius)
+    if isinstance(geom, coal.Capsule):
+        return Capsule(geom.radius, 2 * geom.halfLength)
+    if isinstance(geom, coal.Cylinder):
+        return Cylinder(geom.radius, 2 * geom.halfLength)
+    if isinstance(geom, coal.Box):
+        return Box(tuple(2 * np.asarray(geom.halfSide)))
+    return Mesh(g.meshPath, tuple(np.asarray(g.meshScale, dtype=float)))
+
+
+__all__ = ["Scene", "Obstacle", "Attached", "DistanceReport", "PlacedShape"]
