@@ -29,8 +29,10 @@ the joint housing. Segments shorter than 1e-9 m are dropped; a radius of 0 gives
 the row no geometry. Body names: ``"base"``, ``"link1"`` ... ``"linkN"``.
 
 **URDF robots**: the ``<collision>`` geometry read by pinocchio (primitives and
-meshes), taken from ``robot.collision_model`` when the loader stored it (already
-reduced to the kept joints, with ``robot.disabled_collision_pairs`` from the
+meshes; each mesh is replaced by its convex hull, which contains it: distances
+are fast, signed and never larger than the mesh's), taken from
+``robot.collision_model`` when the loader stored it (already reduced to the kept
+joints, with ``robot.disabled_collision_pairs`` from the
 SRDF), else parsed again from ``robot.urdf_path``. Body names are the URDF link
 names.
 
@@ -193,8 +195,10 @@ def _urdf_geometry_model(robot: Any) -> tuple[Any, list[str]]:
             pin.GeometryType.COLLISION,
             package_dirs=robot.package_dirs or [],
         )
-    gm = gm.copy()
-    gm.removeAllCollisionPairs()
+    hulls = pin.GeometryModel()
+    for g in gm.geometryObjects:
+        hulls.addGeometryObject(_convex(g))
+    gm = hulls
     names = [
         robot.model.frames[g.parentFrame].name
         if 0 < g.parentFrame < len(robot.model.frames)
@@ -202,6 +206,24 @@ def _urdf_geometry_model(robot: Any) -> tuple[Any, list[str]]:
         for g in gm.geometryObjects
     ]
     return gm, names
+
+
+def _convex(g: Any) -> Any:
+    """Return a copy of the GeometryObject ``g`` with a mesh replaced by its hull.
+
+    Distances between triangle soups are slow (milliseconds per pair) and unsigned;
+    the convex hull contains the link, so its distances never exceed the mesh's
+    (the certified check stays sound) and penetration is signed.
+    """
+    import coal
+
+    out = pin.GeometryObject(g)
+    geom = g.geometry
+    if isinstance(geom, coal.BVHModelBase) and geom.num_vertices >= 4:
+        geom = geom.clone()
+        geom.buildConvexHull(True, "Qt")
+        out.geometry = geom.convex
+    return out
 
 
 def _disabled(robot: Any) -> frozenset[frozenset[str]]:

@@ -22,17 +22,29 @@ distance from joint i's axis in its own frame, ``e_k`` the largest ``|q_k|`` of 
 prismatic joint k (its limits; 0 for a revolute joint) and ``‖p‖_j`` the distance
 of p from joint j's origin (for ``j = i``: ``ρ_i(p)`` itself, exact).
 
-Two moving bodies of one chain approach each other by at most the same bound
-(seen from their deepest common ancestor's frame only the joints after it move
-them, each through its own ``r_i``), so with ``d`` the smallest distance over all
-checked pairs at ``q(s)`` every ``s'`` with ``|s' − s| · Σ r_i|Δq_i| < d − ε`` is
-free (``ε``: :data:`DISTANCE_MARGIN`, the distance solver's accuracy).
+The robot-wide ``r_i`` is the largest such bound ``R_{k,i}`` over the pieces
+of geometry k (:func:`geometry_radii`; ``Scene.displacement_bound``).
 
-**Stepping.** Starting from both ends, each sampled configuration clears the
-interval its distance covers, and the next sample sits at the edge of that
-interval, until the two cleared intervals overlap (free) or a sample's distance is
-below :data:`DISTANCE_FLOOR` (not certified: in collision, or too close to tell —
-the check always terminates, after at most about ``B / floor`` samples).
+**Per pair.** The joints that carry both bodies of a pair (their common
+ancestors) move the pair rigidly; seen from the deepest common ancestor's frame
+each body moves only through the other joints. So the distance ``d_p`` of pair
+``p = (a, b)`` shrinks by at most ``B_p = Σ_i M_{p,i} |Δq_i|`` with
+``M_{p,i} = R_{a,i} + R_{b,i}`` for i not a common ancestor, 0 otherwise (an
+obstacle's R is 0; :func:`pair_radii`). Around a sample ``q(s)`` every ``s'`` with
+``|s' − s| · B_p < d_p − ε`` for every pair p is free (``ε``:
+:data:`DISTANCE_MARGIN`, the distance solver's accuracy). With the single
+robot-wide bound this is the rule "the smallest distance d clears every step with
+``Σ r_i|Δq_i| < d``"; per pair it is sharper (a wrist pair that is always 1 cm
+apart does not slow a shoulder motion).
+
+**Stepping.** Both ends are sampled first (a blocked end fails at once); then,
+from ``q_a``, each sample clears the interval its distances cover and the next
+sample sits at the edge of that interval, until the cleared intervals reach the
+one around ``q_b`` (free) or a sample's distance is below :data:`DISTANCE_FLOOR`
+(not certified: in collision, or too close to tell —
+the check always terminates, after at most about ``max_p B_p / floor`` samples).
+Which pairs need an exact distance at a sample is decided lazily from their
+earlier distances (:mod:`robots.distance`).
 """
 
 from __future__ import annotations
@@ -97,126 +109,146 @@ def _axis_distance(points: Array, axis: Array) -> Array:
     return np.linalg.norm(points - np.outer(points @ axis, axis), axis=1)
 
 
-def joint_radii(
+def geometry_radii(
     model: pin.Model,
     geometries: Sequence[tuple[int, pin.SE3, object]],
     extent: Array,
 ) -> Array:
-    """Return r (n,): the per-joint displacement bound (module docstring).
+    """Return R (g, n): per piece of geometry, its distance bound from each axis.
+
+    ``R[k, i]`` bounds the distance of geometry k from joint i's axis over all
+    configurations (module docstring); 1 for a prismatic ancestor joint, 0 for a
+    joint that does not carry the geometry.
 
     Args:
         model: the robot's pinocchio model (serial or tree of 1-DOF joints).
         geometries: ``(parent joint, placement in that joint's frame, coal
-            geometry)`` of every moving piece of geometry.
+            geometry)`` per piece of geometry (joint 0: fixed, a row of zeros).
         extent: (n,) largest |q| of each prismatic joint [m] (ignored for
             revolute joints).
 
     Returns:
-        r [m per rad] for revolute joints, 1 for prismatic joints.
+        R [m per rad] for revolute joints.
     """
-    n = model.nv
     axes = joint_axes(model)
-    r = np.zeros(n)
-    parents = model.parents
-    for j, placement, geom in geometries:
+    R = np.zeros((len(geometries), model.nv))
+    parents, idx = model.parents, model.idx_vs
+
+    def step(child: int) -> tuple[Array, float]:
+        t = np.array(model.jointPlacements[child].translation)
+        return t, (0.0 if axes[child - 1][0] else float(extent[idx[child]]))
+
+    for row, (j, placement, geom) in enumerate(geometries):
         if j == 0:
             continue
         pts, rho = support_points(geom)
         pts = (placement.rotation @ pts.T).T + placement.translation
         reach = float(np.linalg.norm(pts, axis=1).max()) + rho  # from o_j
         child, k = j, j
-        chain = 0.0  # Σ (‖t‖ + e) of the joints strictly after the current one
+        chain = 0.0  # Σ (‖t‖ + e) of the joints strictly after k, up to j
         while k > 0:
-            iv = model.idx_vs[k]
             revolute, axis = axes[k - 1]
             if not revolute:
-                r[iv] = 1.0
+                R[row, idx[k]] = 1.0
             elif k == j:
-                r[iv] = max(r[iv], float(_axis_distance(pts, axis).max()) + rho)
+                R[row, idx[k]] = float(_axis_distance(pts, axis).max()) + rho
             else:
-                t = model.jointPlacements[child].translation
-                e = extent[model.idx_vs[child]] if not axes[child - 1][0] else 0.0
+                t, e = step(child)
                 lever = float(_axis_distance(t[None], axis)[0]) + e + chain + reach
-                r[iv] = max(r[iv], lever)
+                R[row, idx[k]] = lever
             if k != j:
-                t = model.jointPlacements[child].translation
-                e = extent[model.idx_vs[child]] if not axes[child - 1][0] else 0.0
+                t, e = step(child)
                 chain += float(np.linalg.norm(t)) + e
             child, k = k, parents[k]
-    return r
+    return R
+
+
+def pair_radii(
+    model: pin.Model, joints: Sequence[int], R: Array, pairs: Sequence[tuple[int, int]]
+) -> Array:
+    """Return M (p, n): per pair, the bound on how fast the two bodies approach.
+
+    Joints that carry both bodies (their common ancestors) move the pair rigidly,
+    so only the others count: ``M[p, i] = (R[a, i] + R[b, i])`` for i not a common
+    ancestor of the pair ``(a, b)``. The pair's distance shrinks by at most
+    ``M[p] @ |Δq|`` along a joint step Δq.
+    """
+    supports = [set(model.supports[j]) - {0} for j in range(model.njoints)]
+    idx = model.idx_vs
+    M = np.zeros((len(pairs), model.nv))
+    for p, (a, b) in enumerate(pairs):
+        M[p] = R[a] + R[b]
+        for c in supports[joints[a]] & supports[joints[b]]:
+            M[p, idx[c]] = 0.0
+    return M
 
 
 def certify_segment(
-    distance: Callable[[Array], float],
+    clearance: Callable[[float, Array], tuple[float, float]],
     q_a: Array,
     q_b: Array,
-    radii: Array,
     *,
     floor: float = DISTANCE_FLOOR,
-    margin: float = DISTANCE_MARGIN,
 ) -> tuple[bool, float | None, float, int]:
     """Certify the straight joint segment ``q_a → q_b`` (module docstring).
 
     Args:
-        distance: smallest distance [m] over the checked pairs at a configuration.
+        clearance: ``clearance(s, q) -> (t, d)``: every ``s'`` with
+            ``|s' − s| < t`` is free around ``q = q(s)`` (t in units of the
+            segment parameter), and
+            d the smallest exact distance computed at q [m] (blocked when below
+            ``floor``).
         q_a: (n,) start of the segment.
         q_b: (n,) end of the segment.
-        radii: (n,) per-joint displacement bound r_i.
         floor: distance below which a sample is not certified [m].
-        margin: distance accuracy subtracted before clearing an interval [m].
 
     Returns:
-        (free, s of the blocking sample or None, smallest distance seen, samples).
+        (free, s of the blocking sample or None, smallest distance computed,
+        samples).
     """
     dq = q_b - q_a
-    bound = float(np.abs(dq) @ radii)
-    if not np.isfinite(bound):
-        return False, 0.0, -np.inf, 0
-    d_lo = distance(q_a)
+    t_lo, d_lo = clearance(0.0, q_a)
     if d_lo < floor:
         return False, 0.0, d_lo, 1
-    if bound == 0.0:
+    if t_lo > 1.0:
         return True, None, d_lo, 1
-    d_hi = distance(q_b)
+    t_hi, d_hi = clearance(1.0, q_b)
     if d_hi < floor:
         return False, 1.0, d_hi, 2
-    lo, hi, checks, dmin = 0.0, 1.0, 2, min(d_lo, d_hi)
-    while True:
-        lo_reach = lo + (d_lo - margin) / bound
-        hi_reach = hi - (d_hi - margin) / bound
-        if lo_reach > hi_reach:
-            return True, None, dmin, checks
-        lo = lo_reach
-        d_lo = distance(q_a + lo * dq)
+    # step forward from q_a; q_b's own clearance covers (1 - t_hi, 1]
+    lo, checks, dmin, stop = 0.0, 2, min(d_lo, d_hi), 1.0 - t_hi
+    while lo + t_lo <= stop:
+        lo += t_lo
+        t_lo, d_lo = clearance(lo, q_a + lo * dq)
         checks += 1
         dmin = min(dmin, d_lo)
         if d_lo < floor:
             return False, lo, d_lo, checks
-        if lo + (d_lo - margin) / bound > hi_reach:
-            return True, None, dmin, checks
-        hi = hi_reach
-        d_hi = distance(q_a + hi * dq)
-        checks += 1
-        dmin = min(dmin, d_hi)
-        if d_hi < floor:
-            return False, hi, d_hi, checks
+    return True, None, dmin, checks
 
 
 def certify_path(
-    distance: Callable[[Array], float],
+    clearance_for: Callable[[Array], Callable[[float, Array], tuple[float, float]]],
     Q: Array,
-    radii: Array,
     *,
     floor: float = DISTANCE_FLOOR,
 ) -> MotionReport:
-    """Certify the piecewise-linear joint path through the rows of ``Q`` (m, n)."""
+    """Certify the piecewise-linear joint path through the rows of ``Q`` (m, n).
+
+    Args:
+        clearance_for: ``clearance_for(dq)`` returns the clearance function of a
+            segment with joint step ``dq`` (see :func:`certify_segment`).
+        Q: (m, n) path vertices.
+        floor: distance below which a sample is not certified [m].
+    """
     checks, dmin = 0, np.inf
     if len(Q) == 1:
-        d = distance(Q[0])
+        d = clearance_for(np.zeros(Q.shape[1]))(0.0, Q[0])[1]
         free = d >= floor
         return MotionReport(free, None if free else 0, None if free else 0.0, d, 1)
     for k in range(len(Q) - 1):
-        free, s, d, c = certify_segment(distance, Q[k], Q[k + 1], radii, floor=floor)
+        clearance = clearance_for(Q[k + 1] - Q[k])
+        free, s, d, c = certify_segment(clearance, Q[k], Q[k + 1], floor=floor)
         checks += c
         dmin = min(dmin, d)
         if not free:
@@ -230,6 +262,7 @@ __all__ = [
     "MotionReport",
     "certify_path",
     "certify_segment",
+    "geometry_radii",
     "joint_axes",
-    "joint_radii",
+    "pair_radii",
 ]

@@ -43,8 +43,16 @@ import pinocchio as pin
 from numpy.typing import NDArray
 
 from .collision import RobotGeometry, robot_geometry
+from .distance import PairDistances
 from .errors import InvalidArgument, InvalidScene
-from .motion_check import MotionReport, certify_path, joint_radii
+from .motion_check import (
+    DISTANCE_FLOOR,
+    DISTANCE_MARGIN,
+    MotionReport,
+    certify_path,
+    geometry_radii,
+    pair_radii,
+)
 from .shapes import (
     Box,
     Capsule,
@@ -128,69 +136,80 @@ class _Built:
     """The combined geometry model of one scene state (immutable once built)."""
 
     def __init__(self, scene: Scene) -> None:
-        robot, geo = scene.base_robot, scene.geometry
-        gm = geo.model.copy()
-        gm.removeAllCollisionPairs()
-        names = list(geo.body_names)
-        n_robot = len(names)
-        moving = [i for i in range(n_robot) if gm.geometryObjects[i].parentJoint]
-        frame = robot.model.frames[robot.tool_frame_id]
-        tool_joint = frame.parentJoint
-        pieces = [
-            (g.parentJoint, g.placement, g.geometry)
-            for g in gm.geometryObjects
-            if g.parentJoint
-        ]
-        attached_ids = []
-        for a in scene.attached:
-            placement = frame.placement * pin.SE3(a.pose_in_tool)
-            geom = coal_geometry(a.shape)
-            gm.addGeometryObject(
-                pin.GeometryObject(a.name, tool_joint, placement, geom)
-            )
-            attached_ids.append(len(names))
-            names.append(a.name)
-            pieces.append((tool_joint, placement, geom))
-        obstacle_ids = []
-        for o in scene.obstacles:
-            gm.addGeometryObject(
-                pin.GeometryObject(o.name, 0, pin.SE3(o.pose), coal_geometry(o.shape))
-            )
-            obstacle_ids.append(len(names))
-            names.append(o.name)
-        pairs = list(geo.self_pairs)
-        pairs += [(i, k) for i in moving for k in obstacle_ids]
-        for a, i in zip(scene.attached, attached_ids, strict=True):
-            pairs += [(i, k) for k in obstacle_ids]
-            skip = set(a.touch_links)
-            pairs += [
-                (r, i)
-                for r in range(n_robot)
-                if gm.geometryObjects[r].parentJoint != tool_joint
-                and names[r] not in skip
-            ]
-        for i, j in pairs:
-            gm.addCollisionPair(pin.CollisionPair(i, j))
+        robot = scene.base_robot
+        gm, names, pairs = _assemble(scene)
         self.model = robot.model
         self.gm = gm
+        self.pairs = PairDistances(robot.model, gm)
         self.names = tuple(names)
         self.n_pairs = len(pairs)
-        self.pieces = pieces
+        self.pair_list = pairs
+        self.pieces = [
+            (g.parentJoint, g.placement, g.geometry) for g in gm.geometryObjects
+        ]
+        self.joints = [g.parentJoint for g in gm.geometryObjects]
         lim = robot.qlim
         prismatic = np.array([t == "prismatic" for t in robot.joint_types])
         self.open_prismatic = prismatic & ~np.isfinite(lim).all(axis=1)
         extent = np.where(prismatic, np.abs(lim).max(axis=1), 0.0)
         extent[self.open_prismatic] = 0.0
         self.extent = extent
-        self.radii = joint_radii(robot.model, pieces, extent)
+        self.bounds = self._bounds(extent)
 
-    def radii_for(self, q_lo: Array, q_hi: Array) -> Array:
+    def _bounds(self, extent: Array) -> tuple[Array, Array]:
+        R = geometry_radii(self.model, self.pieces, extent)
+        r = R.max(axis=0) if len(R) else np.zeros(self.model.nv)
+        return r, pair_radii(self.model, self.joints, R, self.pair_list)
+
+    def bounds_for(self, q_lo: Array, q_hi: Array) -> tuple[Array, Array]:
+        """Return (r (n,), M (p, n)) valid for configurations within q_lo..q_hi."""
         if not self.open_prismatic.any():
-            return self.radii
+            return self.bounds
         extent = self.extent.copy()
         reach = np.maximum(np.abs(q_lo), np.abs(q_hi))
         extent[self.open_prismatic] = reach[self.open_prismatic]
-        return joint_radii(self.model, self.pieces, extent)
+        return self._bounds(extent)
+
+
+def _assemble(scene: Scene) -> tuple[Any, list[str], list[tuple[int, int]]]:
+    """Return the combined GeometryModel, body names and checked pairs.
+
+    Geometry order: robot, attached objects, obstacles (module docstring).
+    """
+    robot, geo = scene.base_robot, scene.geometry
+    gm = geo.model.copy()
+    gm.removeAllCollisionPairs()
+    names = list(geo.body_names)
+    n_robot = len(names)
+    objs = gm.geometryObjects
+    moving = [i for i in range(n_robot) if objs[i].parentJoint]
+    frame = robot.model.frames[robot.tool_frame_id]
+    tool_joint = frame.parentJoint
+    attached_ids, obstacle_ids = [], []
+    for a in scene.attached:
+        placement = frame.placement * pin.SE3(a.pose_in_tool)
+        obj = pin.GeometryObject(a.name, tool_joint, placement, coal_geometry(a.shape))
+        gm.addGeometryObject(obj)
+        attached_ids.append(len(names))
+        names.append(a.name)
+    for o in scene.obstacles:
+        obj = pin.GeometryObject(o.name, 0, pin.SE3(o.pose), coal_geometry(o.shape))
+        gm.addGeometryObject(obj)
+        obstacle_ids.append(len(names))
+        names.append(o.name)
+    pairs = list(geo.self_pairs)
+    pairs += [(i, k) for i in moving for k in obstacle_ids]
+    objs = gm.geometryObjects
+    for a, i in zip(scene.attached, attached_ids, strict=True):
+        pairs += [(i, k) for k in obstacle_ids]
+        pairs += [
+            (r, i)
+            for r in range(n_robot)
+            if objs[r].parentJoint != tool_joint and names[r] not in a.touch_links
+        ]
+    for i, j in pairs:
+        gm.addCollisionPair(pin.CollisionPair(i, j))
+    return gm, names, pairs
 
 
 class Scene:
@@ -411,13 +430,12 @@ class Scene:
 
     def _distance_fn(self) -> tuple[_Built, Any]:
         built, data, gdata = self._state()
-        model, gm, results = built.model, built.gm, gdata.distanceResults
-        compute = pin.computeDistances
+        minimum = built.pairs.minimum
         if built.n_pairs == 0:
             return built, lambda q: np.inf
 
         def distance(q: Array) -> float:
-            return results[compute(model, data, gm, gdata, q)].min_distance
+            return minimum(data, gdata, q)[0]
 
         return built, distance
 
@@ -464,7 +482,7 @@ class Scene:
         built, data, gdata = self._state()
         if built.n_pairs == 0:
             return DistanceReport(np.inf, None, None)
-        k = pin.computeDistances(built.model, data, built.gm, gdata, q)
+        k = built.pairs.minimum(data, gdata, q)[1]
         res, cp = gdata.distanceResults[k], built.gm.collisionPairs[k]
         points = _frozen(np.array([res.getNearestPoint1(), res.getNearestPoint2()]))
         pair = (built.names[cp.first], built.names[cp.second])
@@ -473,10 +491,8 @@ class Scene:
     @property
     def joint_radii(self) -> Array:
         """(n,) r_i of the displacement bound [m/rad; 1 for prismatic joints]."""
-        built = self._state()[0]
-        return built.radii_for(
-            np.zeros(self.base_robot.n), np.zeros(self.base_robot.n)
-        ).copy()
+        zeros = np.zeros(self.base_robot.n)
+        return self._state()[0].bounds_for(zeros, zeros)[0].copy()
 
     def displacement_bound(self, dq: Any, q: Any = None) -> float:
         """Return Σ r_i |Δq_i| [m], a bound on any point's motion along ``dq``.
@@ -487,11 +503,14 @@ class Scene:
         """
         dq = self._q(dq, "dq")
         q0 = np.zeros_like(dq) if q is None else self._q(q)
-        built = self._state()[0]
-        return float(np.abs(dq) @ built.radii_for(q0, q0 + dq))
+        r = self._state()[0].bounds_for(q0, q0 + dq)[0]
+        return float(np.abs(dq) @ r)
 
-    def certify_path(self, Q: Any) -> MotionReport:
+    def certify_path(self, Q: Any, *, all_pairs: bool = False) -> MotionReport:
         """Certify the piecewise-linear joint path through the rows of ``Q`` (m, n).
+
+        ``all_pairs=True`` computes every pair's distance at every sample (the
+        plain reference of the broad phase, :mod:`robots.distance`; slower).
 
         Returns:
             a :class:`~robots.motion_check.MotionReport`: free, or the first
@@ -500,11 +519,19 @@ class Scene:
         Q = as_array(Q, (None, self.base_robot.n), "Q")
         if len(Q) == 0:
             raise InvalidArgument("Q must have at least one row", argument="Q")
-        built, distance = self._distance_fn()
-        radii = built.radii_for(Q.min(axis=0), Q.max(axis=0))
-        if not np.isfinite(radii).all():  # pragma: no cover - guarded by extent
-            radii = np.full_like(radii, np.inf)
-        return certify_path(distance, np.ascontiguousarray(Q), radii)
+        built, data, gdata = self._state()
+        M = built.bounds_for(Q.min(axis=0), Q.max(axis=0))[1]
+        make = (
+            built.pairs.segment_clearance_all_pairs
+            if all_pairs
+            else built.pairs.segment_clearance
+        )
+
+        def clearance_for(dq: Array) -> Any:
+            bounds = M @ np.abs(dq)
+            return make(data, gdata, bounds, DISTANCE_FLOOR, DISTANCE_MARGIN)
+
+        return certify_path(clearance_for, np.ascontiguousarray(Q))
 
     def check_motion(self, q_a: Any, q_b: Any) -> bool:
         """Return True only if the straight joint segment is proved collision-free.

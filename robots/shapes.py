@@ -200,8 +200,9 @@ def support_points(geometry: Any) -> tuple[Array, float]:
     frame of the geometry).
 
     Spheres and capsules are exact (centre or segment ends plus the radius);
-    other coal geometries use the corners of their local axis-aligned bounding
-    box (exact for a box, an enclosure for cylinders and meshes).
+    convex hulls and meshes use their vertices; other coal geometries the corners
+    of their local axis-aligned bounding box (exact for a box, an enclosure for a
+    cylinder).
     """
     import coal
 
@@ -210,6 +211,10 @@ def support_points(geometry: Any) -> tuple[Array, float]:
     if isinstance(geometry, coal.Capsule):
         h = float(geometry.halfLength)
         return np.array([[0.0, 0.0, -h], [0.0, 0.0, h]]), float(geometry.radius)
+    if isinstance(geometry, coal.ConvexBase):
+        return np.array(geometry.points()), 0.0
+    if isinstance(geometry, coal.BVHModelBase):
+        return np.array(geometry.vertices()), 0.0
     geometry.computeLocalAABB()
     box = geometry.aabb_local
     lo, hi = np.array(box.min_), np.array(box.max_)
