@@ -95,7 +95,7 @@ def joint_axes(model: pin.Model) -> list[tuple[bool, Array]]:
     out = []
     for j in range(1, model.njoints):
         J = pin.getJointJacobian(model, data, j, pin.ReferenceFrame.LOCAL)
-        col = J[:, model.idx_vs[j]]
+        col = J.reshape(6, model.nv)[:, model.idx_vs[j]]  # (6,) for one joint
         lin, ang = col[:3], col[3:]
         if np.linalg.norm(ang) > 0.5:
             out.append((True, ang / np.linalg.norm(ang)))

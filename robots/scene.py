@@ -488,6 +488,26 @@ class Scene:
         pair = (built.names[cp.first], built.names[cp.second])
         return DistanceReport(float(res.min_distance), pair, points)
 
+    def distances(self, q: Any) -> list[DistanceReport]:
+        """Return the signed distance of every checked pair at ``q`` (n,).
+
+        One :class:`DistanceReport` per pair (robot–robot, robot–obstacle,
+        attached–...), in the scene's pair order; slower than :meth:`distance`.
+        """
+        q = self._q(q)
+        built, data, gdata = self._state()
+        if built.n_pairs == 0:
+            return []
+        pin.computeDistances(built.model, data, built.gm, gdata, q)
+        out = []
+        for cp, res in zip(
+            built.gm.collisionPairs, gdata.distanceResults, strict=True
+        ):
+            points = np.array([res.getNearestPoint1(), res.getNearestPoint2()])
+            pair = (built.names[cp.first], built.names[cp.second])
+            out.append(DistanceReport(float(res.min_distance), pair, _frozen(points)))
+        return out
+
     @property
     def joint_radii(self) -> Array:
         """(n,) r_i of the displacement bound [m/rad; 1 for prismatic joints]."""
