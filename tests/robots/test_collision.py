@@ -9,7 +9,17 @@ import pinocchio
 import pytest
 from scipy.optimize import minimize_scalar
 
-from robots import Box, Capsule, DHLink, Scene, Sphere, from_dh, from_urdf, models
+from robots import (
+    ArmtrackError,
+    Box,
+    Capsule,
+    DHLink,
+    Scene,
+    Sphere,
+    from_dh,
+    from_urdf,
+    models,
+)
 from robots.collision import TOUCH_TOLERANCE, robot_geometry
 from robots.errors import InvalidDHTable
 
@@ -278,3 +288,36 @@ def test_srdf_disabled_pairs_and_touching_pairs_are_not_checked(ur5_urdf) -> Non
         frozenset((geo2.body_names[i], geo2.body_names[j])) for i, j in geo2.self_pairs
     }
     assert pairs2 == pairs - {frozenset(("base_link", "upper_arm_link"))}
+
+
+def test_cylinder_and_mesh_obstacles() -> None:
+    from robots import Cylinder, Mesh
+
+    robot = _bare_arm()
+    q = np.array([0.2, 0.5])
+    T_tool = robot.fk(q)
+    scene = Scene(robot)
+    scene.attach(Sphere(0.05), name="held")
+    # sphere on the cylinder's axis, beyond its flat end: |z| - length/2 - r
+    scene.add(Cylinder(0.1, 0.4), T_tool @ _at((0.0, 0.0, 0.5)), name="post")
+    np.testing.assert_allclose(scene.distance(q), 0.5 - 0.2 - 0.05, atol=GJK_TOL)
+    stl = os.path.join(
+        SHARE,
+        "example-robot-data",
+        "robots",
+        "ur_description",
+        "meshes",
+        "ur5",
+        "collision",
+        "forearm.stl",
+    )
+    mesh = Mesh(stl, scale=1.0)
+    assert mesh.scale == (1.0, 1.0, 1.0)
+    scene.remove("post")
+    scene.add(mesh, T_tool @ _at((0.0, 0.0, 1.0)), name="mesh")
+    d = scene.distance(q)
+    assert 0.3 < d < 1.0  # the forearm mesh is about 0.5 m long
+    with pytest.raises(ArmtrackError, match="Mesh.scale"):
+        Mesh(stl, scale=(1.0, -1.0, 1.0))
+    with pytest.raises(ArmtrackError, match="Mesh.path: no mesh file"):
+        Mesh("/nonexistent.stl")
