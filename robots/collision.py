@@ -30,10 +30,9 @@ the row no geometry. Body names: ``"base"``, ``"link1"`` ... ``"linkN"``.
 
 **URDF robots**: the ``<collision>`` geometry read by pinocchio (primitives and
 meshes; each mesh is replaced by its convex hull, which contains it: distances
-are fast, signed and never larger than the mesh's), taken from
-``robot.collision_model`` when the loader stored it (already reduced to the kept
-joints, with ``robot.disabled_collision_pairs`` from the
-SRDF), else parsed again from ``robot.urdf_path``. Body names are the URDF link
+are fast, signed and never larger than the mesh's), as :func:`robots.from_urdf`
+stores it in ``robot.collision_model`` (already reduced to the kept joints), with
+the SRDF's ``robot.disabled_collision_pairs``. Body names are the URDF link
 names.
 
 **Self-collision pairs**: all pairs of geometries on different bodies, minus
@@ -182,18 +181,11 @@ def dh_geometry_model(robot: Any) -> tuple[Any, list[str]]:
 def _urdf_geometry_model(robot: Any) -> tuple[Any, list[str]]:
     gm = getattr(robot, "collision_model", None)
     if gm is None:
-        path = getattr(robot, "urdf_path", None)
-        if path is None:
-            raise InvalidArgument(
-                f"robot {robot.name!r} has neither a DH table nor a URDF with "
-                "collision geometry",
-                argument="robot",
-            )
-        gm = pin.buildGeomFromUrdf(
-            robot.model,
-            path,
-            pin.GeometryType.COLLISION,
-            package_dirs=robot.package_dirs or [],
+        raise InvalidArgument(
+            f"robot {robot.name!r} has no collision geometry: neither a DH table "
+            "nor a URDF loaded with its <collision> elements (from_urdf(..., "
+            "collision=True))",
+            argument="robot",
         )
     hulls = pin.GeometryModel()
     for g in gm.geometryObjects:

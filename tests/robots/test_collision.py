@@ -5,8 +5,8 @@ from __future__ import annotations
 import os
 
 import numpy as np
-import pinocchio
 import pytest
+from erd import robot_file, share_dir
 from scipy.optimize import minimize_scalar
 
 from robots import (
@@ -25,13 +25,8 @@ from robots.errors import InvalidDHTable
 
 DIST_TOL = 1e-9  # analytic pairs (sphere-sphere, capsule-sphere) in coal
 GJK_TOL = 1e-5  # pairs coal solves with GJK/EPA (capsule-box), tolerance 1e-6
-# pinocchio lives in <cmeel.prefix>/lib/pythonX.Y/site-packages/pinocchio
-SHARE = os.path.join(
-    os.path.dirname(pinocchio.__file__), "..", "..", "..", "..", "share"
-)
-UR5_URDF = os.path.join(
-    SHARE, "example-robot-data", "robots", "ur_description", "urdf", "ur5_robot.urdf"
-)
+SHARE = share_dir()
+UR5_URDF = robot_file("ur_description/urdf/ur5_robot.urdf")
 
 
 def _at(p, R=None) -> np.ndarray:
@@ -231,8 +226,6 @@ def test_folding_the_arm_onto_itself_is_a_named_self_collision() -> None:
 
 @pytest.fixture(scope="module")
 def ur5_urdf():
-    if not os.path.isfile(UR5_URDF):  # pragma: no cover - dev extra installed
-        pytest.fail(f"example-robot-data's UR5 is missing at {UR5_URDF}")
     return from_urdf(UR5_URDF, package_dirs=[SHARE])
 
 

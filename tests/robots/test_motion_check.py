@@ -3,11 +3,11 @@
 from __future__ import annotations
 
 import math
-import os
 
 import numpy as np
 import pinocchio as pin
 import pytest
+from erd import robot_file, share_dir
 
 from robots import Box, Capsule, DHLink, Scene, Sphere, from_dh, from_urdf, models
 from robots.motion_check import DISTANCE_FLOOR, geometry_radii, pair_radii
@@ -15,10 +15,8 @@ from robots.shapes import support_points
 
 RESOLUTION = 1e-4  # dense re-check: no point moves more than 0.1 mm per sample
 BOUND_RTOL = 1e-9
-SHARE = os.path.join(os.path.dirname(pin.__file__), "..", "..", "..", "..", "share")
-UR5_URDF = os.path.join(
-    SHARE, "example-robot-data", "robots", "ur_description", "urdf", "ur5_robot.urdf"
-)
+SHARE = share_dir()
+UR5_URDF = robot_file("ur_description/urdf/ur5_robot.urdf")
 
 
 def _at(x, y, z, R=None) -> np.ndarray:
