@@ -35,7 +35,6 @@ from __future__ import annotations
 import os
 import threading
 from collections.abc import Sequence
-from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
@@ -43,173 +42,21 @@ import pinocchio as pin
 from numpy.typing import NDArray
 
 from .collision import RobotGeometry, robot_geometry
-from .distance import PairDistances
 from .errors import InvalidArgument, InvalidScene
-from .motion_check import (
-    DISTANCE_FLOOR,
-    DISTANCE_MARGIN,
-    MotionReport,
-    certify_path,
-    geometry_radii,
-    pair_radii,
+from .motion_check import DISTANCE_FLOOR, DISTANCE_MARGIN, MotionReport, certify_path
+from .scene_geometry import (
+    Attached,
+    DistanceReport,
+    Obstacle,
+    PlacedShape,
+    SceneGeometry,
+    frozen,
+    shape_of,
 )
-from .shapes import (
-    Box,
-    Capsule,
-    Cylinder,
-    Mesh,
-    Shape,
-    Sphere,
-    check_shape,
-    coal_geometry,
-)
+from .shapes import Shape, check_shape, coal_geometry
 from .validation import as_array, as_scalar, as_transform, as_vector
 
 Array = NDArray[np.float64]
-
-
-def _frozen(a: Array) -> Array:
-    a = np.array(a, dtype=float)
-    a.setflags(write=False)
-    return a
-
-
-@dataclass(frozen=True)
-class Obstacle:
-    """An obstacle: ``shape`` at ``pose`` (4x4, world frame), called ``name``."""
-
-    name: str
-    shape: Shape
-    pose: Array
-
-
-@dataclass(frozen=True)
-class Attached:
-    """An object held by the tool: ``shape`` at ``pose_in_tool`` and its payload.
-
-    ``com`` [m] is in the object's frame, ``inertia`` [kg·m²] about the COM in the
-    object's axes, ``mass`` [kg]. ``touch_links``: robot bodies it may touch.
-    """
-
-    name: str
-    shape: Shape
-    pose_in_tool: Array
-    mass: float
-    com: Array
-    inertia: Array
-    touch_links: tuple[str, ...] = ()
-
-
-@dataclass(frozen=True)
-class DistanceReport:
-    """The smallest signed distance and where it is.
-
-    Attributes:
-        distance: smallest signed distance [m] over the checked pairs (negative in
-            penetration; inf when nothing is checked).
-        pair: the names of the two bodies (robot link, obstacle or attached
-            object), or None when nothing is checked.
-        points: the witness points (2, 3) on each body, world frame [m] (None when
-            nothing is checked).
-    """
-
-    distance: float
-    pair: tuple[str, str] | None
-    points: Array | None
-
-
-@dataclass(frozen=True)
-class PlacedShape:
-    """A piece of geometry for drawing: ``shape`` at ``pose`` (world) on ``body``.
-
-    ``kind`` is ``"robot"``, ``"attached"`` or ``"obstacle"``.
-    """
-
-    name: str
-    body: str
-    kind: str
-    shape: Shape
-    pose: Array
-
-
-class _Built:
-    """The combined geometry model of one scene state (immutable once built)."""
-
-    def __init__(self, scene: Scene) -> None:
-        robot = scene.base_robot
-        gm, names, pairs = _assemble(scene)
-        self.model = robot.model
-        self.gm = gm
-        self.pairs = PairDistances(robot.model, gm)
-        self.names = tuple(names)
-        self.n_pairs = len(pairs)
-        self.pair_list = pairs
-        self.pieces = [
-            (g.parentJoint, g.placement, g.geometry) for g in gm.geometryObjects
-        ]
-        self.joints = [g.parentJoint for g in gm.geometryObjects]
-        lim = robot.qlim
-        prismatic = np.array([t == "prismatic" for t in robot.joint_types])
-        self.open_prismatic = prismatic & ~np.isfinite(lim).all(axis=1)
-        extent = np.where(prismatic, np.abs(lim).max(axis=1), 0.0)
-        extent[self.open_prismatic] = 0.0
-        self.extent = extent
-        self.bounds = self._bounds(extent)
-
-    def _bounds(self, extent: Array) -> tuple[Array, Array]:
-        R = geometry_radii(self.model, self.pieces, extent)
-        r = R.max(axis=0) if len(R) else np.zeros(self.model.nv)
-        return r, pair_radii(self.model, self.joints, R, self.pair_list)
-
-    def bounds_for(self, q_lo: Array, q_hi: Array) -> tuple[Array, Array]:
-        """Return (r (n,), M (p, n)) valid for configurations within q_lo..q_hi."""
-        if not self.open_prismatic.any():
-            return self.bounds
-        extent = self.extent.copy()
-        reach = np.maximum(np.abs(q_lo), np.abs(q_hi))
-        extent[self.open_prismatic] = reach[self.open_prismatic]
-        return self._bounds(extent)
-
-
-def _assemble(scene: Scene) -> tuple[Any, list[str], list[tuple[int, int]]]:
-    """Return the combined GeometryModel, body names and checked pairs.
-
-    Geometry order: robot, attached objects, obstacles (module docstring).
-    """
-    robot, geo = scene.base_robot, scene.geometry
-    gm = geo.model.copy()
-    gm.removeAllCollisionPairs()
-    names = list(geo.body_names)
-    n_robot = len(names)
-    objs = gm.geometryObjects
-    moving = [i for i in range(n_robot) if objs[i].parentJoint]
-    frame = robot.model.frames[robot.tool_frame_id]
-    tool_joint = frame.parentJoint
-    attached_ids, obstacle_ids = [], []
-    for a in scene.attached:
-        placement = frame.placement * pin.SE3(a.pose_in_tool)
-        obj = pin.GeometryObject(a.name, tool_joint, placement, coal_geometry(a.shape))
-        gm.addGeometryObject(obj)
-        attached_ids.append(len(names))
-        names.append(a.name)
-    for o in scene.obstacles:
-        obj = pin.GeometryObject(o.name, 0, pin.SE3(o.pose), coal_geometry(o.shape))
-        gm.addGeometryObject(obj)
-        obstacle_ids.append(len(names))
-        names.append(o.name)
-    pairs = list(geo.self_pairs)
-    pairs += [(i, k) for i in moving for k in obstacle_ids]
-    objs = gm.geometryObjects
-    for a, i in zip(scene.attached, attached_ids, strict=True):
-        pairs += [(i, k) for k in obstacle_ids]
-        pairs += [
-            (r, i)
-            for r in range(n_robot)
-            if objs[r].parentJoint != tool_joint and names[r] not in a.touch_links
-        ]
-    for i, j in pairs:
-        gm.addCollisionPair(pin.CollisionPair(i, j))
-    return gm, names, pairs
 
 
 class Scene:
@@ -236,7 +83,7 @@ class Scene:
 
     def _init_caches(self) -> None:
         self._local = threading.local()
-        self._built: _Built | None = None
+        self._built: SceneGeometry | None = None
         self._payload_robot: Any = None
         self._lock = threading.Lock()
 
@@ -303,7 +150,7 @@ class Scene:
         T = np.eye(4) if pose is None else as_transform(pose, "pose")
         name = self._check_name(name)
         coal_geometry(shape)  # a mesh that coal cannot read fails here
-        self._obstacles[name] = Obstacle(name, shape, _frozen(T))
+        self._obstacles[name] = Obstacle(name, shape, frozen(T))
         self._changed(payload=False)
 
     def remove(self, name: str) -> None:
@@ -383,10 +230,10 @@ class Scene:
         self._attached[name] = Attached(
             name,
             shape,
-            _frozen(T),
+            frozen(T),
             mass,
-            _frozen(c),
-            _frozen(0.5 * (I + I.T)),
+            frozen(c),
+            frozen(0.5 * (I + I.T)),
             links,
         )
         self._changed(payload=True)
@@ -414,12 +261,12 @@ class Scene:
                 self._payload_robot = None
 
     # -------------------------------------------------------------- workers
-    def _state(self) -> tuple[_Built, Any, Any]:
+    def _state(self) -> tuple[SceneGeometry, Any, Any]:
         built = self._built
         if built is None:
             with self._lock:
                 if self._built is None:
-                    self._built = _Built(self)
+                    self._built = SceneGeometry(self)
                 built = self._built
         local = self._local
         if getattr(local, "built", None) is not built:
@@ -428,7 +275,7 @@ class Scene:
             local.gdata = pin.GeometryData(built.gm)
         return built, local.data, local.gdata
 
-    def _distance_fn(self) -> tuple[_Built, Any]:
+    def _distance_fn(self) -> tuple[SceneGeometry, Any]:
         built, data, gdata = self._state()
         minimum = built.pairs.minimum
         if built.n_pairs == 0:
@@ -484,7 +331,7 @@ class Scene:
             return DistanceReport(np.inf, None, None)
         k = built.pairs.minimum(data, gdata, q)[1]
         res, cp = gdata.distanceResults[k], built.gm.collisionPairs[k]
-        points = _frozen(np.array([res.getNearestPoint1(), res.getNearestPoint2()]))
+        points = frozen(np.array([res.getNearestPoint1(), res.getNearestPoint2()]))
         pair = (built.names[cp.first], built.names[cp.second])
         return DistanceReport(float(res.min_distance), pair, points)
 
@@ -500,12 +347,10 @@ class Scene:
             return []
         pin.computeDistances(built.model, data, built.gm, gdata, q)
         out = []
-        for cp, res in zip(
-            built.gm.collisionPairs, gdata.distanceResults, strict=True
-        ):
+        for cp, res in zip(built.gm.collisionPairs, gdata.distanceResults, strict=True):
             points = np.array([res.getNearestPoint1(), res.getNearestPoint2()])
             pair = (built.names[cp.first], built.names[cp.second])
-            out.append(DistanceReport(float(res.min_distance), pair, _frozen(points)))
+            out.append(DistanceReport(float(res.min_distance), pair, frozen(points)))
         return out
 
     @property
@@ -583,7 +428,7 @@ class Scene:
         objects = built.gm.geometryObjects
         kinds = ["robot"] * n_robot + ["attached"] * len(self._attached)
         kinds += ["obstacle"] * len(self._obstacles)
-        own = [_shape_of(objects[k]) for k in range(n_robot)]
+        own = [shape_of(objects[k]) for k in range(n_robot)]
         own += [a.shape for a in self._attached.values()]
         own += [o.shape for o in self._obstacles.values()]
         return [
@@ -592,7 +437,7 @@ class Scene:
                 built.names[k],
                 kinds[k],
                 own[k],
-                _frozen(gdata.oMg[k].homogeneous),
+                frozen(gdata.oMg[k].homogeneous),
             )
             for k, g in enumerate(objects)
         ]
@@ -630,22 +475,6 @@ class Scene:
             f"Scene(robot={self.base_robot.name!r}, obstacles="
             f"{list(self._obstacles)}, attached={list(self._attached)})"
         )
-
-
-def _shape_of(g: Any) -> Shape:
-    """Return our shape for a coal geometry (meshes: the GeometryObject's file)."""
-    import coal
-
-    geom = g.geometry
-    if isinstance(geom, coal.Sphere):
-        return Sphere(geom.radius)
-    if isinstance(geom, coal.Capsule):
-        return Capsule(geom.radius, 2 * geom.halfLength)
-    if isinstance(geom, coal.Cylinder):
-        return Cylinder(geom.radius, 2 * geom.halfLength)
-    if isinstance(geom, coal.Box):
-        return Box(tuple(2 * np.asarray(geom.halfSide)))
-    return Mesh(g.meshPath, tuple(np.asarray(g.meshScale, dtype=float)))
 
 
 __all__ = ["Scene", "Obstacle", "Attached", "DistanceReport", "PlacedShape"]

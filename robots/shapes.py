@@ -26,7 +26,6 @@ of the certified motion check (:mod:`robots.motion_check`).
 
 from __future__ import annotations
 
-import math
 import os
 from dataclasses import dataclass
 from typing import Any
@@ -35,27 +34,13 @@ import numpy as np
 from numpy.typing import NDArray
 
 from .errors import InvalidArgument
+from .validation import as_scalar
 
 Array = NDArray[np.float64]
 
 
 def _positive(value: Any, name: str, *, zero_ok: bool = False) -> float:
-    if isinstance(value, (bool, str, bytes)) or value is None:
-        raise InvalidArgument(
-            f"{name} must be a positive number [m], got {value!r}", argument=name
-        )
-    try:
-        v = float(value)
-    except (TypeError, ValueError) as err:
-        raise InvalidArgument(
-            f"{name} must be a positive number [m], got {value!r}", argument=name
-        ) from err
-    if not (math.isfinite(v) and (v > 0 or (zero_ok and v == 0))):
-        bound = ">= 0" if zero_ok else "> 0"
-        raise InvalidArgument(
-            f"{name} must be a finite number {bound} [m], got {v}", argument=name
-        )
-    return v
+    return as_scalar(value, name, positive=not zero_ok, nonnegative=zero_ok)
 
 
 def _positive3(value: Any, name: str, *, scalar_ok: bool = False) -> tuple[float, ...]:

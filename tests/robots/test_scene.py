@@ -68,12 +68,12 @@ def test_names_are_unique_and_removal_needs_a_known_name() -> None:
 @pytest.mark.parametrize(
     ("make", "match"),
     [
-        (lambda: Sphere(-1.0), "Sphere.radius must be a finite number > 0"),
+        (lambda: Sphere(-1.0), "Sphere.radius must be > 0"),
         (lambda: Sphere(float("nan")), "Sphere.radius"),
         (lambda: Box((1.0, 0.0, 1.0)), "Box.size must be 3 positive numbers"),
         (lambda: Box((1.0, 1.0)), "Box.size"),
-        (lambda: Capsule(0.1, -1.0), "Capsule.length must be a finite number >= 0"),
-        (lambda: Sphere("big"), "Sphere.radius must be a positive number"),
+        (lambda: Capsule(0.1, -1.0), "Capsule.length must be >= 0"),
+        (lambda: Sphere("big"), "Sphere.radius must be a real number"),
     ],
 )
 def test_bad_shapes_raise_named_errors(make, match) -> None:
@@ -294,7 +294,7 @@ def test_scene_file_with_xyz_rpy_poses(tmp_path) -> None:
         ),
         (
             "robot: ur5\nobstacles:\n  - {name: a, shape: sphere, radius: -1}\n",
-            r"obstacles\[0\].radius: Sphere.radius must be a finite number > 0",
+            r"obstacles\[0\].radius: Sphere.radius must be > 0",
         ),
         (
             "robot: ur5\nobstacles:\n  - {name: a, shape: sphere, size: [1, 1, 1]}\n",
