@@ -6,10 +6,10 @@ approach bound ``B_p`` per unit of the segment parameter) cannot close before
 ``|s' − s| = (d_p − ε) / B_p``. Along one segment the distance of pair p is at
 least ``d_p(s_last) − B_p |s − s_last|`` for any earlier exact value, so
 :meth:`PairDistances.segment_clearance` computes every pair (one
-``pin.computeDistances``) at the two ends only, and at later samples visits the
-pairs in order of that lower bound's clearance, computing coal's exact distance
-(``pin.computeDistance``) only while the bound is below the smallest clearance
-found; a pair whose bound is below the floor is always computed, so contact is
+``pin.computeDistances``) at the segment's start only, and at later samples
+(its end first) visits the pairs in order of that lower bound's clearance,
+computing coal's exact distance (``pin.computeDistance``) only while the bound
+is below the smallest clearance found; a pair whose bound is below the floor is always computed, so contact is
 never missed. The clearance equals the all-pairs computation's
 (:meth:`PairDistances.segment_clearance_all_pairs`, the plain reference; up to the
 distance solver's tolerance), usually after one to three exact distances per
@@ -60,8 +60,9 @@ class PairDistances:
 
         t is the free half-width around ``q = q(s)`` in units of the segment
         parameter; d the smallest exact distance computed there (inf if none)
-        [m], below ``floor`` when the sample is blocked. The first two calls
-        (the segment's ends) compute every pair.
+        [m], below ``floor`` when the sample is blocked. The first call (the
+        segment's start) computes every pair; the second (its end) keeps the
+        values it computes as a second anchor of the lower bounds.
 
         Args:
             data: pinocchio Data of the model.
@@ -76,15 +77,16 @@ class PairDistances:
         moving = bounds > 0
         inv = np.divide(1.0, bounds, out=np.zeros_like(bounds), where=moving)
         b_list = bounds.tolist()
-        ends: list[tuple[float, Array]] = []
+        first: list[tuple[float, Array]] = []  # (s, every pair's distance) once
+        second: list[tuple[float, Array]] = []  # (s, the pairs computed there)
         last_d = np.full(self.n_pairs, -np.inf)
         last_s = np.zeros(self.n_pairs)
         compute, gm, model = pin.computeDistance, self.gm, self.model
 
         def clearance(s: float, q: Array) -> tuple[float, float]:
-            if len(ends) < 2:
+            if not first:
                 d = self._all(data, gdata, q)
-                ends.append((s, d))
+                first.append((s, d))
                 last_d[:], last_s[:] = d, s
                 dmin = float(d.min())
                 if dmin < floor:
@@ -92,11 +94,15 @@ class PairDistances:
                 t = (d[moving] - margin) * inv[moving]
                 return (float(t.min()) if len(t) else np.inf), dmin
             pin.updateGeometryPlacements(model, data, gm, gdata, q)
-            (s0, d0), (s1, d1) = ends
+            s0, d0 = first[0]
             lower = np.maximum(
-                last_d - bounds * abs(s - last_s),
-                np.maximum(d0 - bounds * abs(s - s0), d1 - bounds * abs(s - s1)),
+                last_d - bounds * abs(s - last_s), d0 - bounds * abs(s - s0)
             )
+            if second:
+                s1, d1 = second[0]
+                lower = np.maximum(lower, d1 - bounds * abs(s - s1))
+            else:
+                second.append((s, np.full(self.n_pairs, -np.inf)))
             key = np.where(moving, (lower - margin) * inv, np.inf)
             key[lower < floor] = -np.inf
             order = np.argsort(key)
@@ -106,6 +112,8 @@ class PairDistances:
                     break
                 d = compute(gm, gdata, k).min_distance
                 last_d[k], last_s[k] = d, s
+                if second[0][0] == s:
+                    second[0][1][k] = d
                 dmin = min(dmin, d)
                 if d < floor:
                     return 0.0, d

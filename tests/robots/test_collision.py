@@ -268,19 +268,32 @@ def test_urdf_robot_uses_its_collision_meshes_as_convex_hulls(ur5_urdf) -> None:
     assert below > 0  # the hull is not the mesh itself
 
 
-def test_srdf_disabled_pairs_and_touching_pairs_are_not_checked(ur5_urdf) -> None:
+def test_srdf_disabled_pairs_and_adjacent_pairs_are_not_checked(ur5_urdf) -> None:
     geo = robot_geometry(ur5_urdf)
     names = geo.body_names
     pairs = {frozenset((names[i], names[j])) for i, j in geo.self_pairs}
     assert frozenset(("base_link", "upper_arm_link")) in pairs
     assert frozenset(("upper_arm_link", "forearm_link")) not in pairs  # adjacent
-    robot = ur5_urdf.copy()
-    robot.disabled_collision_pairs = [("base_link", "upper_arm_link")]
-    geo2 = robot_geometry(robot)
+    srdf = robot_file("ur_description/srdf/ur5.srdf")
+    with_srdf = from_urdf(UR5_URDF, package_dirs=[SHARE], srdf=srdf)
+    disabled = {frozenset(p) for p in with_srdf.disabled_collision_pairs}
+    assert frozenset(("wrist_1_link", "wrist_3_link")) in disabled
+    geo2 = robot_geometry(with_srdf)
     pairs2 = {
         frozenset((geo2.body_names[i], geo2.body_names[j])) for i, j in geo2.self_pairs
     }
-    assert pairs2 == pairs - {frozenset(("base_link", "upper_arm_link"))}
+    assert pairs2 == pairs - disabled
+    assert pairs2 < pairs
+
+
+def test_pairs_touching_at_the_home_configuration_are_not_checked() -> None:
+    # a 3R arm folded so that links 1 and 3 overlap at default_q
+    links = [DHLink(0.5, 0.0, 0.0, 0.0, radius=0.05) for _ in range(3)]
+    folded = from_dh(links, default_q=np.array([0.0, np.pi - 0.1, np.pi - 0.1]))
+    straight = from_dh(links, default_q=np.zeros(3))
+    assert len(robot_geometry(straight).self_pairs) == 1  # links 1 and 3
+    assert robot_geometry(folded).self_pairs == ()
+    assert Scene(straight).in_collision(folded.default_q)
 
 
 def test_cylinder_and_mesh_obstacles() -> None:
