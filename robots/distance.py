@@ -6,14 +6,14 @@ approach bound ``B_p`` per unit of the segment parameter) cannot close before
 ``|s' − s| = (d_p − ε) / B_p``. Along one segment the distance of pair p is at
 least ``d_p(s_last) − B_p |s − s_last|`` for any earlier exact value, so
 :meth:`PairDistances.segment_clearance` computes every pair (one
-``pin.computeDistances``) at the segment's start only, and at later samples
-(its end first) visits the pairs in order of that lower bound's clearance,
-computing coal's exact distance (``pin.computeDistance``) only while the bound
-is below the smallest clearance found; a pair whose bound is below the floor
-is always computed, so contact is never missed. The clearance equals the all-pairs computation's
-(:meth:`PairDistances.segment_clearance_all_pairs`, the plain reference; up to the
-distance solver's tolerance), usually after one to three exact distances per
-sample instead of all of them.
+``pin.computeDistances``) at the segment's start only; at later samples (its end
+first) it visits the pairs in order of that lower bound's clearance and computes
+coal's exact distance (``pin.computeDistance``) only while the bound is below the
+smallest clearance found. A pair whose bound is below the floor is always
+computed, so contact is never missed. The clearance equals the all-pairs
+computation's (:meth:`PairDistances.segment_clearance_all_pairs`, the plain
+reference; up to the distance solver's tolerance), usually after one to three
+exact distances per sample instead of all of them.
 """
 
 from __future__ import annotations
