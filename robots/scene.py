@@ -371,19 +371,29 @@ class Scene:
         r = self._state()[0].bounds_for(q0, q0 + dq)[0]
         return float(np.abs(dq) @ r)
 
-    def certify_path(self, Q: Any, *, all_pairs: bool = False) -> MotionReport:
+    def certify_path(
+        self, Q: Any, *, margin: float = 0.0, all_pairs: bool = False
+    ) -> MotionReport:
         """Certify the piecewise-linear joint path through the rows of ``Q`` (m, n).
 
-        ``all_pairs=True`` computes every pair's distance at every sample (the
-        plain reference of the broad phase, :mod:`robots.distance`; slower).
+        Args:
+            Q: (m, n) path vertices, joined by straight joint segments.
+            margin: clearance to certify [m] (>= 0): free means every checked
+                pair stays at least ``margin`` apart all along the path.
+            all_pairs: compute every pair's distance at every sample (the plain
+                reference of the lazy evaluation, :mod:`robots.distance`; slower).
 
         Returns:
             a :class:`~robots.motion_check.MotionReport`: free, or the first
             segment and parameter where the check stopped.
+
+        Raises:
+            InvalidArgument: Q not (m, n) finite with m >= 1, or a bad margin.
         """
         Q = as_array(Q, (None, self.base_robot.n), "Q")
         if len(Q) == 0:
             raise InvalidArgument("Q must have at least one row", argument="Q")
+        margin = as_scalar(margin, "margin", nonnegative=True)
         built, data, gdata = self._state()
         M = built.bounds_for(Q.min(axis=0), Q.max(axis=0))[1]
         make = (
@@ -391,29 +401,30 @@ class Scene:
             if all_pairs
             else built.pairs.segment_clearance
         )
+        floor, eps = DISTANCE_FLOOR + margin, DISTANCE_MARGIN + margin
 
         def clearance_for(dq: Array) -> Any:
-            bounds = M @ np.abs(dq)
-            return make(data, gdata, bounds, DISTANCE_FLOOR, DISTANCE_MARGIN)
+            return make(data, gdata, M @ np.abs(dq), floor, eps)
 
-        return certify_path(clearance_for, np.ascontiguousarray(Q))
+        return certify_path(clearance_for, np.ascontiguousarray(Q), floor=floor)
 
-    def check_motion(self, q_a: Any, q_b: Any) -> bool:
+    def check_motion(self, q_a: Any, q_b: Any, *, margin: float = 0.0) -> bool:
         """Return True only if the straight joint segment is proved collision-free.
 
         Certified, not sampled (:mod:`robots.motion_check`): ``q_a → q_b``, (n,)
-        each.
+        each; with ``margin`` [m], proved to keep that clearance.
         """
         q_a = self._q(q_a, "q_a")
         q_b = self._q(q_b, "q_b")
-        return self.certify_path(np.stack([q_a, q_b])).free
+        return self.certify_path(np.stack([q_a, q_b]), margin=margin).free
 
-    def check_path(self, Q: Any) -> bool:
+    def check_path(self, Q: Any, *, margin: float = 0.0) -> bool:
         """Return True only if every segment of the joint path is proved free.
 
-        ``Q`` (m, n): the path's vertices, joined by straight joint segments.
+        ``Q`` (m, n): the path's vertices, joined by straight joint segments;
+        ``margin`` [m]: the clearance to prove.
         """
-        return self.certify_path(Q).free
+        return self.certify_path(Q, margin=margin).free
 
     def shapes(self, q: Any) -> list[PlacedShape]:
         """Return every piece of geometry placed at ``q`` (n,), for drawing.

@@ -9,7 +9,17 @@ import pinocchio as pin
 import pytest
 from erd import robot_file, share_dir
 
-from robots import Box, Capsule, DHLink, Scene, Sphere, from_dh, from_urdf, models
+from robots import (
+    ArmtrackError,
+    Box,
+    Capsule,
+    DHLink,
+    Scene,
+    Sphere,
+    from_dh,
+    from_urdf,
+    models,
+)
 from robots.motion_check import DISTANCE_FLOOR, geometry_radii, pair_radii
 from robots.shapes import support_points
 
@@ -270,3 +280,15 @@ def test_check_motion_is_the_same_from_many_threads():
     with ThreadPoolExecutor(4) as pool:
         threaded = list(pool.map(lambda ab: scene.check_motion(*ab), segs))
     assert threaded == serial
+
+
+def test_a_margin_certifies_that_clearance_all_along():
+    scene = _grazing_scene(0.02)  # the balls pass 2 cm apart at q = 0
+    q_a, q_b = np.array([-0.5]), np.array([0.5])
+    assert scene.check_motion(q_a, q_b, margin=0.019)
+    assert not scene.check_motion(q_a, q_b, margin=0.021)
+    rep = scene.certify_path(np.stack([q_a, q_b]), margin=0.021)
+    assert abs(rep.s - 0.5) < 0.05  # it stops where the clearance is smallest
+    assert scene.check_path(np.stack([q_a, q_b]), margin=0.0)
+    with pytest.raises(ArmtrackError, match="margin must be >= 0"):
+        scene.check_motion(q_a, q_b, margin=-1.0)
