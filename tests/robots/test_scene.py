@@ -354,3 +354,10 @@ def test_scene_files_are_bounded_in_size(tmp_path) -> None:
         Scene.from_file(path)
     with pytest.raises(InvalidScene, match="no such scene file"):
         Scene.from_file(tmp_path / "missing.yaml")
+
+
+def test_a_scene_needs_a_serial_robot() -> None:
+    with pytest.raises(InvalidArgument, match="robot must be a robots.Robot"):
+        Scene(models.five_bar())
+    with pytest.raises(InvalidArgument, match="robot must be a robots.Robot"):
+        Scene("ur5")
