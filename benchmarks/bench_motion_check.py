@@ -3,7 +3,7 @@
 Scene: a table, two open bins with 1 cm walls and a box, around a UR5 (the
 catalog's DH capsules, and example-robot-data's URDF meshes with its SRDF).
 Segments: seeded pairs of collision-free configurations near the obstacles,
-joint-space length 0.2-1.5 rad (an RRT step), starting within 5 cm
+joint-space length 0.2-1.5 rad (an RRT step), both ends within 5 cm
 of an obstacle. The baseline samples every
 0.05 rad and calls pinocchio's ``computeCollisions`` at each sample (what OMPL's
 discrete motion validator and roboplan do). Both run over the same segments;
@@ -62,18 +62,23 @@ def segments(scene: Scene, count: int, seed: int) -> list[tuple[np.ndarray, ...]
     robot = scene.base_robot
     rng = np.random.default_rng(seed)
     world = {o.name for o in scene.obstacles}
+
+    def near(q: np.ndarray) -> bool:
+        if scene.in_collision(q):
+            return False
+        return min(r.distance for r in scene.distances(q) if r.pair[1] in world) < 0.05
+
     out = []
     while len(out) < count:
         q_a = robot.random_q(rng)
-        if scene.in_collision(q_a):
+        if not near(q_a):
             continue
-        near = min(r.distance for r in scene.distances(q_a) if r.pair[1] in world)
-        if near > 0.05:
-            continue
-        step = rng.normal(size=robot.n)
-        q_b = q_a + step / np.linalg.norm(step) * rng.uniform(0.2, 1.5)
-        if not scene.in_collision(q_b):
-            out.append((q_a, q_b))
+        for _ in range(50):  # an end that is near an obstacle too
+            step = rng.normal(size=robot.n)
+            q_b = q_a + step / np.linalg.norm(step) * rng.uniform(0.2, 1.5)
+            if near(q_b):
+                out.append((q_a, q_b))
+                break
     return out
 
 
