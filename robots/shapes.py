@@ -26,6 +26,7 @@ of the certified motion check (:mod:`robots.motion_check`).
 
 from __future__ import annotations
 
+import functools
 import os
 from dataclasses import dataclass
 from typing import Any
@@ -169,13 +170,20 @@ def coal_geometry(shape: Shape) -> Any:
         return coal.Cylinder(shape.radius, shape.length)
     if isinstance(shape, Capsule):
         return coal.Capsule(shape.radius, shape.length)
+    return _load_mesh(shape.path, shape.scale)
+
+
+@functools.lru_cache(maxsize=64)
+def _load_mesh(path: str, scale: tuple[float, float, float]) -> Any:
+    """Read a mesh once (scenes rebuild their geometry on every change)."""
+    import coal
+
     try:
-        mesh = coal.MeshLoader().load(shape.path, np.array(shape.scale))
+        return coal.MeshLoader().load(path, np.array(scale))
     except Exception as err:  # noqa: BLE001 - coal raises plain RuntimeErrors
         raise InvalidArgument(
-            f"Mesh.path: coal cannot read {shape.path!r}: {err}", argument="path"
+            f"Mesh.path: coal cannot read {path!r}: {err}", argument="path"
         ) from err
-    return mesh
 
 
 def support_points(geometry: Any) -> tuple[Array, float]:
