@@ -48,7 +48,6 @@ base is therefore allowed.
 
 from __future__ import annotations
 
-import math
 from collections.abc import Iterable
 from dataclasses import dataclass, field
 from typing import Any
@@ -276,17 +275,6 @@ def robot_geometry(robot: Any) -> RobotGeometry:
     touching = touching_pairs(robot, gm, candidates, robot.default_q)
     pairs = tuple(p for p in candidates if p not in touching)
     return RobotGeometry(gm, tuple(names), pairs, source, disabled)
-
-
-def body_of_joint_names(robot: Any, joint: int) -> str:
-    """Return the body name used for geometry on ``joint`` of a DH robot."""
-    return _body_name(robot.model, joint)
-
-
-def _check_finite(x: float, name: str) -> float:
-    if not math.isfinite(x):
-        raise InvalidArgument(f"{name} must be finite, got {x}", argument=name)
-    return x
 
 
 __all__ = [
