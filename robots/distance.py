@@ -26,6 +26,9 @@ import pinocchio as pin
 from numpy.typing import NDArray
 
 Array = NDArray[np.float64]
+#: Distances are used as ``d · SHRINK − margin``: coal's GJK stops at a relative
+#: tolerance of 1e-6, so a distance may read up to 1e-6·d too large.
+SHRINK = 1.0 - 1e-5
 Clearance = Callable[[float, Array], tuple[float, float]]
 
 
@@ -70,7 +73,8 @@ class PairDistances:
             bounds: (p,) per pair B_p, how fast the pair can approach per unit of
                 the segment parameter [m].
             floor: pairs whose lower bound is below it are computed exactly [m].
-            margin: subtracted from each distance (solver accuracy) [m].
+            margin: subtracted from each distance (solver accuracy) [m]; the
+                distance is also shrunk by the relative tolerance ``SHRINK``.
         """
         if self.n_pairs == 0:
             return lambda s, q: (np.inf, np.inf)
@@ -91,7 +95,7 @@ class PairDistances:
                 dmin = float(d.min())
                 if dmin < floor:
                     return 0.0, dmin
-                t = (d[moving] - margin) * inv[moving]
+                t = (d[moving] * SHRINK - margin) * inv[moving]
                 return (float(t.min()) if len(t) else np.inf), dmin
             pin.updateGeometryPlacements(model, data, gm, gdata, q)
             s0, d0 = first[0]
@@ -103,7 +107,7 @@ class PairDistances:
                 lower = np.maximum(lower, d1 - bounds * abs(s - s1))
             else:
                 second.append((s, np.full(self.n_pairs, -np.inf)))
-            key = np.where(moving, (lower - margin) * inv, np.inf)
+            key = np.where(moving, (lower * SHRINK - margin) * inv, np.inf)
             key[lower < floor] = -np.inf
             order = np.argsort(key)
             best_t, dmin = np.inf, np.inf
@@ -118,7 +122,7 @@ class PairDistances:
                 if d < floor:
                     return 0.0, d
                 if b_list[k] > 0:
-                    best_t = min(best_t, (d - margin) / b_list[k])
+                    best_t = min(best_t, (d * SHRINK - margin) / b_list[k])
             return best_t, dmin
 
         return clearance
@@ -136,7 +140,7 @@ class PairDistances:
             dmin = float(d.min())
             if dmin < floor:
                 return 0.0, dmin
-            t = (d[moving] - margin) / bounds[moving]
+            t = (d[moving] * SHRINK - margin) / bounds[moving]
             return (float(t.min()) if len(t) else np.inf), dmin
 
         return clearance

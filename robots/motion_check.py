@@ -32,7 +32,8 @@ each body moves only through the other joints. So the distance ``d_p`` of pair
 ``M_{p,i} = R_{a,i} + R_{b,i}`` for i not a common ancestor, 0 otherwise (an
 obstacle's R is 0; :func:`pair_radii`). Around a sample ``q(s)`` every ``s'`` with
 ``|s' − s| · B_p < d_p − ε`` for every pair p is free (``ε``:
-:data:`DISTANCE_MARGIN`, the distance solver's accuracy). With the single
+:data:`DISTANCE_MARGIN`, the distance solver's absolute accuracy; distances are
+also shrunk by 1e-5 relative, ten times coal's relative GJK tolerance). With the single
 robot-wide bound this is the rule "the smallest distance d clears every step with
 ``Σ r_i|Δq_i| < d``"; per pair it is sharper (a wrist pair that is always 1 cm
 apart does not slow a shoulder motion).
