@@ -63,9 +63,9 @@ class PairDistances:
 
         t is the free half-width around ``q = q(s)`` in units of the segment
         parameter; d the smallest exact distance computed there (inf if none)
-        [m], below ``floor`` when the sample is blocked. The first call (the
-        segment's start) computes every pair; the second (its end) keeps the
-        values it computes as a second anchor of the lower bounds.
+        [m], below ``floor`` when the sample is blocked. The calls must come in
+        the order of :func:`robots.motion_check.certify_segment`: the start
+        (every pair is computed), the end, then increasing s from the start.
 
         Args:
             data: pinocchio Data of the model.
@@ -78,51 +78,61 @@ class PairDistances:
         """
         if self.n_pairs == 0:
             return lambda s, q: (np.inf, np.inf)
-        moving = bounds > 0
-        inv = np.divide(1.0, bounds, out=np.zeros_like(bounds), where=moving)
-        b_list = bounds.tolist()
-        first: list[tuple[float, Array]] = []  # (s, every pair's distance) once
-        second: list[tuple[float, Array]] = []  # (s, the pairs computed there)
-        last_d = np.full(self.n_pairs, -np.inf)
-        last_s = np.zeros(self.n_pairs)
+        with np.errstate(divide="ignore"):
+            inv = 1.0 / bounds  # inf for a pair that does not move: never closes
+        inv_list = inv.tolist()
+        c = SHRINK
+        # key_p(s) = (lower_p(s) · SHRINK − margin) / B_p, the clearance the lower
+        # bound gives; an exact T at s_k gives T − c |s − s_k|, i.e. fwd − c s
+        # after s_k (the samples stepping from the start) and bwd + c s before
+        # it (the end sample)
+        k_floor = (floor * SHRINK - margin) * inv  # key below it: lower < floor
+        fwd = np.full(self.n_pairs, -np.inf)
+        bwd = np.full(self.n_pairs, -np.inf)
+        calls = [0]
         compute, gm, model = pin.computeDistance, self.gm, self.model
 
         def clearance(s: float, q: Array) -> tuple[float, float]:
-            if not first:
+            calls[0] += 1
+            if calls[0] == 1:
                 d = self._all(data, gdata, q)
-                first.append((s, d))
-                last_d[:], last_s[:] = d, s
                 dmin = float(d.min())
                 if dmin < floor:
                     return 0.0, dmin
-                t = (d[moving] * SHRINK - margin) * inv[moving]
-                return (float(t.min()) if len(t) else np.inf), dmin
+                T = (d * SHRINK - margin) * inv
+                fwd[:] = T + c * s
+                return float(T.min()), dmin
+            at_end = calls[0] == 2
             pin.updateGeometryPlacements(model, data, gm, gdata, q)
-            s0, d0 = first[0]
-            lower = np.maximum(
-                last_d - bounds * abs(s - last_s), d0 - bounds * abs(s - s0)
-            )
-            if second:
-                s1, d1 = second[0]
-                lower = np.maximum(lower, d1 - bounds * abs(s - s1))
-            else:
-                second.append((s, np.full(self.n_pairs, -np.inf)))
-            key = np.where(moving, (lower * SHRINK - margin) * inv, np.inf)
-            key[lower < floor] = -np.inf
-            order = np.argsort(key)
+            key = np.maximum(fwd - c * s, bwd + c * s)
+            k0 = int(key.argmin())
+            if key[k0] == np.inf:
+                return np.inf, np.inf
             best_t, dmin = np.inf, np.inf
-            for k, kk in zip(order.tolist(), key[order].tolist(), strict=True):
-                if kk >= best_t:
-                    break
-                d = compute(gm, gdata, k).min_distance
-                last_d[k], last_s[k] = d, s
-                if second[0][0] == s:
-                    second[0][1][k] = d
-                dmin = min(dmin, d)
-                if d < floor:
-                    return 0.0, d
-                if b_list[k] > 0:
-                    best_t = min(best_t, (d * SHRINK - margin) / b_list[k])
+            first = np.array([k0])
+            for batch in (first, None):
+                if batch is None:  # every pair whose bound is not enough
+                    batch = np.flatnonzero(key < np.maximum(best_t, k_floor))
+                    batch = batch[np.argsort(key[batch])]
+                for k, kk, kf in zip(
+                    batch.tolist(),
+                    key[batch].tolist(),
+                    k_floor[batch].tolist(),
+                    strict=True,
+                ):
+                    if kk >= best_t and kk >= kf:
+                        continue
+                    d = compute(gm, gdata, k).min_distance
+                    dmin = min(dmin, d)
+                    if d < floor:
+                        return 0.0, d
+                    T = (d * SHRINK - margin) * inv_list[k]
+                    if at_end:
+                        bwd[k] = max(bwd[k], T - c * s)
+                    else:
+                        fwd[k] = max(fwd[k], T + c * s)
+                    key[k] = T
+                    best_t = min(best_t, T)
             return best_t, dmin
 
         return clearance
