@@ -8,6 +8,8 @@ import numpy as np
 import pinocchio as pin
 import pytest
 from erd import robot_file, share_dir
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
 from robots import (
     ArmtrackError,
@@ -292,3 +294,35 @@ def test_a_margin_certifies_that_clearance_all_along():
     assert scene.check_path(np.stack([q_a, q_b]), margin=0.0)
     with pytest.raises(ArmtrackError, match="margin must be >= 0"):
         scene.check_motion(q_a, q_b, margin=-1.0)
+
+
+_planar = from_dh(
+    [DHLink(0.6, 0.0, 0.0, 0.0, radius=0.02), DHLink(0.5, 0.0, 0.0, 0.0, radius=0.0)],
+    name="planar_thin",
+)
+
+
+@settings(max_examples=60, deadline=None, derandomize=True)
+@given(
+    q_a=st.lists(st.floats(-3.0, 3.0), min_size=2, max_size=2),
+    dq=st.lists(st.floats(-1.5, 1.5), min_size=2, max_size=2),
+    wall_angle=st.floats(0.0, 2 * math.pi),
+    wall_radius=st.floats(0.3, 1.2),
+)
+def test_property_no_free_segment_hits_a_thin_wall(q_a, dq, wall_angle, wall_radius):
+    # a planar arm with a 5 mm finger and a 1 cm wall placed anywhere in reach
+    scene = Scene(_planar)
+    scene.attach(Box((0.08, 0.005, 0.02)), name="finger")
+    R = np.array(
+        [
+            [math.cos(wall_angle), -math.sin(wall_angle), 0.0],
+            [math.sin(wall_angle), math.cos(wall_angle), 0.0],
+            [0.0, 0.0, 1.0],
+        ]
+    )
+    centre = R @ [wall_radius, 0.0, 0.0]
+    scene.add(Box((0.3, 0.01, 0.1)), _at(*centre, R), name="wall")
+    q_a = np.array(q_a)
+    q_b = q_a + np.array(dq)
+    if scene.check_motion(q_a, q_b):
+        assert _densely_free(scene, q_a, q_b)
