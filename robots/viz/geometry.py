@@ -11,6 +11,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
+from ..errors import InvalidArgument
 from ..validation import as_array, as_scalar
 
 Array = NDArray[np.float64]
@@ -86,6 +87,7 @@ class Kin:
     frames: Array  # (n + 1, 4, 4): world pose of frame 0 (base) and frames 1..n
     tool: Array  # (4, 4)
     joints: Array  # (n, 4, 4) pinocchio joint placements oMi (URDF visuals)
+    q: Array  # (n,) the configuration
 
 
 @dataclass
@@ -192,3 +194,28 @@ def rod_ends(i: int, axis: int, first: bool) -> Any:
         return (O0, corner) if first else (corner, O1)
 
     return ends
+
+
+def check_name(name: Any) -> str:
+    """Return a scene name (letters, digits, ``_.-``) or raise InvalidArgument."""
+    if not isinstance(name, str) or not NAME_RE.match(name):
+        raise InvalidArgument(
+            "name must be a non-empty string of letters, digits, '_', '.', '-', "
+            f"got {name!r}",
+            argument="name",
+        )
+    return name
+
+
+def check_color(color: Any) -> int:
+    """Return a 0xRRGGBB colour as an int or raise InvalidArgument."""
+    if (
+        isinstance(color, bool)
+        or not isinstance(color, (int, np.integer))
+        or not 0 <= int(color) <= 0xFFFFFF
+    ):
+        raise InvalidArgument(
+            f"color must be an integer 0xRRGGBB in [0, 0xFFFFFF], got {color!r}",
+            argument="color",
+        )
+    return int(color)

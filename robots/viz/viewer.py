@@ -20,9 +20,19 @@ from ..validation import (
     as_transform,
     as_vector,
 )
-from .geometry import NAME_RE, ROOT, Kin, Part, SceneRecord, decompose, sigma_colors
+from .animation import part_clip, sample_positions
+from .geometry import (
+    ROOT,
+    Kin,
+    Part,
+    SceneRecord,
+    check_color,
+    check_name,
+    sigma_colors,
+)
 from .html import _meshcat, scene_html
 from .parts import PartBuilder
+from .scene_parts import IN_COLLISION_COLOR, ScenePart, build_scene_parts, check_scene
 from .server import _Server
 
 if TYPE_CHECKING:
@@ -50,13 +60,22 @@ class Viewer:
         robot: the robot to draw (a :class:`robots.Robot`).
         serve: start a live meshcat server on 127.0.0.1 and print its URL.
         package_dirs: directories to resolve ``package://`` mesh URIs of a URDF
-            robot (default: the URDF's directory and its parent).
+            robot (meshes are embedded only from these and the URDF's folder).
         radius: rod radius [m] for DH/stick geometry (default from the robot's
             size: 2.5 % of its reach, within [0.008, 0.05]).
         title: the HTML page title (default the robot's name).
+        scene: a :class:`robots.Scene` of this robot: its obstacles and attached
+            objects are drawn, and :meth:`show` colours the bodies in collision
+            red (the robot's collision shape of that body appears, red).
+        collision: also draw the robot's collision geometry (semi-transparent)
+            when it is not in collision (needs ``scene``).
+
+    The scene is drawn as it is when the viewer is made (obstacles added later
+    are not drawn).
 
     Raises:
-        InvalidArgument: ``robot`` is not a Robot, or bad radius.
+        InvalidArgument: ``robot`` is not a Robot, bad radius, ``scene`` not a
+            Scene of a robot with the same joints.
         ViewerServerError: ``serve=True`` and the server did not start.
     """
 
@@ -68,6 +87,8 @@ class Viewer:
         package_dirs: Sequence[str] | None = None,
         radius: float | None = None,
         title: str | None = None,
+        scene: Any = None,
+        collision: bool = False,
     ) -> None:
         from ..robot import Robot
 
@@ -93,6 +114,15 @@ class Viewer:
         self._parts, self.geometry_source = PartBuilder(
             robot, self._mc, self.radius, self.reach, self._kin
         ).build(package_dirs)
+        self.scene = check_scene(scene, self.n)
+        self.collision = bool(collision)
+        self._scene_parts: list[ScenePart] = []
+        if self.scene is not None:
+            self._scene_parts = build_scene_parts(
+                self.scene, self._mc, collision=self.collision
+            )
+            self._parts = [*self._parts, *self._scene_parts]
+        self._red: set[str] = set()
         if serve:
             self._server = _Server.start()
             self._finalizer = weakref.finalize(self, self._server.stop)
@@ -101,6 +131,9 @@ class Viewer:
             print(msg, flush=True)
         for part in self._parts:
             self._emit(self._set_object(part.path, part.obj))
+        for sp in self._scene_parts:
+            if sp.kind == "robot" and not self.collision:
+                self._set_visible(sp.path, False)
         self._set_camera()
         self.show(self.q)
 
@@ -140,6 +173,13 @@ class Viewer:
         for part in self._parts:
             self._emit(self._set_transform(part.path, part.place(kin)))
         self.q = q
+        if self.scene is not None:
+            self._colour_collisions(q)
+
+    @property
+    def in_collision(self) -> list[str]:
+        """Scene bodies drawn red (in collision) at the last :meth:`show`, sorted."""
+        return sorted(self._red)
 
     def play(
         self,
@@ -195,38 +235,13 @@ class Viewer:
         times = np.arange(count) / fps
         if duration - times[-1] > 1e-9:
             times = np.append(times, duration)
-        Q = self._sample(traj, times)
+        Q = sample_positions(traj, times, self.n)
         mc = self._mc
-        tracks: dict[str, list[tuple[Array, Array, Array]]] = {
-            p.path: [] for p in self._parts
+        frames = [self._kin(q) for q in Q]
+        clips = {
+            self._path(part.path): part_clip(mc, part, frames, times, fps)
+            for part in self._parts
         }
-        for q in Q:
-            kin = self._kin(q)
-            for part in self._parts:
-                tracks[part.path].append(decompose(part.place(kin)))
-        keys = [float(t * fps) for t in times]
-        clips = {}
-        for path, frames in tracks.items():
-            pos = [list(map(float, f[0])) for f in frames]
-            quats = [f[1] for f in frames]
-            for k in range(1, len(quats)):  # keep quaternions on one hemisphere
-                if float(quats[k] @ quats[k - 1]) < 0:
-                    quats[k] = -quats[k]
-            scl = [list(map(float, f[2])) for f in frames]
-            clip = mc.animation.AnimationClip(fps=fps)
-            clip.tracks = {
-                "position": mc.animation.AnimationTrack(
-                    "position", "vector3", keys, pos
-                ),
-                "quaternion": mc.animation.AnimationTrack(
-                    "quaternion",
-                    "quaternion",
-                    keys,
-                    [list(map(float, q)) for q in quats],
-                ),
-                "scale": mc.animation.AnimationTrack("scale", "vector3", keys, scl),
-            }
-            clips[self._path(path)] = clip
         anim = mc.animation.Animation(clips=clips, default_framerate=fps)
         self.show(Q[0])
         self._emit(
@@ -277,17 +292,8 @@ class Viewer:
                 f"points must be an array of shape (m, 3) with m >= 2, got {P.shape}",
                 argument="points",
             )
-        name = self._check_name(name)
-        if (
-            isinstance(color, bool)
-            or not isinstance(color, (int, np.integer))
-            or not 0 <= int(color) <= 0xFFFFFF
-        ):
-            raise InvalidArgument(
-                f"color must be an integer 0xRRGGBB in [0, 0xFFFFFF], got {color!r}",
-                argument="color",
-            )
-        color = int(color)
+        name = check_name(name)
+        color = check_color(color)
         if values is None:
             c = ((color >> 16) & 255, (color >> 8) & 255, color & 255)
             rgb = np.tile(np.array(c, dtype=float) / 255.0, (P.shape[0], 1))
@@ -333,7 +339,7 @@ class Viewer:
             InvalidArgument: T not a 4x4 rigid transform, bad name or scale.
         """
         M = as_transform(T, "T")
-        name = self._check_name(name)
+        name = check_name(name)
         length = 0.12 * self.reach if scale is None else scale
         length = as_scalar(length, "scale", positive=True)
         g = self._mc.geometry
@@ -410,6 +416,27 @@ class Viewer:
         return f"Viewer(robot={self.robot.name!r}, parts={len(self._parts)}, {where})"
 
     # ------------------------------------------------------------ internals
+    def _set_visible(self, path: str, visible: bool) -> None:
+        prop = self._mc.commands.SetProperty("visible", bool(visible), self._path(path))
+        self._emit(dict(prop.lower()))
+
+    def _colour_collisions(self, q: Array) -> None:
+        """Colour red the scene parts of the bodies in collision at ``q``."""
+        red = {name for pair in self.scene.collisions(q) for name in pair}
+        for sp in self._scene_parts:
+            now, before = sp.body in red, sp.body in self._red
+            if now == before:
+                continue
+            color = IN_COLLISION_COLOR if now else sp.color
+            rgb = [((color >> s) & 255) / 255.0 for s in (16, 8, 0)]
+            prop = self._mc.commands.SetProperty(
+                "color", [*rgb, 1.0], self._path(sp.path)
+            )
+            self._emit(dict(prop.lower()))
+            if sp.kind == "robot" and not self.collision:
+                self._set_visible(sp.path, now)
+        self._red = red
+
     @staticmethod
     def _path(text: str) -> Any:
         from meshcat.path import Path
@@ -438,47 +465,6 @@ class Viewer:
         if self._server is not None:
             self._server.send(cmd)
 
-    @staticmethod
-    def _check_name(name: Any) -> str:
-        if not isinstance(name, str) or not NAME_RE.match(name):
-            raise InvalidArgument(
-                "name must be a non-empty string of letters, digits, '_', '.', '-', "
-                f"got {name!r}",
-                argument="name",
-            )
-        return name
-
-    def _sample(self, traj: Any, times: Array) -> Array:
-        n = self.n
-        try:
-            Q = np.asarray(traj.sample(times)[0], dtype=float)
-        except Exception:  # noqa: BLE001 - fall back to scalar sampling
-            Q = None
-        if Q is None or Q.shape != (times.size, n):
-            rows = []
-            for t in times:
-                rows.append(np.asarray(traj.sample(float(t))[0], dtype=float))
-            try:
-                Q = np.array(rows, dtype=float)
-            except ValueError as err:
-                raise InvalidArgument(
-                    f"traj.sample(t) must return q of shape ({n},), got ragged samples",
-                    argument="traj",
-                ) from err
-        if Q.shape != (times.size, n):
-            raise InvalidArgument(
-                f"traj.sample(t) must return q of shape ({n},) (or ({times.size}, {n}) "
-                f"for {times.size} times), got shape {Q.shape}",
-                argument="traj",
-            )
-        if not np.isfinite(Q).all():
-            bad = int(np.flatnonzero(~np.isfinite(Q).all(axis=1))[0])
-            raise InvalidArgument(
-                f"traj.sample(t) returned a non-finite q at t = {times[bad]:.6g} s",
-                argument="traj",
-            )
-        return Q
-
     def _kin(self, q: Array) -> Kin:
         r = self.robot
         frames = np.empty((r.n + 1, 4, 4))
@@ -488,7 +474,7 @@ class Viewer:
         joints = np.array(
             [r.data.oMi[j].homogeneous for j in range(1, r.model.njoints)]
         )
-        return Kin(frames=frames, tool=tool, joints=joints)
+        return Kin(frames=frames, tool=tool, joints=joints, q=q)
 
     def _reach(self) -> float:
         r = self.robot
