@@ -468,7 +468,7 @@ def _continuous_candidate(
 ) -> tuple[Array | None, str]:
     """Return the exact IK solution of ``T`` nearest ``q_prev`` (max-norm), or None.
 
-    Closed-form structures (:func:`planner._analytic.analytic_solutions`): every
+    Closed-form structures (:func:`planner.ik.analytic.analytic_solutions`): every
     branch, each revolute joint shifted by whole turns toward ``q_prev`` (joint
     limits are *not* applied here, so that the caller can tell when the
     continuous branch leaves them). Where no branch is within
@@ -477,8 +477,8 @@ def _continuous_candidate(
     from ``q_prev`` and from the linear extrapolation ``guess`` adds candidates.
     Only solutions within the IK tolerances are candidates.
     """
-    from ._analytic import analytic_solutions
     from .ik import ik
+    from .ik.analytic import analytic_solutions
 
     types = getattr(robot, "joint_types", ("revolute",) * q_prev.size)
     rev = np.array([t == "revolute" for t in types])

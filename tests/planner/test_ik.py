@@ -6,8 +6,8 @@ import numpy as np
 import pytest
 
 from planner import ik
-from planner._analytic import analytic_solutions, elbow_ik, ur_ik
 from planner.ik import adaptive_damping, dls_step, sdls_step
+from planner.ik.analytic import analytic_solutions, elbow_ik, ur_ik
 from robots import ArmtrackError, models
 
 TOL_POS, TOL_ROT = 1e-6, 1e-6

@@ -6,7 +6,8 @@ import numpy as np
 import pytest
 
 from planner import ik
-from planner._analytic import analytic_seeds, nearest_branch, seed_rows
+from planner.ik.analytic import analytic_seeds, analytic_solutions
+from planner.ik.nearest import nearest_branch
 from robots import ArmtrackError, models
 
 FK_ATOL = 1e-9
@@ -16,20 +17,37 @@ def _limits(robot):
     return robot.model.lowerPositionLimit.copy(), robot.model.upperPositionLimit.copy()
 
 
+def _nearest_turns_oracle(x, ref, lo, hi):
+    """Each joint of x shifted by whole turns (k in -3..3) to the in-limit
+    representative nearest ref; None when a joint has none."""
+    out = []
+    for xj, rj, a, b in zip(x, ref, lo, hi, strict=True):
+        cands = [xj + 2 * math.pi * k for k in range(-3, 4)]
+        cands = [c for c in cands if a <= c <= b]
+        if not cands:
+            return None
+        out.append(min(cands, key=lambda c: abs(c - rj)))
+    return np.array(out)
+
+
 @pytest.mark.parametrize("name", ["ur5", "elbow_6dof"])
-def test_seed_rows_are_the_analytic_seeds(name):
+def test_analytic_seeds_are_the_in_limit_turns_nearest_the_reference(name):
     robot = models.CATALOG[name]()
     lo, hi = _limits(robot)
     rng = np.random.default_rng(3)
     for _ in range(50):
         T = robot.fk(robot.random_q(rng))
         ref = robot.random_q(rng)
-        a = analytic_seeds(robot, T, ref, lo, hi)
-        b = seed_rows(robot, T, ref, lo, hi)
-        assert len(a) == len(b)
+        b = analytic_seeds(robot, T, ref, lo, hi)
+        want = [
+            w
+            for x in analytic_solutions(robot, T)
+            if (w := _nearest_turns_oracle(x, ref, lo, hi)) is not None
+        ]
+        assert len(b) == len(want)
         # same branches (ties may be ordered differently), nearest first
         np.testing.assert_allclose(
-            sorted(map(tuple, np.round(a, 9))), sorted(map(tuple, np.round(b, 9)))
+            sorted(map(tuple, np.round(want, 9))), sorted(map(tuple, np.round(b, 9)))
         )
         d = [np.abs(s - ref).sum() for s in b]
         assert d == sorted(d)
@@ -143,10 +161,8 @@ def test_lazy_sigma_min_equals_the_svd_value(name):
         q0 = np.clip(q + rng.normal(0, 0.05, robot.n), *robot.qlim.T)
         res = ik(robot, T, q0, seed=i, restarts=10)
         assert res.success
-        # a converged fast-path result keeps its Jacobians, not the number
-        assert "sigma_min" not in res.__dict__
         s = res.sigma_min  # computed on first access, then stored
-        assert res.__dict__["sigma_min"] == s == res.sigma_min
+        assert s == res.sigma_min
         # the smaller of sigma_min at the attempt's start and at res.q: at
         # most the SVD value at res.q (equal when the start was res.q itself)
         s_end = _svd_sigma_min(robot, res.q)
@@ -178,7 +194,6 @@ def test_failed_result_has_an_eager_sigma_min():
     T[:3, 3] = (3.0, 0.0, 0.0)  # beyond the reach
     res = ik(robot, T, restarts=1, seed=0)
     assert not res.success and "unreachable" in res.message
-    assert "sigma_min" in res.__dict__
     assert np.isfinite(res.sigma_min) and res.sigma_min >= 0
     with pytest.raises(AttributeError):
         res.no_such_field  # noqa: B018
@@ -202,3 +217,48 @@ def test_log6_error_success_means_fk_within_tolerances(tol):
             assert abs(r.pos_error - dp) <= 1e-12 + 1e-9 * dp
         lo, hi = _limits(robot)
         assert np.all(r.q >= lo) and np.all(r.q <= hi)
+
+
+@pytest.mark.parametrize("name", ["ur5", "elbow_6dof", "panda", "puma560"])
+def test_kernel_agrees_with_the_reference_attempt(name):
+    # the fast kernel and the plain reference run the same iteration: same
+    # iterates, iteration counts, outcome and errors on the same starts,
+    # including starts on the limits (active set) and panda gap jumps
+    from planner.ik.attempt import Settings, run_attempt
+    from planner.ik.damping import ErrorDamping
+    from planner.ik.kernel import fast_attempt
+    from planner.ik.problem import FULL_ROWS, Problem, joints_of
+
+    robot = models.CATALOG[name]()
+    jn, _ = joints_of(robot)
+    S = Settings(
+        max_iter=30,
+        tol_pos=1e-6,
+        tol_rot=1e-6,
+        tp2=1e-12,
+        tr2=1e-12,
+        max_step=1.0,
+        deadline=math.inf,
+    )
+    rng = np.random.default_rng(5)
+    outcomes = set()
+    for i in range(40):
+        T = robot.fk(robot.random_q(rng))
+        q0 = robot.random_q(rng)
+        if i % 3 == 0:
+            j = i % robot.n
+            q0[j] = jn.lo[j] if i % 2 else jn.hi[j]
+        jn.project(q0)
+        P = Problem(robot, robot.data, T, FULL_ROWS, jn)
+        for policy in (ErrorDamping(), ErrorDamping(0.5, 1e-6)):
+            a = fast_attempt(P, q0.copy(), policy, S)
+            b = run_attempt(P, q0.copy(), policy, S)
+            assert a.iterations == b.iterations and a.converged == b.converged
+            # (numpy's and scipy's LAPACK builds round differently: the
+            # iterates agree to the rounding amplified over ~30 steps)
+            np.testing.assert_allclose(a.q, b.q, rtol=0, atol=1e-9)
+            assert a.pos_error == pytest.approx(b.pos_error, abs=1e-9)
+            assert a.rot_error == pytest.approx(b.rot_error, abs=1e-9)
+            assert len(a.jacobians) == len(b.jacobians)
+            outcomes.add(a.converged)
+    assert outcomes == {True, False}  # both kinds of ending were compared
