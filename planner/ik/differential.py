@@ -28,6 +28,7 @@ from robots.errors import InvalidArgument
 from robots.validation import as_scalar, as_vector
 
 from ..errors import PlanningError
+from .problem import as_matrix
 
 Array = NDArray[np.float64]
 
@@ -74,10 +75,82 @@ def _manipulability_gradient(
         for s in (h, -h):
             qq = q.copy()
             qq[i] += s
-            J = pin.computeFrameJacobian(m, d, qq, fid, _LWA)[rows]
+            J = as_matrix(pin.computeFrameJacobian(m, d, qq, fid, _LWA))[rows]
             vals.append(math.sqrt(max(0.0, float(np.linalg.det(J @ J.T)))))
         g[i] = (vals[0] - vals[1]) / (2 * h)
     return g
+
+
+def _solve_box_qp(
+    J: Array,
+    target: Array,
+    ref: Array,
+    lam2: float,
+    lb: Array,
+    ub: Array,
+    solver: str,
+) -> tuple[Array, str]:
+    """Solve ``min ½‖J x − target‖² + ½λ²‖x − ref‖², lb ≤ x ≤ ub``; (x, status).
+
+    The unconstrained minimiser ``(JᵀJ + λ²I)⁻¹ (Jᵀ target + λ² ref)`` is the
+    answer when it is inside the box (no bound active: no solver needed, and
+    OSQP's polishing, which prints when it finds no active set, is not run).
+    Otherwise the QP goes to ``solver``; where that finds no solution, the
+    bounded least-squares problem is solved exactly (BVLS).
+    """
+    import qpsolvers
+
+    n = J.shape[1]
+    P = J.T @ J + lam2 * np.eye(n)
+    c = -(J.T @ target) - lam2 * ref
+    x = np.linalg.solve(P, -c)
+    if np.isfinite(x).all() and np.all(x >= lb) and np.all(x <= ub):
+        return x, f"{solver}: not needed (no bound active: closed-form optimum)"
+    if solver == "osqp":
+        from scipy import sparse
+
+        P = sparse.csc_matrix(P)
+    problem = qpsolvers.Problem(P, c, lb=lb, ub=ub)
+    opts: dict[str, Any] = {}
+    if solver == "osqp":
+        opts = {
+            "polishing": True,
+            "raise_error": False,
+            "eps_abs": 1e-10,
+            "eps_rel": 1e-10,
+            "max_iter": 20000,
+            "verbose": False,
+        }
+    try:
+        with warnings.catch_warnings():
+            # a solver that stops early is handled below, not reported twice
+            warnings.simplefilter("ignore", UserWarning)
+            sol = qpsolvers.solve_problem(problem, solver=solver, **opts)
+    except Exception as err:  # a backend error: wrap with the problem attached
+        raise QPStepFailure(
+            f"ik_step: solver {solver!r} raised {type(err).__name__}: {err}",
+            argument="solver",
+            problem=problem,
+        ) from err
+    if sol.found and sol.x is not None and np.isfinite(sol.x).all():
+        return np.asarray(sol.x, dtype=float), f"{solver}: solved"
+    # The box-constrained least squares always has a solution; a first-order
+    # solver can stall on it near a singularity (P almost singular). Solve it
+    # exactly as the bounded least-squares problem it is.
+    from scipy.optimize import lsq_linear
+
+    A = np.vstack([J, math.sqrt(lam2) * np.eye(n)])
+    b = np.concatenate([target, math.sqrt(lam2) * ref])
+    res = lsq_linear(A, b, bounds=(lb, ub), method="bvls", tol=1e-12)
+    if not np.isfinite(res.x).all():
+        raise QPStepFailure(
+            f"ik_step: solver {solver!r} found no solution of the "
+            "differential-IK QP, nor did the bounded least-squares fallback",
+            argument="solver",
+            problem=problem,
+        )
+    note = f"{solver}: solved (no {solver} solution; solved by bounded least squares)"
+    return np.asarray(res.x, dtype=float), note
 
 
 def ik_step(
@@ -147,7 +220,8 @@ def ik_step(
     vmax = resolve(limits, robot).velocity
     rows = list(robot.task_rows) if robot.task_rows is not None else list(range(6))
     data = robot.data
-    Jfull = pin.computeFrameJacobian(robot.model, data, q, robot.tool_frame_id, _LWA)
+    fid = robot.tool_frame_id
+    Jfull = as_matrix(pin.computeFrameJacobian(robot.model, data, q, fid, _LWA))
     J = Jfull[rows]
     target = xi[rows] * dt
     k = len(rows)
@@ -167,68 +241,14 @@ def ik_step(
         N = np.eye(n) - np.linalg.pinv(J) @ J
         ref = N @ (secondary_gain * dt * grad)
     lam2 = max(damping * damping, 1e-12)
-    P = J.T @ J + lam2 * np.eye(n)
-    c = -(J.T @ target) - lam2 * ref
-    if solver == "osqp":
-        from scipy import sparse
-
-        P = sparse.csc_matrix(P)
-    problem = qpsolvers.Problem(P, c, lb=lb, ub=ub)
-    opts: dict[str, Any] = {}
-    if solver == "osqp":
-        opts = {
-            "polishing": True,
-            "raise_error": False,
-            "eps_abs": 1e-10,
-            "eps_rel": 1e-10,
-            "max_iter": 20000,
-            "verbose": False,
-        }
-    fallback = ""
-    try:
-        with warnings.catch_warnings():
-            # a solver that stops early is handled below, not reported twice
-            warnings.simplefilter("ignore", UserWarning)
-            sol = qpsolvers.solve_problem(problem, solver=solver, **opts)
-    except Exception as err:  # a backend error: wrap with the problem attached
-        raise QPStepFailure(
-            f"ik_step: solver {solver!r} raised {type(err).__name__}: {err}",
-            argument="solver",
-            problem=problem,
-        ) from err
-    if sol.found and sol.x is not None and np.isfinite(sol.x).all():
-        dq = np.asarray(sol.x, dtype=float)
-    else:
-        # The box-constrained least squares always has a solution; a first-order
-        # solver can stall on it near a singularity (P almost singular). Solve it
-        # exactly as the bounded least-squares problem it is:
-        # min |J dq - target|^2 + lam^2 |dq - ref|^2, lb <= dq <= ub.
-        from scipy.optimize import lsq_linear
-
-        A = np.vstack([J, math.sqrt(lam2) * np.eye(n)])
-        b = np.concatenate([target, math.sqrt(lam2) * ref])
-        res = lsq_linear(A, b, bounds=(lb, ub), method="bvls", tol=1e-12)
-        if not np.isfinite(res.x).all():
-            raise QPStepFailure(
-                f"ik_step: solver {solver!r} found no solution of the "
-                "differential-IK QP, nor did the bounded least-squares fallback",
-                argument="solver",
-                problem=problem,
-            )
-        dq = np.asarray(res.x, dtype=float)
-        fallback = f" (no {solver} solution; solved by bounded least squares)"
-
+    dq, note = _solve_box_qp(J, target, ref, lam2, lb, ub, solver)
     dq_c = np.minimum(np.maximum(dq, lb), ub)
     clipped = bool(np.any(dq_c != dq))
     q_next = q + dq_c
     # rounding of q + dq must not leave the limits either
     q_next = np.minimum(np.maximum(q_next, lo), hi)
     dq_c = q_next - q
-    status = (
-        f"{solver}: solved"
-        + fallback
-        + (" (step clipped to the bounds)" if clipped else "")
-    )
+    status = note + (" (step clipped to the bounds)" if clipped else "")
     return IKStepResult(
         dq=dq_c,
         q_next=q_next,

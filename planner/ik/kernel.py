@@ -150,6 +150,7 @@ def fast_attempt(
     m = min(jn.n, 6)
     A = np.empty((m, m))
     square = jn.n == 6 and not jn.clip_j
+    one = jn.n == 1
     c, w = policy.gain, policy.floor
     tp2, tr2, max_iter, deadline = S.tp2, S.tr2, S.max_iter, S.deadline
     ms2 = S.max_step * S.max_step
@@ -159,6 +160,8 @@ def fast_attempt(
         pin.computeJointJacobians(model, data, q)
         X = pin.updateFramePlacement(model, data, fid).actInv(Td)
         J = pin.getFrameJacobian(model, data, fid, _LOCAL)
+        if one:
+            J = J.reshape(6, 1)  # (pinocchio returns (6,) for one joint)
         if J0 is None:
             J0 = J
         e = pin.log6(X).vector

@@ -41,6 +41,11 @@ _LWA = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
 _LOCAL = pin.ReferenceFrame.LOCAL
 
 
+def as_matrix(J: Array) -> Array:
+    """Return a pinocchio Jacobian as (6, n): pinocchio returns (6,) for n = 1."""
+    return J if J.ndim == 2 else J.reshape(6, 1)
+
+
 def _frozen(a: Array) -> Array:
     a = np.array(a, dtype=float)
     a.setflags(write=False)
@@ -250,12 +255,12 @@ class Problem:
         if self.full:
             pin.computeJointJacobians(model, data, q)
             X = pin.updateFramePlacement(model, data, fid).actInv(self.Td)
-            J = pin.getFrameJacobian(model, data, fid, _LOCAL)
+            J = as_matrix(pin.getFrameJacobian(model, data, fid, _LOCAL))
             e = pin.log6(X).vector
             pe2 = float(e[:3] @ e[:3])
             t = X.translation
             return Evaluation(e, J, pe2, float(e[3:] @ e[3:]), float(t @ t))
-        J = pin.computeFrameJacobian(model, data, q, fid, _LWA)
+        J = as_matrix(pin.computeFrameJacobian(model, data, q, fid, _LWA))
         e, pe2, re2 = self._world_error(pin.updateFramePlacement(model, data, fid))
         return Evaluation(e, J[self.rows], pe2, re2, pe2)
 
@@ -275,7 +280,9 @@ class Problem:
         the task rows; J is the base-frame task Jacobian (its σ_min is the tool
         frame's: the two differ by a rotation).
         """
-        J = pin.computeFrameJacobian(self.model, self.data, q, self.fid, _LWA)
+        J = as_matrix(
+            pin.computeFrameJacobian(self.model, self.data, q, self.fid, _LWA)
+        )
         M = pin.updateFramePlacement(self.model, self.data, self.fid)
         _, pe2, re2 = self._world_error(M)
         return math.sqrt(pe2), math.sqrt(re2), J[self.rows]
