@@ -109,7 +109,7 @@ def from_file(path: str | os.PathLike[str]) -> Any:
         InvalidDescription: any problem, naming the file, the row
             (``links[i]``) and the field.
     """
-    from .robot import from_dh
+    from .dh import from_dh
 
     data = load_description(path)
     where = str(path)
@@ -187,10 +187,6 @@ def from_file(path: str | os.PathLike[str]) -> Any:
         raise
     except ArmtrackError as err:
         raise _fail(where, str(err), field=getattr(err, "argument", None)) from err
-
-
-def _num(x: float) -> float | None:
-    return None if x is None or not math.isfinite(x) else float(x)
 
 
 def to_dict(robot: Any) -> dict[str, Any]:
