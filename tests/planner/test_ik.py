@@ -357,3 +357,145 @@ def test_bad_input_raises_armtrack_errors():
         dls_step(np.eye(6), np.ones(5), 0.1)
     with pytest.raises(ValueError):  # ArmtrackError is a ValueError
         ik(robot, "pose")
+
+
+@pytest.mark.parametrize("bad", [-1, "abc", 1.5, True, [1, 2]])
+def test_bad_seed_is_a_named_error(bad):
+    robot = models.ur5()
+    T = robot.fk(robot.default_q + 0.3)
+    with pytest.raises(ArmtrackError, match="seed must be None, an integer >= 0") as e:
+        ik(robot, T, seed=bad)
+    assert e.value.argument == "seed"
+
+
+def test_counts_accept_numpy_integers_and_reject_bool_float_negative():
+    robot = models.panda()
+    T = robot.fk(robot.random_q(3))
+    q0 = robot.random_q(4)
+    a = ik(robot, T, q0, max_iter=30, restarts=5, seed=np.int64(2))
+    b = ik(robot, T, q0, max_iter=np.int64(30), restarts=np.int32(5), seed=2)
+    np.testing.assert_array_equal(a.q, b.q)
+    assert (a.success, a.iterations) == (b.success, b.iterations)
+    for name, bad in [
+        ("max_iter", True),
+        ("max_iter", 3.0),
+        ("max_iter", 0),
+        ("max_iter", np.int64(-2)),
+        ("restarts", False),
+        ("restarts", 2.5),
+        ("restarts", -1),
+    ]:
+        with pytest.raises(ArmtrackError, match=f"{name} must be an integer") as e:
+            ik(robot, T, q0, **{name: bad})
+        assert e.value.argument == name
+
+
+# ------------------------------------------------------------ one-joint arm
+def _one_joint_arm():
+    from robots import DHLink, from_dh
+
+    return from_dh(
+        [DHLink(a=0.5, alpha=0.0, d=0.1, theta=0.0, qlim=(-2.5, 2.5))], name="1r"
+    )
+
+
+@pytest.mark.parametrize("damping", ["error", "adaptive", "fixed", "selective"])
+def test_one_joint_arm_solves_to_the_closed_form(damping):
+    robot = _one_joint_arm()
+    for theta in (-2.0, -0.4, 0.0, 1.1, 2.4):
+        # the tool at (0.5 cos θ, 0.5 sin θ, 0.1), rotated by θ about z
+        T = np.eye(4)
+        c, s = math.cos(theta), math.sin(theta)
+        T[:3, :3] = [[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]]
+        T[:3, 3] = (0.5 * c, 0.5 * s, 0.1)
+        for q0 in (None, np.array([0.3])):
+            res = ik(robot, T, q0, damping=damping, seed=0)
+            assert res.success, (theta, res.message)
+            # the solution is θ itself (range of 5 rad < 2π: unique)
+            assert abs(res.q[0] - theta) < 1e-5
+            # σ_min of the 6x1 Jacobian [v; ω] = ‖(−0.5 s, 0.5 c, 0, 0, 0, 1)‖
+            assert res.sigma_min == pytest.approx(math.sqrt(1.25), rel=1e-9)
+
+
+def test_one_joint_arm_unreachable_target_fails_cleanly():
+    robot = _one_joint_arm()
+    T = np.eye(4)
+    T[:3, 3] = (0.0, 0.0, 0.5)  # on the axis, off the circle
+    res = ik(robot, T, seed=0, restarts=2)
+    assert not res.success and np.isfinite(res.q).all()
+    assert -2.5 <= res.q[0] <= 2.5
+
+
+# ------------------------------------------------------------------ threads
+def test_ik_from_four_threads_equals_serial():
+    import sys
+    from concurrent.futures import ThreadPoolExecutor
+
+    robot = models.panda()
+    rng = np.random.default_rng(8)
+    cases = [(robot.fk(robot.random_q(rng)), robot.random_q(rng)) for _ in range(600)]
+
+    def solve(i):
+        T, q0 = cases[i]
+        r = ik(robot, T, q0, seed=i)
+        return r.q, r.success, r.iterations, r.pos_error
+
+    serial = [solve(i) for i in range(len(cases))]
+    old = sys.getswitchinterval()
+    sys.setswitchinterval(1e-6)
+    try:
+        with ThreadPoolExecutor(4) as pool:
+            threaded = list(pool.map(solve, range(len(cases))))
+    finally:
+        sys.setswitchinterval(old)
+    assert sum(s[1] for s in serial) >= 0.99 * len(cases)
+    for (qa, *ra), (qb, *rb) in zip(serial, threaded, strict=True):
+        np.testing.assert_array_equal(qa, qb)
+        assert ra == rb
+
+
+# ------------------------------------------------- full-turn joints (issue 12)
+@pytest.mark.parametrize("analytic", [True, False])
+def test_full_turn_joints_return_the_turn_nearest_q0(analytic):
+    robot = models.ur5()
+    lo, hi = robot.qlim[:, 0], robot.qlim[:, 1]
+    wrap = hi - lo >= 2 * math.pi
+    assert wrap.all()  # the UR5's joints span ±2π
+    rng = np.random.default_rng(12)
+    for i in range(60):
+        q_true = robot.random_q(rng)
+        T = robot.fk(q_true)
+        if i % 2:
+            q0 = robot.random_q(rng)  # any start
+        else:
+            # a warm start one turn away from q_true in some joints
+            q0 = q_true + rng.normal(0, 0.2, 6)
+            q0 += 2 * math.pi * np.where(q0 < 0, 1, -1) * (rng.random(6) < 0.5)
+            q0 = np.clip(q0, lo, hi)
+        res = ik(robot, T, q0, seed=i, analytic_seed=analytic)
+        assert res.success, res.message
+        assert np.all(res.q >= lo) and np.all(res.q <= hi)
+        for j in np.flatnonzero(wrap):
+            # the in-limit representative q_j + 2πk nearest q0_j (dense oracle)
+            reps = [res.q[j] + 2 * math.pi * k for k in range(-3, 4)]
+            reps = [x for x in reps if lo[j] <= x <= hi[j]]
+            best = min(abs(x - q0[j]) for x in reps)
+            assert abs(res.q[j] - q0[j]) <= best + 1e-9
+            if abs(q0[j]) <= math.pi:  # a representative within π exists
+                assert abs(res.q[j] - q0[j]) <= math.pi + 1e-9
+        pe, re = _fk_errors(robot, res.q, T)
+        assert pe <= TOL_POS and re <= TOL_ROT
+        assert res.pos_error == pytest.approx(pe, abs=1e-12)
+
+
+def test_ik_step_prints_nothing(capfd):
+    from planner import ik_step
+
+    robot = models.ur5()
+    q = np.array([0.3, -1.1, 1.2, -0.4, 0.8, 0.2])
+    for twist, dt in ((np.array([0.1, 0, 0, 0, 0, 0]), 0.01), (np.full(6, 10.0), 0.5)):
+        for solver in ("osqp", "daqp"):
+            res = ik_step(robot, q, twist, dt, solver=solver)
+            assert np.isfinite(res.dq).all()
+    out, err = capfd.readouterr()
+    assert out == "" and err == ""
