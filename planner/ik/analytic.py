@@ -41,7 +41,7 @@ Array = NDArray[np.float64]
 _HALF_PI = 0.5 * math.pi
 _TWO_PI = 2.0 * math.pi
 _TOL = 1e-9
-_I4 = np.eye(4)
+_I4_BYTES = np.eye(4).tobytes()
 _ELBOW = (
     (0.0, _HALF_PI, None),
     (None, 0.0, 0.0),
@@ -94,7 +94,7 @@ def _flange_target(robot: Any, T: Array) -> Array:
 
 
 def _is_identity(T: Array) -> bool:
-    return bool((T == _I4).all())
+    return T.tobytes() == _I4_BYTES
 
 
 def _to_q(robot: Any, thetas: list[list[float]]) -> Array:

@@ -33,7 +33,7 @@ from __future__ import annotations
 
 import math
 import time
-from dataclasses import dataclass
+from typing import NamedTuple
 
 import numpy as np
 from numpy.typing import NDArray
@@ -48,9 +48,8 @@ STALL_RATIO = 0.95
 STALL_N = 3
 
 
-@dataclass(frozen=True)
-class Settings:
-    """The validated per-call numbers of an attempt.
+class Settings(NamedTuple):
+    """The validated per-call numbers of an attempt (immutable).
 
     Attributes:
         max_iter: iteration cap (≥ 1).
@@ -71,9 +70,11 @@ class Settings:
     deadline: float
 
 
-@dataclass(frozen=True)
-class AttemptResult:
-    """Outcome of one attempt.
+class AttemptResult(NamedTuple):
+    """Outcome of one attempt (immutable).
+
+    A NamedTuple rather than a frozen dataclass: one is built per attempt, at a
+    third of the cost.
 
     Attributes:
         q: (n,) last iterate, inside the clip bounds (wrapped joints may be out

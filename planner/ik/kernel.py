@@ -151,6 +151,9 @@ def fast_attempt(
     A = np.empty((m, m))
     square = jn.n == 6 and not jn.clip_j
     one = jn.n == 1
+    joint_form = jn.n <= 6
+    diag = A.reshape(-1)[:: m + 1]
+    clip_j, lo_l, hi_l = jn.clip_j, jn.clo_l, jn.chi_l
     c, w = policy.gain, policy.floor
     tp2, tr2, max_iter, deadline = S.tp2, S.tr2, S.max_iter, S.deadline
     ms2 = S.max_step * S.max_step
@@ -185,15 +188,34 @@ def fast_attempt(
         if go is not True:
             q, it = go, it + 1
             continue
+        lam2 = c * E + w
         qn = None
         if square and E < GN_E and it:
             _, _, dq, info = _dgesv(J, e)
             if info == 0 and float(dq.dot(dq)) <= ms2:
                 qn = q + dq
         if qn is None:
-            qn = _limited_step(q, J, e, c * E + w, P, A, S.max_step)
+            # the usual step (damped, short, inside the limits) inline; any
+            # other case is re-solved by the active-set rule of the reference
+            if joint_form:
+                np.dot(J.T, J, out=A)
+                diag += lam2
+                _, dq, info = _dposv(A, J.T.dot(e))
+            else:
+                np.dot(J, J.T, out=A)
+                diag += lam2
+                _, x, info = _dposv(A, e)
+                dq = J.T.dot(x)
+            if info == 0 and float(dq.dot(dq)) <= ms2:
+                qn = q + dq
+                if clip_j:
+                    nl = qn.tolist()
+                    if min(map(sub, nl, lo_l)) < 0.0 or max(map(sub, nl, hi_l)) > 0.0:
+                        qn = None
             if qn is None:
-                break
+                qn = _limited_step(q, J, e, lam2, P, A, S.max_step)
+                if qn is None:
+                    break
         it += 1
         q = qn
     return AttemptResult(q, it, math.sqrt(pe2), math.sqrt(re2), False, (J0,))

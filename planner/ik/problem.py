@@ -64,6 +64,7 @@ class Joints:
         clip_j: indices of the joints clipped inside the loop (limited, not wrapped).
         clo_l, chi_l: clip bounds as lists (±inf on joints not clipped).
         jump_j: clipped revolute joints whose range is within ``JUMP_GAP`` of 2π.
+        wrap_j: indices of the wrapped joints.
         has_wrap: any joint wrapped.
         s_lo, s_span: (n,) ``robot.sampling_bounds()`` as low end and width.
         default_q: (n,) the robot's default configuration.
@@ -79,6 +80,7 @@ class Joints:
     clo_l: list[float]
     chi_l: list[float]
     jump_j: tuple[int, ...]
+    wrap_j: tuple[int, ...]
     has_wrap: bool
     s_lo: Array
     s_span: Array
@@ -115,6 +117,7 @@ class Joints:
             clo_l=clo.tolist(),
             chi_l=chi.tolist(),
             jump_j=jump_j,
+            wrap_j=tuple(int(j) for j in np.flatnonzero(wrap)),
             has_wrap=bool(wrap.any()),
             s_lo=_frozen(s_lo),
             s_span=_frozen(s_hi - s_lo),
@@ -148,20 +151,23 @@ class Joints:
         Each wrapped joint becomes the representative ``q_i + 2πk`` (k integer)
         inside ``[lo_i, hi_i]`` nearest ``ref_i``. Returns True when q changed.
         """
+        moved = False
         if not self.has_wrap:
-            return False
-        w = self.wrap
-        k = np.round((ref[w] - q[w]) / TWO_PI)
-        x = q[w] + TWO_PI * k
-        lo, hi = self.lo[w], self.hi[w]
-        # one turn back inside where the nearest turn is just outside the range
-        x = np.where(x > hi, x - TWO_PI, x)
-        x = np.where(x < lo, x + TWO_PI, x)
-        x = np.where((x < lo) | (x > hi), q[w], x)
-        if np.array_equal(x, q[w]):
-            return False
-        q[w] = x
-        return True
+            return moved
+        ql, rl = q.tolist(), ref.tolist()
+        for j in self.wrap_j:
+            x, r = ql[j], rl[j]
+            if abs(x - r) <= math.pi:
+                continue
+            x += TWO_PI * round((r - x) / TWO_PI)
+            if x > self.hi_l[j]:
+                x -= TWO_PI
+            elif x < self.lo_l[j]:
+                x += TWO_PI
+            if self.lo_l[j] <= x <= self.hi_l[j] and abs(x - r) < abs(ql[j] - r):
+                q[j] = x
+                moved = True
+        return moved
 
 
 # Joint data per robot, rebuilt when the model or its limits change (weak keys:
@@ -207,6 +213,16 @@ class Evaluation(NamedTuple):
     t2: float
 
 
+_FULL_INDEX = (np.arange(6), [0, 1, 2], [3, 4, 5])
+
+
+def _row_index(rows: tuple[int, ...]) -> tuple[Array, list[int], list[int]]:
+    """Return (rows as an index array, positions of the linear rows, of the angular)."""
+    pos = [i for i, r in enumerate(rows) if r < 3]
+    rot = [i for i, r in enumerate(rows) if r >= 3]
+    return np.array(rows, dtype=np.intp), pos, rot
+
+
 class Problem:
     """One IK call's target, pinocchio model/data, task rows and joint data.
 
@@ -240,13 +256,14 @@ class Problem:
         self.data = data
         self.fid = robot.tool_frame_id
         self.T = T
-        self.p_t = np.ascontiguousarray(T[:3, 3])
-        self.R_t = np.ascontiguousarray(T[:3, :3])
-        self.Td = pin.SE3(self.R_t, self.p_t)
+        self.p_t = T[:3, 3]
+        self.R_t = T[:3, :3]
+        self.Td = pin.SE3(T)
         self.full = len(rows) == 6
-        self.rows = np.array(rows, dtype=np.intp)
-        self.pos_rows = [i for i, r in enumerate(rows) if r < 3]
-        self.rot_rows = [i for i, r in enumerate(rows) if r >= 3]
+        if self.full:
+            self.rows, self.pos_rows, self.rot_rows = _FULL_INDEX
+        else:
+            self.rows, self.pos_rows, self.rot_rows = _row_index(rows)
         self.joints = joints
 
     def evaluate(self, q: Array) -> Evaluation:

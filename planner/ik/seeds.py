@@ -20,8 +20,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Iterator
-from dataclasses import dataclass
-from typing import Any
+from typing import Any, NamedTuple
 
 import numpy as np
 from numpy.typing import NDArray
@@ -42,9 +41,8 @@ _BLOCK = 16
 ANALYTIC = ("elbow_spherical_wrist", "ur", "planar")
 
 
-@dataclass(frozen=True)
-class Seed:
-    """One start.
+class Seed(NamedTuple):
+    """One start (immutable).
 
     Attributes:
         q: (n,) start [rad or m].
@@ -89,16 +87,16 @@ def seeds(
         b = nearest_branch(robot, P.T, ref.tolist(), jn.lo_l, jn.hi_l, near)
         if b is not None:
             tried = True
-            yield Seed(np.array(b), exact=True)
+            yield Seed(np.array(b), math.inf, True)
     if q0 is not None:
         tried = True
-        yield Seed(q0, probe=PROBE if analytic else math.inf)
+        yield Seed(q0, PROBE if analytic else math.inf)
     if analytic:
         for q in analytic_seeds(robot, P.T, ref, jn.lo, jn.hi):
             tried = True
             yield Seed(q)
         if q0 is not None:
-            yield Seed(q0, retry=True)
+            yield Seed(q0, math.inf, False, True)
     if not tried:
         yield Seed(jn.default_q)
     if restarts:

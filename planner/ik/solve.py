@@ -20,10 +20,10 @@ more are returned on the turn nearest the reference (``q0``, else
 
 from __future__ import annotations
 
+import functools
 import math
 import time
 from collections.abc import Sequence
-from dataclasses import dataclass
 from typing import Any, Literal
 
 import numpy as np
@@ -44,17 +44,6 @@ Array = NDArray[np.float64]
 Damping = Literal["error", "adaptive", "fixed", "selective"]
 
 
-@dataclass(frozen=True)
-class _Call:
-    """The validated arguments of one call (internal)."""
-
-    settings: Settings
-    policy: Any
-    rows: tuple[int, ...]
-    q0: Array | None
-    analytic: bool
-
-
 def _as_count(x: Any, name: str, minimum: int) -> int:
     """Return x as a Python int ≥ minimum (int or numpy integer, not bool)."""
     if type(x) is int and x >= minimum:
@@ -67,11 +56,14 @@ def _as_count(x: Any, name: str, minimum: int) -> int:
     )
 
 
+_RNG_TYPES = (np.random.Generator, np.random.BitGenerator, np.random.SeedSequence)
+
+
 def _check_seed(seed: Any) -> Any:
     """Return seed if it is None, an integer ≥ 0 or a numpy random generator."""
-    if seed is None or isinstance(
-        seed, (np.random.Generator, np.random.BitGenerator, np.random.SeedSequence)
-    ):
+    if seed is None or (type(seed) is int and seed >= 0):
+        return seed
+    if isinstance(seed, _RNG_TYPES):
         return seed
     if isinstance(seed, (int, np.integer)) and not isinstance(seed, (bool, np.bool_)):
         if int(seed) >= 0:
@@ -132,56 +124,58 @@ def _q0(q0: Any, n: int) -> Array | None:
     return as_vector(q0, n, "q0")
 
 
-_DEFAULT_POLICY = ErrorDamping()
+def _tuning_uncached(
+    tol_pos: Any,
+    tol_rot: Any,
+    max_iter: Any,
+    onset: Any,
+    damping: Any,
+    lam: Any,
+    min_damping: Any,
+    error_gain: Any,
+    max_step: Any,
+) -> tuple[Any, Settings]:
+    """Check the numeric options of :func:`ik`; return (policy, Settings).
 
-
-def _validate(robot: Any, t_start: float, **kw: Any) -> _Call:
-    """Check every argument of :func:`ik` but the target (once, at the boundary)."""
-    tol_pos = _positive(kw["tol_pos"], "tol_pos")
-    tol_rot = _positive(kw["tol_rot"], "tol_rot")
-    damping = kw["damping"]
+    The Settings have no deadline (``inf``); the caller sets it per call.
+    """
+    tol_pos = _positive(tol_pos, "tol_pos")
+    tol_rot = _positive(tol_rot, "tol_rot")
     if damping not in POLICIES:
         raise InvalidArgument(
             f"damping must be one of {POLICIES}, got {damping!r}", argument="damping"
         )
-    lam = _nonnegative(kw["lam"], "lam")
-    min_damping = _nonnegative(kw["min_damping"], "min_damping")
-    error_gain = _positive(kw["error_gain"], "error_gain")
-    max_step = _positive(kw["max_step"], "max_step")
-    onset = _positive(kw["singular_threshold"], "singular_threshold")
-    budget = kw["time_budget"]
-    deadline = (
-        math.inf
-        if budget is None
-        else t_start + as_scalar(budget, "time_budget", positive=True)
+    max_step = _positive(max_step, "max_step")
+    policy = make_policy(
+        damping,
+        lam=_nonnegative(lam, "lam"),
+        min_damping=_nonnegative(min_damping, "min_damping"),
+        error_gain=_positive(error_gain, "error_gain"),
+        max_step=max_step,
+        onset=_positive(onset, "singular_threshold"),
     )
-    if damping == "error" and error_gain == 0.05 and min_damping == 1e-9:
-        policy: Any = _DEFAULT_POLICY
-    else:
-        policy = make_policy(
-            damping,
-            lam=lam,
-            min_damping=min_damping,
-            error_gain=error_gain,
-            max_step=max_step,
-            onset=onset,
-        )
     settings = Settings(
-        max_iter=_as_count(kw["max_iter"], "max_iter", 1),
+        max_iter=_as_count(max_iter, "max_iter", 1),
         tol_pos=tol_pos,
         tol_rot=tol_rot,
         tp2=tol_pos * tol_pos,
         tr2=tol_rot * tol_rot,
         max_step=max_step,
-        deadline=deadline,
+        deadline=math.inf,
     )
-    return _Call(
-        settings=settings,
-        policy=policy,
-        rows=rows_of(robot, kw["mask"], kw["position_only"]),
-        q0=_q0(kw["q0"], robot.n),
-        analytic=bool(kw["analytic_seed"]) and robot.structure in ANALYTIC,
-    )
+    return policy, settings
+
+
+# the checked options are a pure function of the (hashable, typed) arguments:
+# memoised, so a call with the options of an earlier one skips the checks
+_tuning_cached = functools.lru_cache(maxsize=64, typed=True)(_tuning_uncached)
+
+
+def _tuning(*args: Any) -> tuple[Any, Settings]:
+    try:
+        return _tuning_cached(*args)
+    except TypeError:  # an unhashable argument (e.g. an array): check it directly
+        return _tuning_uncached(*args)
 
 
 def ik(
@@ -246,42 +240,39 @@ def ik(
     """
     t_start = time.perf_counter()
     T = check_transform(target, "target")
-    call = _validate(
-        robot,
-        t_start,
-        q0=q0,
-        tol_pos=tol_pos,
-        tol_rot=tol_rot,
-        max_iter=max_iter,
-        singular_threshold=singular_threshold,
-        damping=damping,
-        lam=lam,
-        min_damping=min_damping,
-        error_gain=error_gain,
-        max_step=max_step,
-        mask=mask,
-        position_only=position_only,
-        time_budget=time_budget,
-        analytic_seed=analytic_seed,
+    policy, S = _tuning(
+        tol_pos,
+        tol_rot,
+        max_iter,
+        singular_threshold,
+        damping,
+        lam,
+        min_damping,
+        error_gain,
+        max_step,
     )
+    if time_budget is not None:
+        budget = as_scalar(time_budget, "time_budget", positive=True)
+        S = S._replace(deadline=t_start + budget)
+    rows = rows_of(robot, mask, position_only)
+    q0 = _q0(q0, robot.n)
     n_restarts = _as_count(restarts, "restarts", 0)
     rng_seed = _check_seed(seed)
-    data = robot.data
+    analytic = bool(analytic_seed) and robot.structure in ANALYTIC
     jn, near = joints_of(robot)
-    P = Problem(robot, data, T, call.rows, jn)
-    S = call.settings
-    run = fast_attempt if P.full and type(call.policy) is ErrorDamping else run_attempt
+    P = Problem(robot, robot.data, T, rows, jn)
+    run = fast_attempt if P.full and type(policy) is ErrorDamping else run_attempt
     best: AttemptResult | None = None
     best_score = math.inf
+    best_exact = probe_rejected = False
     attempts = total_it = 0
-    probe_rejected = False
-    for s in seeds(robot, P, call.q0, n_restarts, rng_seed, call.analytic, near):
+    for s in seeds(robot, P, q0, n_restarts, rng_seed, analytic, near):
         if s.retry and not probe_rejected:
             continue
         q = s.q if s.exact else s.q.copy()
         if not s.exact:
             jn.project(q)
-        a = run(P, q, call.policy, S, s.probe)
+        a = run(P, q, policy, S, s.probe)
         if a.rejected:
             probe_rejected = True
             continue
@@ -289,31 +280,42 @@ def ik(
         total_it += a.iterations
         score = a.pos_error / S.tol_pos + a.rot_error / S.tol_rot
         if best is None or score < best_score:
-            best, best_score = a, score
+            best, best_score, best_exact = a, score, s.exact
         if a.converged or time.perf_counter() > S.deadline:
             break
     assert best is not None  # a retry of a rejected probe is never rejected
     return _result(
-        robot, P, best, call, singular_threshold, attempts, total_it, t_start
+        robot,
+        P,
+        S,
+        best,
+        None if best_exact else (jn.default_q if q0 is None else q0),
+        singular_threshold,
+        (attempts, total_it),
+        t_start,
     )
 
 
 def _result(
     robot: Any,
     P: Problem,
+    S: Settings,
     best: AttemptResult,
-    call: _Call,
+    ref: Array | None,
     threshold: float,
-    attempts: int,
-    total_it: int,
+    counts: tuple[int, int],
     t_start: float,
 ) -> IKResult:
-    """Project the best attempt's q, check it by FK, and build the result."""
-    S, jn = call.settings, P.joints
+    """Project the best attempt's q, check it by FK, and build the result.
+
+    ``ref``: the configuration whose turns the full-turn joints take (None: q
+    is a closed-form branch, already on the turns nearest the reference).
+    """
+    jn = P.joints
     q, ok = best.q, best.converged
     moved = (not ok or jn.has_wrap) and jn.project(q)
-    ref = jn.default_q if call.q0 is None else call.q0
-    moved = jn.nearest_turns(q, ref) or moved
+    if ref is not None:
+        moved = jn.nearest_turns(q, ref) or moved
     pe, re, Js = best.pos_error, best.rot_error, best.jacobians
     if moved or not ok:
         # FK check of the returned configuration (shifted after its last
@@ -324,20 +326,19 @@ def _result(
     success = pe <= S.tol_pos and re <= S.tol_rot
     if success:
         sigma: Any = PendingSigma(Js)
-        msg = f"converged in {total_it} iterations ({attempts} attempt(s))"
+        msg = f"converged in {counts[1]} iterations ({counts[0]} attempt(s))"
     else:
         sigma = PendingSigma(Js).value()
         timed_out = time.perf_counter() > S.deadline
-        counts = (attempts, total_it)
         msg = failure_message(robot, P, S, pe, re, sigma, threshold, counts, timed_out)
     return IKResult(
         q=q,
         success=success,
-        iterations=total_it,
+        iterations=counts[1],
         pos_error=pe,
         rot_error=re,
         sigma_min=sigma,
         message=msg,
-        attempts=attempts,
+        attempts=counts[0],
         elapsed=time.perf_counter() - t_start,
     )
