@@ -28,28 +28,41 @@ call exactly these; :func:`dls_step`, :func:`adaptive_damping` and
 
 from __future__ import annotations
 
+import functools
 import math
 from dataclasses import dataclass
 from typing import Any, ClassVar, Protocol
 
 import numpy as np
 from numpy.typing import NDArray
-from scipy.linalg import lapack
+from scipy.linalg import blas, lapack
 
 from robots.errors import InvalidArgument
 from robots.validation import as_scalar, as_vector
 
 Array = NDArray[np.float64]
 
+_dsyrk = blas.dsyrk
+_dposv = lapack.dposv
+
 #: names of the policies accepted by ``ik(damping=...)``
 POLICIES = ("error", "adaptive", "fixed", "selective")
+
+
+@functools.lru_cache(maxsize=16)
+def _eye(k: int) -> Array:
+    eye = np.eye(k)
+    eye.setflags(write=False)
+    return eye
 
 
 def solve_damped(J: Array, e: Array, lam2: float) -> Array:
     """Return ``Jᵀ (J Jᵀ + λ² I)⁻¹ e`` for λ² > 0 (unvalidated core).
 
-    Uses the smaller Gram matrix and a Cholesky solve (LAPACK ``dposv``); where
-    that matrix is numerically not positive definite, the pseudo-inverse step.
+    Forms the smaller damped Gram matrix in one BLAS call (``dsyrk``:
+    ``λ² I + J Jᵀ`` or ``λ² I + Jᵀ J``, upper triangle) and solves it by
+    Cholesky (LAPACK ``dposv``); where it is numerically not positive
+    definite, takes the pseudo-inverse step.
 
     Args:
         J: (m, n) Jacobian.
@@ -61,14 +74,12 @@ def solve_damped(J: Array, e: Array, lam2: float) -> Array:
     """
     m, n = J.shape
     if n <= m:
-        A = J.T @ J
-        A.flat[:: n + 1] += lam2
-        _, dq, info = lapack.dposv(A, J.T @ e)
+        A = _dsyrk(1.0, J, lam2, _eye(n), trans=1)
+        _, dq, info = _dposv(A, J.T.dot(e))
     else:
-        A = J @ J.T
-        A.flat[:: m + 1] += lam2
-        _, x, info = lapack.dposv(A, e)
-        dq = J.T @ x
+        A = _dsyrk(1.0, J, lam2, _eye(m))
+        _, x, info = _dposv(A, e)
+        dq = J.T.dot(x)
     if info != 0:
         dq = np.linalg.lstsq(J, e, rcond=1e-10)[0]
     return dq

@@ -5,8 +5,8 @@ It also holds :func:`check_transform`, the cheap form of the target check.
 The default case is all six task rows with ``"error"`` damping
 (``λ² = c ‖e‖² + w``). The iteration, the stall rules and the result are those
 of :func:`~planner.ik.attempt.run_attempt` (see that module); this version does
-fewer array operations per step: the Gram matrix is filled in place in a
-per-call buffer, LAPACK's ``dposv``/``dgesv`` are called directly, and the
+fewer Python-level operations per step: the usual damped step is inline
+(``damping.solve_damped``'s BLAS/LAPACK calls), ``dgesv`` is called directly, and the
 scalar bookkeeping (norms, bound checks) is done on Python floats. The test
 ``test_kernel_agrees_with_the_reference_attempt`` runs both on the same starts.
 
@@ -24,12 +24,12 @@ from typing import Any
 import numpy as np
 import pinocchio as pin
 from numpy.typing import NDArray
-from scipy.linalg import lapack
+from scipy.linalg import blas, lapack
 
 from robots.validation import as_transform
 
 from .attempt import GN_E, AttemptResult, Settings, Stall, clip_pushed
-from .damping import ErrorDamping
+from .damping import ErrorDamping, solve_damped
 from .problem import Problem
 
 Array = NDArray[np.float64]
@@ -37,6 +37,7 @@ Array = NDArray[np.float64]
 _LOCAL = pin.ReferenceFrame.LOCAL
 _dposv = lapack.dposv
 _dgesv = lapack.dgesv
+_dsyrk = blas.dsyrk
 
 
 def check_transform(T: Any, name: str) -> Array:
@@ -67,43 +68,17 @@ def check_transform(T: Any, name: str) -> Array:
     return as_transform(T, name)
 
 
-def _lm_step(
-    J: Array, e: Array, lam2: float, A: Array, diag: Array, joint_form: bool
-) -> Array:
-    """The damped step ``Jᵀ (J Jᵀ + λ² I)⁻¹ e`` (as damping.solve_damped)."""
-    if joint_form:
-        np.dot(J.T, J, out=A)
-        diag += lam2
-        _, dq, info = _dposv(A, J.T.dot(e))
-    else:
-        np.dot(J, J.T, out=A)
-        diag += lam2
-        _, x, info = _dposv(A, e)
-        dq = J.T.dot(x)
-    if info != 0:  # numerically not PD: the pseudo-inverse step
-        dq = np.linalg.lstsq(J, e, rcond=1e-10)[0]
-    return dq
-
-
 def _limited_step(
-    q: Array,
-    J: Array,
-    e: Array,
-    lam2: float,
-    P: Problem,
-    A: Array,
-    max_step: float,
+    q: Array, J: Array, e: Array, lam2: float, P: Problem, max_step: float
 ) -> Array | None:
     """The active-set step of the reference; returns the next iterate or None."""
     jn = P.joints
     n = jn.n
     lo_l, hi_l, clip_j = jn.clo_l, jn.chi_l, jn.clip_j
-    joint_form = n <= 6
-    diag = A.reshape(-1)[:: A.shape[0] + 1]
     ms2 = max_step * max_step
     frozen = 0
     for _ in range(3):
-        dq = _lm_step(J, e, lam2, A, diag, joint_form)
+        dq = solve_damped(J, e, lam2)
         s2 = float(dq.dot(dq))
         if not s2 <= ms2:
             if not math.isfinite(s2):
@@ -148,11 +123,10 @@ def fast_attempt(
     model, data, fid, Td = P.model, P.data, P.fid, P.Td
     jn = P.joints
     m = min(jn.n, 6)
-    A = np.empty((m, m))
+    eye = np.eye(m)
     square = jn.n == 6 and not jn.clip_j
     one = jn.n == 1
     joint_form = jn.n <= 6
-    diag = A.reshape(-1)[:: m + 1]
     clip_j, lo_l, hi_l = jn.clip_j, jn.clo_l, jn.chi_l
     c, w = policy.gain, policy.floor
     tp2, tr2, max_iter, deadline = S.tp2, S.tr2, S.max_iter, S.deadline
@@ -197,13 +171,12 @@ def fast_attempt(
         if qn is None:
             # the usual step (damped, short, inside the limits) inline; any
             # other case is re-solved by the active-set rule of the reference
+            # (damping.solve_damped, inline)
             if joint_form:
-                np.dot(J.T, J, out=A)
-                diag += lam2
+                A = _dsyrk(1.0, J, lam2, eye, trans=1)
                 _, dq, info = _dposv(A, J.T.dot(e))
             else:
-                np.dot(J, J.T, out=A)
-                diag += lam2
+                A = _dsyrk(1.0, J, lam2, eye)
                 _, x, info = _dposv(A, e)
                 dq = J.T.dot(x)
             if info == 0 and float(dq.dot(dq)) <= ms2:
@@ -213,7 +186,7 @@ def fast_attempt(
                     if min(map(sub, nl, lo_l)) < 0.0 or max(map(sub, nl, hi_l)) > 0.0:
                         qn = None
             if qn is None:
-                qn = _limited_step(q, J, e, lam2, P, A, S.max_step)
+                qn = _limited_step(q, J, e, lam2, P, S.max_step)
                 if qn is None:
                     break
         it += 1
