@@ -50,7 +50,8 @@ POLICIES = ("error", "adaptive", "fixed", "selective")
 
 
 @functools.lru_cache(maxsize=16)
-def _eye(k: int) -> Array:
+def unit(k: int) -> Array:
+    """Return the read-only k×k identity."""
     eye = np.eye(k)
     eye.setflags(write=False)
     return eye
@@ -74,10 +75,10 @@ def solve_damped(J: Array, e: Array, lam2: float) -> Array:
     """
     m, n = J.shape
     if n <= m:
-        A = _dsyrk(1.0, J, lam2, _eye(n), trans=1)
+        A = _dsyrk(1.0, J, lam2, unit(n), trans=1)
         _, dq, info = _dposv(A, J.T.dot(e))
     else:
-        A = _dsyrk(1.0, J, lam2, _eye(m))
+        A = _dsyrk(1.0, J, lam2, unit(m))
         _, x, info = _dposv(A, e)
         dq = J.T.dot(x)
     if info != 0:

@@ -29,7 +29,7 @@ from scipy.linalg import blas, lapack
 from robots.validation import as_transform
 
 from .attempt import GN_E, AttemptResult, Settings, Stall, clip_pushed
-from .damping import ErrorDamping, solve_damped
+from .damping import ErrorDamping, solve_damped, unit
 from .problem import Problem
 
 Array = NDArray[np.float64]
@@ -69,16 +69,26 @@ def check_transform(T: Any, name: str) -> Array:
 
 
 def _limited_step(
-    q: Array, J: Array, e: Array, lam2: float, P: Problem, max_step: float
+    q: Array,
+    J: Array,
+    e: Array,
+    lam2: float,
+    P: Problem,
+    max_step: float,
+    dq: Array | None,
 ) -> Array | None:
-    """The active-set step of the reference; returns the next iterate or None."""
+    """The active-set step of the reference; returns the next iterate or None.
+
+    ``dq``: the first pass's damped step when already solved (else None).
+    """
     jn = P.joints
     n = jn.n
     lo_l, hi_l, clip_j = jn.clo_l, jn.chi_l, jn.clip_j
     ms2 = max_step * max_step
     frozen = 0
     for _ in range(3):
-        dq = solve_damped(J, e, lam2)
+        if dq is None:
+            dq = solve_damped(J, e, lam2)
         s2 = float(dq.dot(dq))
         if not s2 <= ms2:
             if not math.isfinite(s2):
@@ -102,6 +112,7 @@ def _limited_step(
         frozen += len(push)
         for j in push:
             J[:, j] = 0.0
+        dq = None
     return np.array(nl)
 
 
@@ -123,7 +134,7 @@ def fast_attempt(
     model, data, fid, Td = P.model, P.data, P.fid, P.Td
     jn = P.joints
     m = min(jn.n, 6)
-    eye = np.eye(m)
+    eye = unit(m)
     square = jn.n == 6 and not jn.clip_j
     one = jn.n == 1
     joint_form = jn.n <= 6
@@ -179,14 +190,16 @@ def fast_attempt(
                 A = _dsyrk(1.0, J, lam2, eye)
                 _, x, info = _dposv(A, e)
                 dq = J.T.dot(x)
-            if info == 0 and float(dq.dot(dq)) <= ms2:
+            if info != 0:
+                dq = None  # (the active-set step falls back to the pseudo-inverse)
+            elif float(dq.dot(dq)) <= ms2:
                 qn = q + dq
                 if clip_j:
                     nl = qn.tolist()
                     if min(map(sub, nl, lo_l)) < 0.0 or max(map(sub, nl, hi_l)) > 0.0:
                         qn = None
             if qn is None:
-                qn = _limited_step(q, J, e, lam2, P, S.max_step)
+                qn = _limited_step(q, J, e, lam2, P, S.max_step, dq)
                 if qn is None:
                     break
         it += 1
