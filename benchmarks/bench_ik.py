@@ -1,6 +1,6 @@
 """IK benchmark: armtrack.planner.ik vs Robotics Toolbox ik_LM and pinocchio's CLIK.
 
-Run: .venv/bin/python benchmarks/bench_ik.py [--n 200] [--n-panda 1000]
+Run: .venv/bin/python benchmarks/bench_ik.py [--n 200] [--n-panda 1000] [--n-clik 40]
      .venv/bin/python benchmarks/bench_ik.py --robustness 10000 [--robot panda]
 Times our code and the baselines in the same run on the same seeded targets
 (``--n`` per set for the 6-DOF arms, ``--n-panda`` for the panda: with 1000
@@ -182,7 +182,7 @@ def main():
     ap = argparse.ArgumentParser()
     ap.add_argument("--n", type=int, default=200)
     ap.add_argument("--n-panda", type=int, default=1000)
-    ap.add_argument("--n-clik", type=int, default=40)
+    ap.add_argument("--n-clik", type=int, default=40, help="0 skips pinocchio CLIK")
     ap.add_argument(
         "--robustness",
         type=int,
@@ -229,7 +229,8 @@ def main():
                 q, it = clik(robot, T, q0)
                 return q, it < 1000, it
 
-            res["pinocchio CLIK"] = run(pin_clik, robot, pairs[: args.n_clik])
+            if args.n_clik > 0:
+                res["pinocchio CLIK"] = run(pin_clik, robot, pairs[: args.n_clik])
             rtb_med = res["RTB ik_LM"]["med"] if "RTB ik_LM" in res else float("nan")
             for k, r in res.items():
                 rows.append((name, set_name, k, r, r["med"] / rtb_med))

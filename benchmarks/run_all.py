@@ -55,7 +55,7 @@ def _ik(text: str) -> list[Row]:
         succ, ratio = float(m[3]), float(m[8])
         viol, false = int(m[6]), int(m[7])
         rows.append(
-            ("ik", f"{robot} {tset} median / RTB ik_LM", ratio, "<= 2.0x", ratio <= 2.0)
+            ("ik", f"{robot} {tset} median / RTB ik_LM", ratio, "<= 1.5x", ratio <= 1.5)
         )
         rows.append(
             (
