@@ -87,6 +87,8 @@ class AttemptResult(NamedTuple):
         jacobians: the task Jacobians whose smallest σ_min is the attempt's: at
             the start and (after steps, if converged) at the end; empty for a
             rejected probe.
+        at: a configuration whose Jacobian's σ_min also counts, not computed
+            yet (the FK-only check of a closed-form start), or None.
     """
 
     q: Array
@@ -95,11 +97,12 @@ class AttemptResult(NamedTuple):
     rot_error: float
     converged: bool
     jacobians: tuple[Array, ...]
+    at: Array | None = None
 
     @property
     def rejected(self) -> bool:
         """True for a probe rejected on its first error (not an attempt)."""
-        return not self.jacobians
+        return not self.jacobians and self.at is None
 
 
 class Stall:

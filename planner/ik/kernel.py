@@ -116,6 +116,23 @@ def _limited_step(
     return np.array(nl)
 
 
+def check_exact(P: Problem, q: Array, S: Settings) -> AttemptResult:
+    """FK check of a closed-form start (no Jacobian; its σ_min is computed later).
+
+    Converged by the same test as :func:`fast_attempt`'s at 0 iterations; when
+    not converged the caller runs an attempt from q.
+    """
+    pin.forwardKinematics(P.model, P.data, q)
+    X = pin.updateFramePlacement(P.model, P.data, P.fid).actInv(P.Td)
+    a, b, c, x, y, z = pin.log6(X).vector.tolist()
+    pe2 = a * a + b * b + c * c
+    re2 = x * x + y * y + z * z
+    a, b, c = X.translation.tolist()
+    t2 = a * a + b * b + c * c
+    ok = pe2 <= S.tp2 and re2 <= S.tr2 and t2 <= S.tp2
+    return AttemptResult(q, 0, math.sqrt(t2), math.sqrt(re2), ok, (), q)
+
+
 def fast_attempt(
     P: Problem, q: Array, policy: ErrorDamping, S: Settings, probe: float = math.inf
 ) -> AttemptResult:

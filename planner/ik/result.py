@@ -16,18 +16,27 @@ Array = NDArray[np.float64]
 class PendingSigma:
     """σ_min not yet computed: the smallest over some Jacobians (SVD on demand).
 
-    An SVD of J (not the Gram matrix) keeps σ_min accurate below √eps·σ_max.
+    The Jacobians are given, or one is that of ``robot`` at ``at`` (evaluated
+    on demand, with the calling thread's Data). An SVD of J (not the Gram
+    matrix) keeps σ_min accurate below √eps·σ_max.
     """
 
-    __slots__ = ("jacobians",)
+    __slots__ = ("jacobians", "robot", "at")
 
-    def __init__(self, jacobians: Sequence[Array]) -> None:
+    def __init__(
+        self, jacobians: Sequence[Array], robot: Any = None, at: Array | None = None
+    ) -> None:
         self.jacobians = tuple(jacobians)
+        self.robot = robot
+        self.at = at
 
     def value(self) -> float:
         """Return min over the Jacobians of their smallest singular value."""
+        Js = self.jacobians
+        if self.at is not None:
+            Js = (*Js, self.robot.jacobian(self.at))
         smin = math.inf
-        for J in self.jacobians:
+        for J in Js:
             s = np.linalg.svd(J, compute_uv=False)
             v = float(s[-1]) if s.size == min(J.shape) else 0.0
             smin = min(smin, v)

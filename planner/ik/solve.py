@@ -35,7 +35,7 @@ from robots.validation import as_scalar, as_vector
 
 from .attempt import AttemptResult, Settings, run_attempt
 from .damping import POLICIES, ErrorDamping, make_policy
-from .kernel import check_transform, fast_attempt
+from .kernel import check_exact, check_transform, fast_attempt
 from .problem import FULL_ROWS, Problem, joints_of
 from .result import IKResult, PendingSigma, failure_message
 from .seeds import ANALYTIC, seeds
@@ -272,7 +272,11 @@ def ik(
         q = s.q if s.exact else s.q.copy()
         if not s.exact:
             jn.project(q)
-        a = run(P, q, policy, S, s.probe)
+        a = None
+        if s.exact and run is fast_attempt:
+            a = check_exact(P, q, S)
+        if a is None or not a.converged:
+            a = run(P, q, policy, S, s.probe)
         if a.rejected:
             probe_rejected = True
             continue
@@ -325,10 +329,10 @@ def _result(
             Js = (*Js, J)
     success = pe <= S.tol_pos and re <= S.tol_rot
     if success:
-        sigma: Any = PendingSigma(Js)
+        sigma: Any = PendingSigma(Js, robot, best.at)
         msg = f"converged in {counts[1]} iterations ({counts[0]} attempt(s))"
     else:
-        sigma = PendingSigma(Js).value()
+        sigma = PendingSigma(Js, robot, best.at).value()
         timed_out = time.perf_counter() > S.deadline
         msg = failure_message(robot, P, S, pe, re, sigma, threshold, counts, timed_out)
     return IKResult(
