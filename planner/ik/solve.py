@@ -152,7 +152,7 @@ def _tuning_uncached(
         min_damping=_nonnegative(min_damping, "min_damping"),
         error_gain=_positive(error_gain, "error_gain"),
         max_step=max_step,
-        onset=_positive(onset, "singular_threshold"),
+        onset=_positive(onset, "damping_onset"),
     )
     settings = Settings(
         max_iter=_as_count(max_iter, "max_iter", 1),
@@ -198,6 +198,7 @@ def ik(
     position_only: bool = False,
     time_budget: float | None = None,
     analytic_seed: bool = True,
+    damping_onset: float = 0.01,
 ) -> IKResult:
     """Solve ``robot.fk(q) = target`` by damped Newton steps with restarts.
 
@@ -213,8 +214,7 @@ def ik(
             from the best of 6 uniform samples of ``robot.sampling_bounds()``.
         seed: seed (integer ≥ 0) or Generator of the restart configurations.
         singular_threshold: the σ_min below which the failure message reports a
-            singularity (default ``robots.singularity.SINGULAR_THRESHOLD``); also
-            the damping onset ε of ``"adaptive"``.
+            singularity (default ``robots.singularity.SINGULAR_THRESHOLD``).
         damping: ``"error"`` (default, Sugihara LM), ``"adaptive"``
             (Nakamura–Hanafusa/Chiaverini), ``"fixed"`` or ``"selective"`` (SDLS);
             see :mod:`planner.ik.damping`.
@@ -229,6 +229,8 @@ def ik(
             every few iterations.
         analytic_seed: start from the closed-form solutions of known structures
             (``"elbow_spherical_wrist"``, ``"ur"``, ``"planar"`` 2R).
+        damping_onset: ε of ``"adaptive"`` damping, the σ_min below which it
+            damps (> 0); a tuning knob, not the singularity threshold.
 
     Returns:
         :class:`IKResult`. An unreachable target is not an error: ``success`` is
@@ -240,11 +242,12 @@ def ik(
     """
     t_start = time.perf_counter()
     T = check_transform(target, "target")
+    threshold = _positive(singular_threshold, "singular_threshold")
     policy, S = _tuning(
         tol_pos,
         tol_rot,
         max_iter,
-        singular_threshold,
+        damping_onset,
         damping,
         lam,
         min_damping,
@@ -294,7 +297,7 @@ def ik(
         S,
         best,
         None if best_exact else (jn.default_q if q0 is None else q0),
-        singular_threshold,
+        threshold,
         (attempts, total_it),
         t_start,
     )
