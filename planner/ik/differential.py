@@ -81,6 +81,23 @@ def _manipulability_gradient(
     return g
 
 
+def _null_space_motion(
+    robot: Any, data: Any, q: Array, J: Array, rows: Any, gain: float
+) -> Array:
+    """Return ``N s``, the secondary motion projected on the null space of J.
+
+    ``s`` is the manipulability gradient plus a pull to mid-range, times
+    ``gain``; ``N = I − J⁺J``.
+    """
+    lo, hi = robot.qlim[:, 0], robot.qlim[:, 1]
+    grad = _manipulability_gradient(robot, data, q, rows)
+    mid = np.where(np.isfinite(lo) & np.isfinite(hi), 0.5 * (lo + hi), q)
+    width = np.where(np.isfinite(hi - lo), hi - lo, 1.0)
+    grad = grad - (q - mid) / width**2
+    N = np.eye(q.size) - np.linalg.pinv(J) @ J
+    return N @ (gain * grad)
+
+
 def _solve_box_qp(
     J: Array,
     target: Array,
@@ -234,12 +251,7 @@ def ik_step(
     lb = np.minimum(lb, ub)  # q outside its limits: move back as fast as allowed
     ref = np.zeros(n)
     if n > k and secondary_gain > 0:
-        grad = _manipulability_gradient(robot, data, q, rows)
-        mid = np.where(np.isfinite(lo) & np.isfinite(hi), 0.5 * (lo + hi), q)
-        rng_ = np.where(np.isfinite(hi - lo), hi - lo, 1.0)
-        grad = grad - (q - mid) / rng_**2
-        N = np.eye(n) - np.linalg.pinv(J) @ J
-        ref = N @ (secondary_gain * dt * grad)
+        ref = _null_space_motion(robot, data, q, J, rows, secondary_gain * dt)
     lam2 = max(damping * damping, 1e-12)
     dq, note = _solve_box_qp(J, target, ref, lam2, lb, ub, solver)
     dq_c = np.minimum(np.maximum(dq, lb), ub)

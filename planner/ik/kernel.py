@@ -136,17 +136,9 @@ def check_exact(P: Problem, q: Array, S: Settings) -> AttemptResult:
 def fast_attempt(
     P: Problem, q: Array, policy: ErrorDamping, S: Settings, probe: float = math.inf
 ) -> AttemptResult:
-    """Run one attempt from q; the same contract as ``attempt.run_attempt``.
+    """Run one attempt from q: ``run_attempt`` for ``P.full`` and error damping.
 
-    Args:
-        P: the problem; all six rows (``P.full``).
-        q: (n,) start, inside the clip bounds; not modified.
-        policy: the ``"error"`` damping.
-        S: the per-call settings.
-        probe: reject the start when its initial ``‖e‖²`` exceeds this.
-
-    Returns:
-        :class:`~planner.ik.attempt.AttemptResult`.
+    Same arguments and result as :func:`planner.ik.attempt.run_attempt`.
     """
     model, data, fid, Td = P.model, P.data, P.fid, P.Td
     jn = P.joints

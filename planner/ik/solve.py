@@ -23,7 +23,7 @@ from __future__ import annotations
 import functools
 import math
 import time
-from collections.abc import Sequence
+from collections.abc import Iterator, Sequence
 from typing import Any, Literal
 
 import numpy as np
@@ -38,7 +38,7 @@ from .damping import POLICIES, ErrorDamping, make_policy
 from .kernel import check_exact, check_transform, fast_attempt
 from .problem import FULL_ROWS, Problem, joints_of
 from .result import IKResult, PendingSigma, failure_message
-from .seeds import ANALYTIC, seeds
+from .seeds import ANALYTIC, Seed, seeds
 
 Array = NDArray[np.float64]
 Damping = Literal["error", "adaptive", "fixed", "selective"]
@@ -264,20 +264,34 @@ def ik(
     analytic = bool(analytic_seed) and robot.structure in ANALYTIC
     jn, near = joints_of(robot)
     P = Problem(robot, robot.data, T, rows, jn)
-    run = fast_attempt if P.full and type(policy) is ErrorDamping else run_attempt
+    starts = seeds(robot, P, q0, n_restarts, rng_seed, analytic, near)
+    best, exact, counts = _search(P, S, policy, starts)
+    ref = None if exact else (jn.default_q if q0 is None else q0)
+    return _result(robot, P, S, best, ref, threshold, counts, t_start)
+
+
+def _search(
+    P: Problem, S: Settings, policy: Any, starts: Iterator[Seed]
+) -> tuple[AttemptResult, bool, tuple[int, int]]:
+    """Run attempts from the starts until one converges (or the budget ends).
+
+    Returns:
+        (the best attempt by ``pos_error/tol_pos + rot_error/tol_rot``, whether
+        it started from a closed-form branch, (attempts, total iterations)).
+    """
+    fast = P.full and type(policy) is ErrorDamping
+    run = fast_attempt if fast else run_attempt
     best: AttemptResult | None = None
     best_score = math.inf
     best_exact = probe_rejected = False
     attempts = total_it = 0
-    for s in seeds(robot, P, q0, n_restarts, rng_seed, analytic, near):
+    for s in starts:
         if s.retry and not probe_rejected:
             continue
         q = s.q if s.exact else s.q.copy()
         if not s.exact:
-            jn.project(q)
-        a = None
-        if s.exact and run is fast_attempt:
-            a = check_exact(P, q, S)
+            P.joints.project(q)
+        a = check_exact(P, q, S) if s.exact and fast else None
         if a is None or not a.converged:
             a = run(P, q, policy, S, s.probe)
         if a.rejected:
@@ -291,16 +305,7 @@ def ik(
         if a.converged or time.perf_counter() > S.deadline:
             break
     assert best is not None  # a retry of a rejected probe is never rejected
-    return _result(
-        robot,
-        P,
-        S,
-        best,
-        None if best_exact else (jn.default_q if q0 is None else q0),
-        threshold,
-        (attempts, total_it),
-        t_start,
-    )
+    return best, best_exact, (attempts, total_it)
 
 
 def _result(
