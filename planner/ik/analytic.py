@@ -199,6 +199,7 @@ def _ur_rows(robot: Any, T: Array) -> list[list[float]]:
     d1, a2, a3, d4, d5, d6 = L[0].d, L[1].a, L[2].a, L[3].d, L[4].d, L[5].d
     M = _flange_target(robot, T)
     (x6x, y6x, z6x, px), (x6y, y6y, z6y, py), (x6z, y6z, z6z, pz), _ = M.tolist()
+    F = (x6x, y6x, z6x, x6y, y6y, z6y, x6z, y6z, z6z)
     p5x, p5y, p5z = px - d6 * z6x, py - d6 * z6y, pz - d6 * z6z
     rho = math.hypot(p5x, p5y)
     if rho < abs(d4) - 1e-12:
@@ -216,27 +217,42 @@ def _ur_rows(robot: Any, T: Array) -> list[list[float]]:
         for s5 in (s5abs, -s5abs) if s5abs > 1e-9 else (0.0,):
             th5 = math.atan2(s5, c5)
             th6 = math.atan2(-zy / s5, zx / s5) if s5 != 0.0 else 0.0
-            s6, c6 = math.sin(th6), math.cos(th6)
-            # z4 = −y5, y5 = s6 x6 + c6 y6 ; x5 = c6 x6 − s6 y6 ; x4 = c5 x5 − s5 z6
-            z4x = -(s6 * x6x + c6 * y6x)
-            z4y = -(s6 * x6y + c6 * y6y)
-            z4z = -(s6 * x6z + c6 * y6z)
-            o4x, o4y, o4z = p5x - d5 * z4x, p5y - d5 * z4y, p5z - d5 * z4z
-            x = o4x * c1 + o4y * s1
-            y = o4z - d1
-            x5x, x5y, x5z = (
-                c6 * x6x - s6 * y6x,
-                c6 * x6y - s6 * y6y,
-                c6 * x6z - s6 * y6z,
-            )
-            x4x = c5 * x5x - s5 * z6x
-            x4y = c5 * x5y - s5 * z6y
-            x4z = c5 * x5z - s5 * z6z
-            th234 = math.atan2(x4z, x4x * c1 + x4y * s1)
+            x, y, th234 = ur_arm_plane(F, (p5x, p5y, p5z), d1, d5, c1, s1, c5, s5, th6)
             for th2, th3 in _planar_signed(a2, a3, x, y):
                 th4 = th234 - th2 - th3
                 out.append([th1, th2, th3, th4, th5, th6])
     return out
+
+
+def ur_arm_plane(
+    F: tuple[float, ...],
+    p5: tuple[float, float, float],
+    d1: float,
+    d5: float,
+    c1: float,
+    s1: float,
+    c5: float,
+    s5: float,
+    th6: float,
+) -> tuple[float, float, float]:
+    """Return (x, y, θ2 + θ3 + θ4) of the UR arm plane for θ1, θ5, θ6.
+
+    ``F`` is the flange rotation ``(x6, y6, z6)`` row-major, ``p5`` the wrist
+    point; ``z4 = −(s6 x6 + c6 y6)``, ``o4 = p5 − d5 z4``, ``(x, y)`` is o4 in
+    frame 1's plane and ``x4 = c5 x5 − s5 z6`` with ``x5 = c6 x6 − s6 y6``
+    gives θ2 + θ3 + θ4.
+    """
+    x6x, y6x, z6x, x6y, y6y, z6y, x6z, y6z, z6z = F
+    s6, c6 = math.sin(th6), math.cos(th6)
+    z4x = -(s6 * x6x + c6 * y6x)
+    z4y = -(s6 * x6y + c6 * y6y)
+    z4z = -(s6 * x6z + c6 * y6z)
+    o4x, o4y, o4z = p5[0] - d5 * z4x, p5[1] - d5 * z4y, p5[2] - d5 * z4z
+    x4x = c5 * (c6 * x6x - s6 * y6x) - s5 * z6x
+    x4y = c5 * (c6 * x6y - s6 * y6y) - s5 * z6y
+    x4z = c5 * (c6 * x6z - s6 * y6z) - s5 * z6z
+    th234 = math.atan2(x4z, x4x * c1 + x4y * s1)
+    return o4x * c1 + o4y * s1, o4z - d1, th234
 
 
 def _planar_signed(

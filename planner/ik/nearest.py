@@ -16,7 +16,14 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from .analytic import _ELBOW, _UR, _flange_target, _matches, _planar_signed
+from .analytic import (
+    _ELBOW,
+    _UR,
+    _flange_target,
+    _matches,
+    _planar_signed,
+    ur_arm_plane,
+)
 
 Array = NDArray[np.float64]
 
@@ -95,6 +102,7 @@ def _ur_near_rows(
     r = [x + y for x, y in zip(ref, o, strict=True)]  # reference DH angles
     d1, a2, a3, d4, d5, d6 = dims
     (x6x, y6x, z6x, px), (x6y, y6y, z6y, py), (x6z, y6z, z6z, pz), _ = M.tolist()
+    F = (x6x, y6x, z6x, x6y, y6y, z6y, x6z, y6z, z6z)
     p5x, p5y, p5z = px - d6 * z6x, py - d6 * z6y, pz - d6 * z6z
     rho = math.hypot(p5x, p5y)
     if rho < abs(d4) - 1e-12:
@@ -128,17 +136,7 @@ def _ur_near_rows(
         else:
             wrists.append((0.0, 0.0, math.atan2(0.0, c5), 0.0))
         for _, s5, th5, th6 in wrists:
-            s6, c6 = math.sin(th6), math.cos(th6)
-            z4x = -(s6 * x6x + c6 * y6x)
-            z4y = -(s6 * x6y + c6 * y6y)
-            z4z = -(s6 * x6z + c6 * y6z)
-            o4x, o4y, o4z = p5x - d5 * z4x, p5y - d5 * z4y, p5z - d5 * z4z
-            x = o4x * c1 + o4y * s1
-            y = o4z - d1
-            x4x = c5 * (c6 * x6x - s6 * y6x) - s5 * z6x
-            x4y = c5 * (c6 * x6y - s6 * y6y) - s5 * z6y
-            x4z = c5 * (c6 * x6z - s6 * y6z) - s5 * z6z
-            th234 = math.atan2(x4z, x4x * c1 + x4y * s1)
+            x, y, th234 = ur_arm_plane(F, (p5x, p5y, p5z), d1, d5, c1, s1, c5, s5, th6)
             pick = None
             for th2, th3 in _planar_signed(a2, a3, x, y):
                 th4 = th234 - th2 - th3
