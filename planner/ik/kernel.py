@@ -119,18 +119,17 @@ def _limited_step(
 def check_exact(P: Problem, q: Array, S: Settings) -> AttemptResult:
     """FK check of a closed-form start (no Jacobian; its σ_min is computed later).
 
-    Converged by the same test as :func:`fast_attempt`'s at 0 iterations; when
-    not converged the caller runs an attempt from q.
+    Converged when the base-frame errors ``‖p_d − p‖`` and ``‖log3(R_d Rᵀ)‖``
+    are within the tolerances; otherwise the caller runs an attempt from q.
     """
     pin.forwardKinematics(P.model, P.data, q)
-    X = pin.updateFramePlacement(P.model, P.data, P.fid).actInv(P.Td)
-    a, b, c, x, y, z = pin.log6(X).vector.tolist()
+    M = pin.updateFramePlacement(P.model, P.data, P.fid)
+    a, b, c = (P.p_t - M.translation).tolist()
+    x, y, z = pin.log3(P.R_t.dot(M.rotation.T)).tolist()
     pe2 = a * a + b * b + c * c
     re2 = x * x + y * y + z * z
-    a, b, c = X.translation.tolist()
-    t2 = a * a + b * b + c * c
-    ok = pe2 <= S.tp2 and re2 <= S.tr2 and t2 <= S.tp2
-    return AttemptResult(q, 0, math.sqrt(t2), math.sqrt(re2), ok, (), q)
+    ok = pe2 <= S.tp2 and re2 <= S.tr2
+    return AttemptResult(q, 0, math.sqrt(pe2), math.sqrt(re2), ok, (), q)
 
 
 def fast_attempt(
@@ -140,7 +139,7 @@ def fast_attempt(
 
     Same arguments and result as :func:`planner.ik.attempt.run_attempt`.
     """
-    model, data, fid, Td = P.model, P.data, P.fid, P.Td
+    model, data, fid, Td = P.model, P.data, P.fid, P.target_se3()
     jn = P.joints
     m = min(jn.n, 6)
     eye = unit(m)

@@ -241,7 +241,7 @@ class Problem:
         "T",
         "p_t",
         "R_t",
-        "Td",
+        "_Td",
         "rows",
         "pos_rows",
         "rot_rows",
@@ -258,7 +258,7 @@ class Problem:
         self.T = T
         self.p_t = T[:3, 3]
         self.R_t = T[:3, :3]
-        self.Td = pin.SE3(T)
+        self._Td = None
         self.full = len(rows) == 6
         if self.full:
             self.rows, self.pos_rows, self.rot_rows = _FULL_INDEX
@@ -266,12 +266,18 @@ class Problem:
             self.rows, self.pos_rows, self.rot_rows = _row_index(rows)
         self.joints = joints
 
+    def target_se3(self) -> Any:
+        """Return the target as a pinocchio SE3 (made on first use)."""
+        if self._Td is None:
+            self._Td = pin.SE3(self.T)
+        return self._Td
+
     def evaluate(self, q: Array) -> Evaluation:
         """Return the task error and Jacobian at q (module docstring)."""
         model, data, fid = self.model, self.data, self.fid
         if self.full:
             pin.computeJointJacobians(model, data, q)
-            X = pin.updateFramePlacement(model, data, fid).actInv(self.Td)
+            X = pin.updateFramePlacement(model, data, fid).actInv(self.target_se3())
             J = as_matrix(pin.getFrameJacobian(model, data, fid, _LOCAL))
             e = pin.log6(X).vector
             pe2 = float(e[:3] @ e[:3])

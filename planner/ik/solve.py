@@ -277,7 +277,8 @@ def _search(
 
     Returns:
         (the best attempt by ``pos_error/tol_pos + rot_error/tol_rot``, whether
-        it started from a closed-form branch, (attempts, total iterations)).
+        it is a closed-form branch that converged as it was, (attempts, total
+        iterations)).
     """
     fast = P.full and type(policy) is ErrorDamping
     run = fast_attempt if fast else run_attempt
@@ -301,7 +302,8 @@ def _search(
         total_it += a.iterations
         score = a.pos_error / S.tol_pos + a.rot_error / S.tol_rot
         if best is None or score < best_score:
-            best, best_score, best_exact = a, score, s.exact
+            exact = s.exact and a.converged and a.iterations == 0
+            best, best_score, best_exact = a, score, exact
         if a.converged or time.perf_counter() > S.deadline:
             break
     assert best is not None  # a retry of a rejected probe is never rejected
@@ -321,12 +323,14 @@ def _result(
     """Project the best attempt's q, check it by FK, and build the result.
 
     ``ref``: the configuration whose turns the full-turn joints take (None: q
-    is a closed-form branch, already on the turns nearest the reference).
+    is a converged closed-form branch, already inside the limits and on the
+    turns nearest the reference).
     """
     jn = P.joints
     q, ok = best.q, best.converged
-    moved = (not ok or jn.has_wrap) and jn.project(q)
-    if ref is not None:
+    moved = False
+    if ref is not None:  # (a closed-form branch is inside the limits already)
+        moved = (not ok or jn.has_wrap) and jn.project(q)
         moved = jn.nearest_turns(q, ref) or moved
     pe, re, Js = best.pos_error, best.rot_error, best.jacobians
     if moved or not ok:
