@@ -59,9 +59,10 @@ def nearest_branch(
     for the elbow arm, then the last one — by the circular distance to ``ref``
     of the joints that choice fixes. For a reference near one branch this is
     that branch; otherwise it is some exact solution (not necessarily the
-    nearest one, which :func:`seed_rows` finds). The result is the joint vector
-    shifted to the turns nearest ``ref``; None if it is outside [lo, hi], the
-    target is out of reach, or the robot has no such structure.
+    nearest one, which :func:`planner.ik.analytic.analytic_seeds` finds). The
+    result is the joint vector shifted to the turns nearest ``ref``; None if it
+    is outside [lo, hi], the target is out of reach, or the robot has no such
+    structure.
 
     Args:
         robot: the Robot.
