@@ -101,6 +101,12 @@ class IKResult:
     attempts: int = 1
     elapsed: float = 0.0
 
+    def __getstate__(self) -> dict[str, Any]:
+        # pickle the value of sigma_min, not the Jacobians (and robot) it needs
+        state = dict(self.__dict__)
+        state["_sigma_min"] = self.sigma_min
+        return state
+
 
 def reach(robot: Any) -> float:
     """Return an upper bound of the tool's distance from the first joint [m]."""

@@ -262,3 +262,22 @@ def test_kernel_agrees_with_the_reference_attempt(name):
             assert len(a.jacobians) == len(b.jacobians)
             outcomes.add(a.converged)
     assert outcomes == {True, False}  # both kinds of ending were compared
+
+
+def test_result_pickles_with_its_sigma_min_value():
+    import pickle
+
+    robot = models.ur5()
+    q = np.array([0.3, -1.1, 1.2, -0.4, 0.8, 0.2])
+    T = robot.fk(q)
+    res = ik(robot, T, q + 0.05)
+    back = pickle.loads(pickle.dumps(res))
+    assert back.sigma_min == res.sigma_min == _svd_sigma_min(robot, res.q)
+    np.testing.assert_array_equal(back.q, res.q)
+    assert (back.success, back.iterations, back.message) == (
+        res.success,
+        res.iterations,
+        res.message,
+    )
+    # the value, not the Jacobians and the robot behind a lazy sigma_min
+    assert len(pickle.dumps(ik(robot, T, q + 0.05))) < 2000
