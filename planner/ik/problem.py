@@ -187,7 +187,10 @@ def joints_of(robot: Any) -> tuple[Joints, Any]:
     model = robot.model
     links = getattr(robot, "links", None)
     key = model.lowerPositionLimit.tobytes() + model.upperPositionLimit.tobytes()
-    hit = _CACHE.get(robot)
+    try:
+        hit = _CACHE.get(robot)
+    except TypeError:  # not weakly referenceable or not hashable: no cache
+        return Joints.of(robot), near_constants(robot)
     if hit is not None and hit[0] is model and hit[1] is links and hit[2] == key:
         return hit[3], hit[4]
     info, near = Joints.of(robot), near_constants(robot)
