@@ -10,6 +10,7 @@ from .errors import (
 from .ik import IKResult, ik, ik_step
 from .limits import Limits
 from .path import circ, lin
+from .ptp import ptp
 from .tasks import Task, pick_and_place
-from .timing import ptp, through
+from .through import through
 from .trajectory import Trajectory

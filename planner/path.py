@@ -843,12 +843,14 @@ def _cartesian(
 ) -> Any:
     from robots.validation import as_scalar, as_vector
 
-    from .timing import _check_q, path_trajectory, resolve, topp
+    from .checks import check_within_qlim
+    from .limits import resolve
+    from .topp import path_trajectory, topp
     from .trajectory import SigmaProfile
 
     n = robot.n
     q0 = as_vector(q_start, n, "q_start")
-    _check_q(q0, robot, "q_start")
+    check_within_qlim(q0, robot, "q_start")
     if on_singularity not in _MODES:
         raise InvalidArgument(
             f"on_singularity must be one of {list(_MODES)}, got {on_singularity!r}",
@@ -930,7 +932,7 @@ def _cartesian(
     use_tau = bool(np.isfinite(lim.torque).any())
     res = topp(path, lim, robot=robot if use_tau else None, n_grid=grid)
     traj = path_trajectory(path, res, label=label)
-    t_knots = np.array(traj.metadata["waypoint_times"])
+    t_knots = traj.waypoint_times
     traj.sigma = SigmaProfile(t_knots, samples.s[keep], samples.sigma_min[keep])
     sig_k = samples.sigma_min[keep]
     below = np.flatnonzero(sig_k < singular_threshold)

@@ -18,11 +18,13 @@ from numpy.typing import NDArray
 
 from robots.validation import as_scalar, as_transform, as_vector
 
+from .checks import check_within_qlim
 from .errors import IKFailure, PlanningError, SingularityWarning
 from .limits import Limits
 from .path import circ as _circ
 from .path import lin as _lin
-from .timing import _check_q, ptp, through
+from .ptp import ptp
+from .through import through
 from .trajectory import Event, Segment, SigmaProfile, Trajectory
 
 Array = NDArray[np.float64]
@@ -68,7 +70,7 @@ class Task:
         self.robot = robot
         q0 = robot.default_q if q_start is None else q_start
         self.q = as_vector(np.array(q0, dtype=float), robot.n, "q_start").copy()
-        _check_q(self.q, robot, "q_start")
+        check_within_qlim(self.q, robot, "q_start")
         if transfer not in ("ptp", "through"):
             raise InvalidArgument(
                 f"transfer must be 'ptp' or 'through', got {transfer!r}",

@@ -126,6 +126,9 @@ class Trajectory:
         start_state: optional exact ``(q, qd, qdd)`` at t = 0 (default: the
             polynomial's value there).
         end_state: optional exact ``(q, qd, qdd)`` at t = duration.
+        waypoint_times: optional (m,) nondecreasing times [s] in ``[0,
+            duration]`` at which the motion passes its waypoints (set by
+            :func:`planner.through`; None for motions without waypoints).
 
     Raises:
         InvalidArgument: bad shapes, non-finite values, non-increasing breaks.
@@ -145,7 +148,7 @@ class Trajectory:
         "metadata",
         "_start",
         "_end",
-        "_ruckig",
+        "waypoint_times",
     )
 
     def __init__(
@@ -159,6 +162,7 @@ class Trajectory:
         metadata: dict[str, Any] | None = None,
         start_state: tuple[Any, Any, Any] | None = None,
         end_state: tuple[Any, Any, Any] | None = None,
+        waypoint_times: Any = None,
     ) -> None:
         b = np.asarray(breaks, dtype=float)
         c = np.asarray(coeffs, dtype=float)
@@ -190,9 +194,9 @@ class Trajectory:
         self.sigma = sigma
         self.metadata = dict(metadata or {})
         self._builder = None
-        self._ruckig = None
         self._start = self._state(start_state, 0.0, "start_state")
         self._end = self._state(end_state, self.duration, "end_state")
+        self.waypoint_times = self._times(waypoint_times)
 
     # ----------------------------------------------------------- construction
     @classmethod
@@ -218,8 +222,27 @@ class Trajectory:
         self.metadata = {}
         self._start = start
         self._end = end
-        self._ruckig = None
+        self.waypoint_times = None
         return self
+
+    def _times(self, times: Any) -> Array | None:
+        if times is None:
+            return None
+        w = np.array(times, dtype=float).reshape(-1)
+        if not (
+            np.isfinite(w).all()
+            and (np.diff(w) >= 0).all()
+            and (w >= 0).all()
+            and (w <= self.duration * (1 + 1e-12)).all()
+        ):
+            raise InvalidArgument(
+                f"waypoint_times must be nondecreasing finite times in [0, "
+                f"{self.duration:g}]",
+                argument="waypoint_times",
+            )
+        w = np.minimum(w, self.duration)  # rounding of summed segment durations
+        w.flags.writeable = False
+        return w
 
     def _set(self, b: Array, c: Array) -> None:
         self._breaks = b
@@ -482,8 +505,9 @@ class Trajectory:
         segments: Sequence[Any] | None = None,
         events: Sequence[Any] | None = None,
         metadata: dict[str, Any] | None = None,
+        waypoint_times: Any = None,
     ) -> Trajectory:
-        """Return a copy with segments/events/metadata replaced where given."""
+        """Return a copy with segments/events/metadata/waypoint_times replaced."""
         return Trajectory(
             self.breaks,
             self.coeffs,
@@ -493,6 +517,9 @@ class Trajectory:
             metadata=self.metadata if metadata is None else metadata,
             start_state=self._start,
             end_state=self._end,
+            waypoint_times=(
+                self.waypoint_times if waypoint_times is None else waypoint_times
+            ),
         )
 
     # ------------------------------------------------------------------- files
@@ -529,6 +556,8 @@ class Trajectory:
             arrays["sigma"] = np.stack(
                 [self.sigma.t, self.sigma.s, self.sigma.sigma_min]
             )
+        if self.waypoint_times is not None:
+            arrays["waypoint_times"] = self.waypoint_times
         target = as_output_path(path, "path")
         with open(target, "wb") as fh:
             np.savez(fh, **arrays)
@@ -551,6 +580,11 @@ class Trajectory:
                 sig = (
                     np.array(data["sigma"], dtype=float)
                     if "sigma" in data.files
+                    else None
+                )
+                wpt = (
+                    np.array(data["waypoint_times"], dtype=float)
+                    if "waypoint_times" in data.files
                     else None
                 )
         except (
@@ -583,6 +617,7 @@ class Trajectory:
                 metadata=meta["metadata"],
                 start_state=(start[0], start[1], start[2]),
                 end_state=(end[0], end[1], end[2]),
+                waypoint_times=wpt,
             )
         except (InvalidArgument, KeyError, IndexError, TypeError) as err:
             raise TrajectoryFileError(

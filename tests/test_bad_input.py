@@ -1051,7 +1051,7 @@ case(
     "ptp-all-infinite",
     lambda t: ptp(UR5, Z6, G6, Limits(velocity=INF, acceleration=INF, jerk=INF)),
     InvalidArgument,
-    "limits must bound velocity, acceleration or jerk",
+    r"limits\.acceleration must be finite for every joint .* joint 1 \(index 0\)",
 )
 case(
     "ptp-limits-tuple",
@@ -1133,13 +1133,13 @@ case(
     "through-torque-below-gravity",
     lambda t: through(UR5, W_UR5, Limits(torque=1e-3)),
     InfeasibleTrajectory,
-    "limits: .*gravity torque on joint 1 .* above its limit",
+    r"limits: .*gravity torque on joint 2 \(index 1\) .* above its limit",
 )
 case(
     "through-torque-below-gravity-2r",
     lambda t: through(R2, [[0.0, 0.0], [0.5, 0.5]], Limits(torque=[0.5, 0.5])),
     InfeasibleTrajectory,
-    "limits: .*gravity torque on joint 0 .* above its limit 0.5",
+    r"limits: .*gravity torque on joint 1 \(index 0\) .* above its limit 0.5",
 )
 case(
     "through-torque-zero",

@@ -91,14 +91,14 @@ def test_infinite_jerk_gives_the_trapezoid_closed_form() -> None:
     v, a = math.pi, 4 * math.pi
     assert d > v * v / a
     assert traj.duration == pytest.approx(d / v + v / a, rel=1e-12)
-    # velocity-only (first order) profile: d / v
-    traj1 = ptp(
-        robot,
-        np.array([0.0, 0.0]),
-        np.array([d, 0.0]),
-        Limits(acceleration=np.inf, jerk=np.inf),
-    )
-    assert traj1.duration == pytest.approx(d / v, rel=1e-12)
+    # a velocity-only (first order) profile would jump in velocity: refused
+    with pytest.raises(ArmtrackError, match=r"pass Limits\(acceleration=\.\.\.\)"):
+        ptp(
+            robot,
+            np.array([0.0, 0.0]),
+            np.array([d, 0.0]),
+            Limits(acceleration=np.inf, jerk=np.inf),
+        )
 
 
 def test_tighter_limits_never_shorten_the_motion() -> None:
@@ -141,7 +141,9 @@ def test_bad_input() -> None:
         ptp(robot, q, np.array([np.nan, 0, 0, 0, 0, 0]))
     with pytest.raises(ArmtrackError, match="limits.velocity must be > 0"):
         ptp(robot, q, q + 0.1, Limits(velocity=-1.0))
-    with pytest.raises(ArmtrackError, match="limits must bound velocity"):
+    with pytest.raises(
+        ArmtrackError, match=r"acceleration must be finite .* joint 1 \(index 0\)"
+    ):
         ptp(
             robot, q, q + 0.1, Limits(velocity=np.inf, acceleration=np.inf, jerk=np.inf)
         )
@@ -153,7 +155,7 @@ def test_bad_input() -> None:
 
 def test_overshooting_start_velocity_that_leaves_qlim_is_rejected() -> None:
     robot = models.planar_2r()  # qlim = ±pi
-    with pytest.raises(InfeasibleTrajectory, match="leaves robot.qlim on joint 0"):
+    with pytest.raises(InfeasibleTrajectory, match=r"leaves robot.qlim on joint 1 \(index 0\)"):
         ptp(
             robot,
             np.array([3.0, 0.0]),

@@ -42,7 +42,7 @@ def test_passes_every_waypoint_and_boundary_states_are_exact() -> None:
     robot = models.ur5()
     W = _waypoints(np.random.default_rng(11), m=8)
     traj = through(robot, W, Limits(torque=np.inf))
-    times = traj.metadata["waypoint_times"]
+    times = traj.waypoint_times
     assert len(times) == len(W)
     q, _, _ = traj.sample(np.array(times))
     np.testing.assert_allclose(q, W, atol=1e-9)
@@ -150,7 +150,7 @@ def test_jerk_limited_variant_passes_waypoints_within_limits() -> None:
     W = _waypoints(np.random.default_rng(13), m=6)
     lim = Limits(velocity=2.0, acceleration=10.0, jerk=80.0, torque=np.inf)
     traj = through(robot, W, lim, jerk_limited=True)
-    q, _, _ = traj.sample(np.array(traj.metadata["waypoint_times"]))
+    q, _, _ = traj.sample(traj.waypoint_times)
     np.testing.assert_allclose(q, W, atol=1e-9)
     dt = 1e-3 / 2
     t = np.arange(0.0, traj.duration, dt)
@@ -180,11 +180,11 @@ def test_bad_waypoints(waypoints, match) -> None:
 def test_bad_options() -> None:
     robot = models.ur5()
     W = _waypoints(np.random.default_rng(14), m=3)
-    with pytest.raises(ArmtrackError, match="stage_solver must be"):
-        through(robot, W, stage_solver="osqp")
     with pytest.raises(ArmtrackError, match="n_grid must be > 0"):
         through(robot, W, n_grid=0)
-    with pytest.raises(ArmtrackError, match="finite acceleration"):
+    with pytest.raises(
+        ArmtrackError, match=r"limits\.acceleration must be finite for every joint"
+    ):
         through(robot, W, Limits(acceleration=np.inf, torque=np.inf))
 
 

@@ -182,7 +182,7 @@ def describe(name, lim, W) -> str:
 
 
 def check_waypoints(traj, W):
-    times = traj.metadata.get("waypoint_times")
+    times = traj.waypoint_times
     assert times is not None and len(times) == W.shape[0], traj.metadata
     times = np.asarray(times)
     assert times[0] == 0.0 and abs(times[-1] - traj.duration) <= 1e-12 * traj.duration

@@ -1,0 +1,241 @@
+r"""Continuous limit check of a TOPP solution, and the tightening of its stages.
+
+On grid interval ``i``, with the fraction ``f ∈ [0, 1]``, ``x(f) = χ0 + χ1 f``
+(``χ0 = x_i``, ``χ1 = 2 Δ_i u_i``), ``q′ = α0 + α1 f + α2 f²`` and ``q″ = β0 +
+β1 f`` (the cubic path spline):
+
+* ``q̈ = q′ u + q″ x`` is a quadratic in f: its maximum is exact (ends and
+  vertex);
+* ``q̇² = q′² x`` is a quintic whose interior critical points solve a
+  quadratic: also exact;
+* torque ``τ = a(s) u + b(s) x + c(s)`` is sampled at interior points and the
+  ends (see :class:`Checker`).
+
+Intervals whose worst ratio ``|value| / limit`` exceeds ``1 + tol`` get their
+stage limits scaled down (:class:`Scales`) and the problem is re-solved.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+from numpy.typing import NDArray
+
+from ..spline import JointPath
+from .dynamics import BatchDynamics
+from .stages import TorqueTerms
+
+Array = NDArray[np.float64]
+
+
+@dataclass(frozen=True)
+class IntervalPolys:
+    """``q′ = α0 + α1 f + α2 f²`` and ``q″ = β0 + β1 f`` per interval, (N, n) each."""
+
+    a0: Array
+    a1: Array
+    a2: Array
+    b0: Array
+    b1: Array
+
+    def rows(self, sel: Any) -> IntervalPolys:
+        """The polynomials of the intervals ``sel``."""
+        return IntervalPolys(
+            self.a0[sel], self.a1[sel], self.a2[sel], self.b0[sel], self.b1[sel]
+        )
+
+
+@dataclass(frozen=True)
+class Ratios:
+    """Worst ``|value| / limit`` per interval, (N,) each (0 where unlimited)."""
+
+    acceleration: Array
+    velocity: Array
+    torque: Array
+
+    def worst(self) -> float:
+        """The largest ratio of all."""
+        return float(
+            max(
+                self.acceleration.max(initial=0.0),
+                self.velocity.max(initial=0.0),
+                self.torque.max(initial=0.0),
+            )
+        )
+
+    def updated(self, idx: Array, new: Ratios) -> Ratios:
+        """A copy with the intervals ``idx`` replaced by ``new``'s values."""
+        out = []
+        for old, part in zip(
+            (self.acceleration, self.velocity, self.torque),
+            (new.acceleration, new.velocity, new.torque),
+            strict=True,
+        ):
+            arr = old.copy()
+            arr[idx] = part
+            out.append(arr)
+        return Ratios(*out)
+
+
+def interval_polys(path: JointPath, s: Array) -> IntervalPolys:
+    """q′ and q″ on each grid interval as polynomials in the fraction f ∈ [0, 1]."""
+    delta = np.diff(s)[:, None]
+    piece = path.piece(0.5 * (s[:-1] + s[1:]))
+    c = path.coeffs[piece]
+    d0 = (s[:-1] - path.knots[piece])[:, None]
+    c1, c2, c3 = c[:, 1], c[:, 2], c[:, 3]
+    a0 = c1 + d0 * (2 * c2 + 3 * c3 * d0)
+    a1 = (2 * c2 + 6 * c3 * d0) * delta
+    a2 = 3 * c3 * delta**2
+    b0 = 2 * c2 + 6 * c3 * d0
+    b1 = 6 * c3 * delta
+    return IntervalPolys(a0, a1, a2, b0, b1)
+
+
+def quad_absmax(k0: Array, k1: Array, k2: Array) -> Array:
+    """Max over f ∈ [0, 1] of |k0 + k1 f + k2 f²| (elementwise)."""
+    with np.errstate(divide="ignore", invalid="ignore"):
+        fv = np.where(k2 != 0, -k1 / (2 * np.where(k2 != 0, k2, 1.0)), 0.0)
+    fv = np.clip(fv, 0.0, 1.0)
+    return np.maximum.reduce(
+        [np.abs(k0), np.abs(k0 + k1 + k2), np.abs(k0 + fv * (k1 + fv * k2))]
+    )
+
+
+def _velocity_sq_max(p: IntervalPolys, chi0: Array, chi1: Array) -> Array:
+    """Max over f of ``q′(f)² x(f)`` (exact: ends and the quadratic's roots)."""
+    a0, a1, a2 = p.a0, p.a1, p.a2
+    # critical points: 5 α2 χ1 f² + (3 α1 χ1 + 4 α2 χ0) f + (2 α1 χ0 + α0 χ1) = 0
+    A = 5 * a2 * chi1
+    B = 3 * a1 * chi1 + 4 * a2 * chi0
+    C = 2 * a1 * chi0 + a0 * chi1
+    with np.errstate(divide="ignore", invalid="ignore"):
+        disc = np.sqrt(np.maximum(B * B - 4 * A * C, 0.0))
+        lin = np.abs(A) <= 1e-14 * (np.abs(B) + np.abs(C) + 1e-300)
+        r_lin = np.where(B != 0, -C / np.where(B != 0, B, 1.0), 0.0)
+        den = np.where(lin, 1.0, 2 * A)
+        r1 = np.where(lin, r_lin, (-B + disc) / den)
+        r2 = np.where(lin, r_lin, (-B - disc) / den)
+
+    def g(f: Array) -> Array:
+        qp = a0 + f * (a1 + f * a2)
+        return qp * qp * np.maximum(chi0 + chi1 * f, 0.0)
+
+    return np.maximum.reduce(
+        [
+            g(np.zeros_like(a0)),
+            g(np.ones_like(a0)),
+            g(np.clip(r1, 0.0, 1.0)),
+            g(np.clip(r2, 0.0, 1.0)),
+        ]
+    )
+
+
+class Checker:
+    """Per-interval worst ratio |value| / limit on the continuous motion.
+
+    The grid does not change between tightening rounds: the path polynomials of
+    every interval and the dynamics terms at the torque sample points are
+    computed once, and :meth:`ratios` evaluates any subset of intervals.
+
+    Args:
+        path: the path.
+        s: (N+1,) grid.
+        vel: (n,) velocity limits; ``acc`` and ``tau`` likewise (inf: none).
+        dynamics: the robot's batch dynamics for torque limits (None: no
+            torque check).
+        n_tau: interior torque samples per interval.
+    """
+
+    def __init__(
+        self,
+        path: JointPath,
+        s: Array,
+        vel: Array,
+        acc: Array,
+        tau: Array,
+        dynamics: BatchDynamics | None,
+        n_tau: int = 6,
+    ) -> None:
+        self.path, self.s = path, s
+        self.vel, self.acc, self.tau, self.dynamics = vel, acc, tau, dynamics
+        self.delta = np.diff(s)[:, None]
+        self.polys = interval_polys(path, s)
+        self.acc_fin = np.isfinite(acc)
+        self.vel_fin = np.isfinite(vel)
+        self.ft = np.linspace(0.0, 1.0, n_tau + 2)
+        self.ft[0] = 1e-12
+        self.ft[-1] = 1.0 - 1e-12
+        self._terms: TorqueTerms | None = None
+
+    def _torque_terms(self) -> TorqueTerms:
+        if self._terms is None:
+            assert self.dynamics is not None
+            s, ft = self.s, self.ft
+            st = (s[:-1, None] + self.delta * ft[None, :]).ravel()
+            terms = self.dynamics.path_terms(*self.path.evaluate(st))
+            m = ft.size
+            self._terms = TorqueTerms(
+                *(v.reshape(-1, m, v.shape[1]) for v in (terms.a, terms.b, terms.c))
+            )
+        return self._terms
+
+    def ratios(self, x: Array, u: Array, idx: Array | None = None) -> Ratios:
+        """(acceleration, velocity, torque) worst ratios on intervals ``idx``."""
+        sel: Any = slice(None) if idx is None else idx
+        p = self.polys.rows(sel)
+        xs, us = x[:-1][sel], u[sel]
+        chi0 = np.maximum(xs, 0.0)[:, None]
+        chi1 = (2 * us)[:, None] * self.delta[sel]
+        uu = us[:, None]
+        amax = quad_absmax(
+            p.a0 * uu + p.b0 * chi0,
+            p.a1 * uu + p.b1 * chi0 + p.b0 * chi1,
+            p.a2 * uu + p.b1 * chi1,
+        )
+        vmax2 = _velocity_sq_max(p, chi0, chi1)
+        with np.errstate(divide="ignore", invalid="ignore"):
+            ra = np.where(self.acc_fin, amax / self.acc, 0.0).max(axis=1, initial=0.0)
+            rv = np.where(self.vel_fin, np.sqrt(vmax2) / self.vel, 0.0).max(
+                axis=1, initial=0.0
+            )
+        rt = np.zeros(us.shape[0])
+        if self.dynamics is not None and us.shape[0]:
+            t = self._torque_terms().rows(sel)
+            xt = np.maximum(chi0 + chi1 * self.ft[None, :], 0.0)[:, :, None]
+            tq = t.a * us[:, None, None] + t.b * xt + t.c
+            with np.errstate(divide="ignore", invalid="ignore"):
+                rt = (np.abs(tq) / self.tau).max(axis=(1, 2))
+        return Ratios(ra, rv, rt)
+
+
+class Scales:
+    """Per-stage factors on the limits, lowered where the check finds overshoot.
+
+    The first solve uses ``1 − margin`` everywhere (the typical in-interval
+    overshoot at the usual grid density, so that one solve usually passes).
+    """
+
+    def __init__(self, N: int, margin: float) -> None:
+        self.acc = np.full(N, 1.0 - margin)
+        self.vel = np.full(N + 1, 1.0 - margin)
+        self.vel_mid = np.full(N, 1.0 - margin)
+        self.tau = np.full(N, 1.0 - margin)
+
+    def tighten(self, r: Ratios, tol: float) -> None:
+        """Scale the offending intervals' limits by about twice their overshoot.
+
+        One round usually suffices; the duration cost is ~ the overshoot.
+        """
+        shrink = 1.0 / (1.0 + 2 * tol)
+        ia = r.acceleration > 1.0 + tol
+        self.acc[ia] *= shrink / r.acceleration[ia] ** 2
+        it = r.torque > 1.0 + tol
+        self.tau[it] *= shrink / r.torque[it] ** 2
+        iv = np.flatnonzero(r.velocity > 1.0 + tol)
+        f = shrink / r.velocity[iv] ** 2
+        self.vel[iv] *= f
+        self.vel[iv + 1] *= f
+        self.vel_mid[iv] *= f

@@ -1,0 +1,331 @@
+r"""TOPP-RA stages in closed form: the lines ``u ≷ α + β x`` of every grid interval.
+
+On interval ``i`` (length ``Δ_i``) the constraints are imposed at the fractions
+:data:`FRACS` of the interval, where ``x(f) = x + 2 f Δ u`` (TOPP-RA's
+"interpolation" discretisation). Every constraint is a two-sided row ``lo ≤ A u +
+B x ≤ hi`` that gives one lower and one upper line in the ``(x, u)`` plane. The
+stage's feasible ``x`` is the set where the largest lower line lies below the
+smallest upper line: an interval found in closed form from all (lower, upper)
+pairs. Because every constraint (velocity, acceleration, torque) is 2-D linear,
+this is exact — no LP solver tolerance can leak past the limits.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+from numpy.typing import NDArray
+
+Array = NDArray[np.float64]
+
+#: fractions of each interval where acceleration and torque are imposed
+FRACS = (0.0, 0.5, 1.0)
+#: interior fractions where the velocity bound is imposed
+VFRACS = np.array([0.25, 0.5, 0.75])
+
+_INF = np.inf
+
+
+@dataclass(frozen=True)
+class StageRows:
+    """Two-sided rows ``lo ≤ A u + B x ≤ hi`` of every stage, (N, r) each."""
+
+    A: Array
+    B: Array
+    lo: Array
+    hi: Array
+
+
+@dataclass(frozen=True)
+class TorqueTerms:
+    """``τ = a u + b x + c`` along a path: a(s), b(s), c(s), (m, n) each [N·m]."""
+
+    a: Array
+    b: Array
+    c: Array
+
+    def rows(self, sel: Any) -> TorqueTerms:
+        """The terms at the rows ``sel``."""
+        return TorqueTerms(self.a[sel], self.b[sel], self.c[sel])
+
+
+def stage_rows(
+    pts: list[tuple[Array, Array]],
+    delta: Array,
+    acc: Array,
+    acc_scale: Array,
+    tau_pts: list[TorqueTerms] | None,
+    tau: Array,
+    tau_scale: Array,
+    xvel_mid: Array,
+) -> StageRows:
+    """Two-sided rows ``lo ≤ A u + B x ≤ hi`` of every stage.
+
+    Args:
+        pts: ``(q′, q″)`` at each fraction of :data:`FRACS`, (N, n) each.
+        delta: (N,) interval lengths.
+        acc: (n,) acceleration limits.
+        acc_scale: (N,) factor on ``acc`` per stage.
+        tau_pts: the torque terms at each fraction (None: no torque limits).
+        tau: (n,) torque limits.
+        tau_scale: (N,) factor on ``tau`` per stage.
+        xvel_mid: (N, k) velocity bound on ``x`` at interior fractions.
+    """
+    amax = acc[None, :] * acc_scale[:, None]
+    As, Bs, los, his = [], [], [], []
+    two_d = 2 * delta[:, None]
+    for f, (dq, ddq) in zip(FRACS, pts, strict=False):
+        As.append(dq + f * two_d * ddq)
+        Bs.append(ddq)
+        los.append(-amax)
+        his.append(amax)
+    if tau_pts is not None:
+        tm = tau[None, :] * tau_scale[:, None]
+        for f, terms in zip(FRACS, tau_pts, strict=False):
+            As.append(terms.a + f * two_d * terms.b)
+            Bs.append(terms.b)
+            los.append(-tm - terms.c)
+            his.append(tm - terms.c)
+    # velocity inside the interval: x + 2 f Δ u <= xvel(f)
+    k = xvel_mid.shape[1]
+    fr = np.arange(1, k + 1) / (k + 1)
+    As.append(2 * delta[:, None] * fr[None, :])
+    Bs.append(np.ones((delta.size, k)))
+    los.append(np.full((delta.size, k), -np.inf))
+    his.append(xvel_mid)
+    A = np.concatenate(As, axis=1)
+    B = np.concatenate(Bs, axis=1)
+    lo = np.concatenate(los, axis=1)
+    hi = np.concatenate(his, axis=1)
+    keep = np.isfinite(lo).any(axis=0) | np.isfinite(hi).any(axis=0)
+    return StageRows(A[:, keep], B[:, keep], lo[:, keep], hi[:, keep])
+
+
+def xvel_bound(dq: Array, vel: Array, scale: Array) -> Array:
+    """Velocity bound on ``x = ṡ²``: ``min_j (v_j scale / |q′_j|)²``, (m,)."""
+    with np.errstate(divide="ignore", over="ignore"):
+        ratio = (vel[None, :] * scale[:, None]) / np.abs(dq)
+        return np.min(ratio, axis=1) ** 2
+
+
+def followable(xvel: Array, xvel_mid: Array) -> Array:
+    r"""Lower the grid-point velocity bound so that the bound can be followed.
+
+    ``x`` is linear in ``s`` on an interval, while the velocity bound ``x ≤
+    xvel(s)`` is imposed at interior fractions too (``xvel_mid``). Where
+    ``xvel`` is convex the chord between two grid values lies above it: a
+    motion that reaches ``xvel_i`` exactly must then leave it steeply to pass
+    the interior points, lands far below ``xvel_{i+1}``, climbs back on the
+    next interval, and so on — the greedy forward pass alternates between the
+    two and ``s̈`` (hence ``q̈`` and the torques) zig-zags for as long as the
+    motion rides the maximum-velocity curve. Scaling the grid values so that
+    every chord between neighbours passes the interior points removes that
+    (``x_i = xvel_i`` is then followed by ``x_{i+1} = xvel_{i+1}``); the cost
+    is the chord excess, second order in the interval length. Intervals whose
+    chord exceeds the bound by more than a factor 2 are left alone (see below).
+    """
+    k = xvel_mid.shape[1]
+    fr = np.arange(1, k + 1) / (k + 1)
+    x0 = xvel[:-1, None]
+    x1 = xvel[1:, None]
+    with np.errstate(invalid="ignore", divide="ignore"):
+        chord = (1.0 - fr) * x0 + fr * x1
+        c = np.where(np.isfinite(chord) & (chord > 0), xvel_mid / chord, 1.0).min(
+            axis=1
+        )
+    # where the bound varies by a large factor within one interval (next to
+    # q′ = 0, e.g. at the path ends) the motion is far below it anyway: leave it
+    c = np.where(c < 0.5, 1.0, np.minimum(c, 1.0))
+    scale = np.ones_like(xvel)
+    scale[:-1] = c
+    scale[1:] = np.minimum(scale[1:], c)
+    return xvel * scale
+
+
+def _ragged(
+    mask: Array, a: Array, b: Array, fa: float, fb: float
+) -> list[list[tuple[float, float]]]:
+    """Per-row lists of the pairs ``(a, b)`` where ``mask`` holds.
+
+    A row without any entry gets one neutral line ``(fa, fb)`` (so that the
+    passes never take the min/max of an empty list).
+    """
+    m = a.shape[0]
+    if a.shape[1] == 0:
+        return [[(fa, fb)] for _ in range(m)]
+    empty = ~mask.any(axis=1)
+    if empty.any():
+        a = np.where(mask, a, fa)
+        b = np.where(mask, b, fb)
+        mask = mask.copy()
+        mask[empty, 0] = True
+    flat = list(zip(a[mask].tolist(), b[mask].tolist(), strict=True))
+    ends = np.cumsum(mask.sum(axis=1)).tolist()
+    return [flat[i:j] for i, j in zip([0, *ends[:-1]], ends, strict=True)]
+
+
+def prune(
+    icpt: Array, slope: Array, x0: Array, x1: Array, *, lower: bool
+) -> tuple[Array, Array]:
+    """Keep the lines of each row not dominated by another one on [x0, x1].
+
+    ``lower``: lines bound u from below (the max matters); else from above (the
+    min matters). Line m dominates line k when it is at least as binding at both
+    ends, strictly at one of them (or, for identical lines, m comes first). Sorted
+    by (value at x0, value at x1, index), a line is dominated exactly when the
+    running maximum of the x1 values before it reaches its own: O(r log r) per
+    row instead of all r² pairs. Rows are compacted to the widest kept count;
+    padding is a neutral line (intercept ∓inf, slope 0).
+    """
+    finite = np.isfinite(icpt)
+    sl = np.where(finite, slope, 0.0)
+    bounded = np.isfinite(x1)
+    x1b = np.where(bounded, x1, x0)
+    sign = 1.0 if lower else -1.0
+    v0 = np.where(finite, sign * (icpt + sl * x0[:, None]), -np.inf)
+    v1 = np.where(finite, sign * (icpt + sl * x1b[:, None]), -np.inf)
+    m, r = icpt.shape
+    if r == 0 or m == 0:
+        return icpt, sl
+    order = np.lexsort((-v1, -v0), axis=1)
+    v1s = np.take_along_axis(v1, order, axis=1)
+    before = np.empty_like(v1s)
+    before[:, 0] = -np.inf
+    np.maximum.accumulate(v1s[:, :-1], axis=1, out=before[:, 1:])
+    dom_sorted = before >= v1s
+    dominated = np.empty_like(dom_sorted)
+    np.put_along_axis(dominated, order, dom_sorted, axis=1)
+    keep = finite & ~(dominated & bounded[:, None])
+    width = max(int(keep.sum(axis=1).max(initial=0)), 1)
+    order = np.argsort(~keep, axis=1, kind="stable")[:, :width]
+    kk = np.take_along_axis(keep, order, axis=1)
+    neutral = -np.inf if lower else np.inf
+    out_i = np.where(kk, np.take_along_axis(icpt, order, axis=1), neutral)
+    out_s = np.where(kk, np.take_along_axis(sl, order, axis=1), 0.0)
+    return out_i, out_s
+
+
+def _pair_bounds(
+    il: Array, sl: Array, iu: Array, su: Array, xlo: Array, xhi: Array
+) -> tuple[Array, Array]:
+    """Stage-only feasible ``x`` from all (lower k, upper m) pairs.
+
+    Each pair needs ``(sl_k − su_m) x ≤ iu_m − il_k``.
+    """
+    d = sl[:, :, None] - su[:, None, :]
+    r = iu[:, None, :] - il[:, :, None]
+    ub = np.where(d > 0, r / np.where(d > 0, d, 1.0), _INF)
+    lb = np.where(d < 0, r / np.where(d < 0, d, 1.0), -_INF)
+    ub = np.where((d == 0) & (r < 0), -_INF, ub)
+    ub = np.where(np.isnan(ub), _INF, ub)
+    lb = np.where(np.isnan(lb), -_INF, lb)
+    sxlo = np.maximum(lb.max(axis=(1, 2), initial=-_INF), xlo)
+    sxhi = np.minimum(ub.min(axis=(1, 2), initial=_INF), xhi)
+    return sxlo, sxhi
+
+
+class Stages:
+    """Stage lines ``u ≥ il + sl x`` (lower) and ``u ≤ iu + su x`` (upper).
+
+    Built from two-sided rows ``lo ≤ A u + B x ≤ hi`` (arrays (N, r)); also holds
+    the stage-only feasible interval ``[slo, shi]`` of x (all lower/upper pairs,
+    ``0 ≤ x ≤ xvel``) and the per-stage coefficient lists of the backward and
+    forward passes (ragged: only the lines that matter on that stage).
+
+    ``A`` and ``B`` do not change between tightening rounds (only the bounds do):
+    everything that depends on them alone is computed once here, and
+    :meth:`update` rebuilds the lines of the given stages only.
+    """
+
+    def __init__(self, A: Array, B: Array, s: Array) -> None:
+        self.N = N = A.shape[0]
+        eps = 1e-12 * max(1.0, float(np.abs(A).max(initial=0.0)))
+        pos = A > eps
+        neg = A < -eps
+        zer = ~(pos | neg)
+        with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
+            Ainv = np.where(zer, 0.0, 1.0 / np.where(zer, 1.0, A))
+            slope = np.where(zer, 0.0, -B * Ainv)
+        bp = zer & (B > 0)
+        bn = zer & (B < 0)
+        self._pos, self._neg, self._Ainv, self._slope = pos, neg, Ainv, slope
+        self._bp, self._bn, self._b0 = bp, bn, zer & (B == 0)
+        self._Bs = np.where(bp | bn, B, 1.0)
+        self._h = (0.5 / np.diff(s))[:, None]
+        self.h = self._h[:, 0].tolist()
+        none: list[Any] = [None] * N
+        self.slo, self.shi = [0.0] * N, [0.0] * N
+        self.c2hi, self.c2lo = [0.0] * N, [0.0] * N
+        self.has_lw1 = [False] * N
+        self.up1, self.lw1 = list(none), list(none)
+        self.up2, self.lw2 = list(none), list(none)
+        self.upper, self.lower = list(none), list(none)
+
+    def _lines(
+        self, sel: Any, lo: Array, hi: Array
+    ) -> tuple[Array, Array, Array, Array]:
+        """Intercepts of the u-lines and the x-only bounds of the stages ``sel``."""
+        pos, neg, Ainv = self._pos[sel], self._neg[sel], self._Ainv[sel]
+        bp, bn, b0, Bs = self._bp[sel], self._bn[sel], self._b0[sel], self._Bs[sel]
+        iu = np.where(pos, hi * Ainv, np.where(neg, lo * Ainv, _INF))
+        il = np.where(pos, lo * Ainv, np.where(neg, hi * Ainv, -_INF))
+        iu = np.where(np.isnan(iu), _INF, iu)
+        il = np.where(np.isnan(il), -_INF, il)
+        # x-only rows: lo <= B x <= hi
+        xlo = np.where(bp, lo / Bs, np.where(bn, hi / Bs, -_INF))
+        xhi = np.where(bp, hi / Bs, np.where(bn, lo / Bs, _INF))
+        xhi = np.where(b0 & ((lo > 0) | (hi < 0)), -_INF, xhi)
+        xlo = np.where(np.isnan(xlo), -_INF, xlo).max(axis=1)
+        xhi = np.where(np.isnan(xhi), _INF, xhi).min(axis=1)
+        return il, iu, xlo, xhi
+
+    def update(self, lo: Array, hi: Array, xvel: Array, idx: Array | None) -> None:
+        """(Re)build the stages ``idx`` (all when None) from bounds (N, r)."""
+        sel: Any = slice(None) if idx is None else idx
+        slope, h, xv = self._slope[sel], self._h[sel], xvel[:-1][sel]
+        with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
+            il, iu, xlo, xhi = self._lines(sel, lo[sel], hi[sel])
+            # drop lines that another single line dominates on [0, xvel] (sound:
+            # every controllable x lies there); keeps the Python passes short
+            x0 = np.maximum(xlo, 0.0)
+            x1 = np.minimum(xhi, xv)
+            x1 = np.where(x1 < x0, x0, x1)
+            il, sl = prune(il, slope, x0, x1, lower=True)
+            iu, su = prune(iu, slope, x0, x1, lower=False)
+            sxlo, sxhi = _pair_bounds(il, sl, iu, su, xlo, xhi)
+            # backward: new upper line u <= (y_hi - x) h against the lower lines
+            d1 = sl + h
+            fin_l = np.isfinite(il)
+            a1, b1 = h / d1, -il / d1
+            up1, lw1 = fin_l & (d1 > 0), fin_l & (d1 < 0)
+            # backward: new lower line u >= (y_lo - x) h against the upper lines
+            d2 = -h - su
+            fin_u = np.isfinite(iu)
+            a2, b2 = -h / d2, iu / d2
+            up2, lw2 = fin_u & (d2 > 0), fin_u & (d2 < 0)
+            c2hi = np.where(up2, b2, _INF).min(axis=1, initial=_INF)
+            c2lo = np.where(lw2, b2, -_INF).max(axis=1, initial=-_INF)
+        new = {
+            "slo": np.maximum(sxlo, 0.0).tolist(),
+            "shi": np.minimum(sxhi, xv).tolist(),
+            "c2hi": c2hi.tolist(),
+            "c2lo": c2lo.tolist(),
+            "has_lw1": lw1.any(axis=1).tolist(),
+            "up1": _ragged(up1, a1, b1, 0.0, _INF),
+            "lw1": _ragged(lw1, a1, b1, 0.0, -_INF),
+            "up2": _ragged(up2, a2, b2, 0.0, _INF),
+            "lw2": _ragged(lw2, a2, b2, 0.0, -_INF),
+            "upper": _ragged(fin_u, iu, su, _INF, 0.0),
+            "lower": _ragged(fin_l, il, sl, -_INF, 0.0),
+        }
+        if idx is None:
+            for k, v in new.items():
+                setattr(self, k, v)
+            return
+        rows = idx.tolist()
+        for k, v in new.items():
+            dst = getattr(self, k)
+            for j, i in enumerate(rows):
+                dst[i] = v[j]
