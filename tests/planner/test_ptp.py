@@ -155,10 +155,104 @@ def test_bad_input() -> None:
 
 def test_overshooting_start_velocity_that_leaves_qlim_is_rejected() -> None:
     robot = models.planar_2r()  # qlim = ±pi
-    with pytest.raises(InfeasibleTrajectory, match=r"leaves robot.qlim on joint 1 \(index 0\)"):
+    with pytest.raises(
+        InfeasibleTrajectory, match=r"leaves robot.qlim on joint 1 \(index 0\)"
+    ):
         ptp(
             robot,
             np.array([3.0, 0.0]),
             np.array([3.1, 0.0]),
             v_start=np.array([3.0, 0.0]),
         )
+
+
+def test_limits_are_read_on_every_call() -> None:
+    # no cache keyed by the Limits object: whatever the Limits holds at the call
+    # is what ruckig gets (mutating the array behind it after a call must not
+    # replay the old limits)
+    robot = models.ur5()
+    q0, q1 = np.zeros(6), np.full(6, 0.5)
+    v = np.full(6, 1.0)
+    lim = Limits(velocity=v)
+    first = ptp(robot, q0, q1, lim).duration
+    v[:] = 0.1
+    r = lim.resolve(robot)
+    raw = _raw_ruckig(q0, q1, r.velocity, r.acceleration, r.jerk)
+    assert ptp(robot, q0, q1, lim).duration == raw.duration
+    assert (
+        first == _raw_ruckig(q0, q1, np.full(6, 1.0), robot.alim, robot.jlim).duration
+    )
+
+
+@pytest.mark.parametrize(
+    ("limits", "name"),
+    [
+        (Limits(velocity=1e-12), "velocity"),
+        (Limits(acceleration=1e-12), "acceleration"),
+        (Limits(jerk=1e-12), "jerk"),
+        (Limits(velocity=1e-5), "velocity"),
+    ],
+)
+def test_motion_beyond_ruckigs_duration_range_names_the_limit(limits, name) -> None:
+    robot = models.ur5()
+    with pytest.raises(
+        InfeasibleTrajectory, match=rf"would last at least .* limits\.{name} = "
+    ) as err:
+        ptp(robot, np.zeros(6), np.full(6, 0.5), limits)
+    assert err.value.limit == name
+    assert err.value.index == 0
+
+
+@pytest.mark.parametrize("v_start", [None, np.full(6, 0.3)])
+def test_huge_jerk_limit_is_the_same_as_infinite_jerk(v_start) -> None:
+    robot = models.ur5()
+    q0 = np.array([0.27, -0.46, -0.92, -0.97, 0.63, 0.83])
+    q1 = np.array([0.21, 0.46, 0.09, 0.87, 0.63, -0.99])
+    inf = ptp(robot, q0, q1, Limits(jerk=np.inf), v_start=v_start)
+    for j in (1e13, 1e100, 1e300):
+        huge = ptp(robot, q0, q1, Limits(jerk=j), v_start=v_start)
+        assert huge.duration == inf.duration
+        t = np.linspace(0.0, inf.duration, 101)
+        np.testing.assert_array_equal(huge.sample(t)[0], inf.sample(t)[0])
+    # below the threshold a large jerk is a real (and feasible) jerk limit
+    big = ptp(robot, q0, q1, Limits(jerk=1e9), v_start=v_start)
+    assert inf.duration <= big.duration <= inf.duration + 1e-6
+
+
+def _same_samples(a, b) -> None:
+    t = np.linspace(-0.1, a.duration + 0.1, 997)
+    for x, y in zip(a.sample(t), b.sample(t), strict=True):
+        np.testing.assert_array_equal(x, y)
+    assert a.duration == b.duration
+    assert a.segments == b.segments
+    if a.waypoint_times is None:
+        assert b.waypoint_times is None
+    else:
+        np.testing.assert_array_equal(a.waypoint_times, b.waypoint_times)
+
+
+@pytest.mark.parametrize("sampled_first", [False, True])
+def test_trajectories_pickle_round_trip(sampled_first) -> None:
+    import pickle
+
+    from planner import through
+
+    robot = models.ur5()
+    W = np.array(
+        [
+            [0.0, -1.6, 1.4, -1.2, -1.5, 0.0],
+            [0.8, -1.0, 0.8, -1.0, -1.2, 0.6],
+            [1.5, -0.5, 0.4, -1.4, -1.0, 1.2],
+        ]
+    )
+    trajs = [
+        ptp(robot, W[0], W[1]),
+        ptp(robot, W[0], W[1], v_start=np.full(6, 0.2)),
+        through(robot, W),
+        through(robot, W, jerk_limited=True),
+    ]
+    for tr in trajs:
+        if sampled_first:
+            tr.sample(0.3)
+        back = pickle.loads(pickle.dumps(tr))
+        _same_samples(tr, back)

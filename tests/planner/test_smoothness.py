@@ -12,7 +12,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from planner import Limits, pick_and_place, through
+from planner import Limits, pick_and_place, ptp, through
 from robots import models
 
 ENVELOPE = 0.05  # moving-average window of the envelope, fraction of the segment
@@ -89,3 +89,28 @@ def test_single_joint_profile_switches_once_like_the_bang_bang_optimum() -> None
     assert switches <= 2
     # the cruise at the velocity limit is reached (the case the chatter hit)
     assert (np.abs(qd[:, 0]) > 0.99 * v).mean() > 0.2
+
+
+def _steps_bounded(traj, robot, dt: float) -> None:
+    """Per-sample changes of q̇ and q̈ at rate 1/dt are bounded by limit·dt."""
+    t = np.arange(0.0, traj.duration + dt, dt)
+    _, qd, qdd = traj.sample(t)
+    dqd = np.abs(np.diff(qd, axis=0))
+    dqdd = np.abs(np.diff(qdd, axis=0))
+    # mean-value theorem: a change over dt is at most (max |derivative|)·dt;
+    # a velocity or acceleration step would show as one sample far above it
+    assert (dqd <= robot.alim * dt * (1 + 1e-6)).all(), dqd.max(axis=0)
+    assert (dqdd <= robot.jlim * dt * (1 + 1e-6)).all(), dqdd.max(axis=0)
+
+
+def test_jerk_limited_motions_never_step_in_velocity_or_acceleration() -> None:
+    robot = models.ur5()  # finite alim and jlim
+    rng = np.random.default_rng(21)
+    dt = 1e-4  # 10 kHz
+    for _ in range(3):
+        q0, q1 = rng.uniform(-2.0, 2.0, (2, 6))
+        _steps_bounded(ptp(robot, q0, q1), robot, dt)
+        _steps_bounded(ptp(robot, q0, q1, v_start=np.full(6, 0.3)), robot, dt)
+    W = rng.uniform(-2.0, 2.0, (5, 6))
+    traj = through(robot, W, Limits(torque=np.inf), jerk_limited=True)
+    _steps_bounded(traj, robot, dt)

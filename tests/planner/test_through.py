@@ -202,3 +202,36 @@ def test_tightening_rounds_keep_the_limits_on_dense_samples() -> None:
     assert (np.abs(qdd) <= a * (1 + TOL)).all()
     ratio = np.maximum(np.abs(qd) / v, np.abs(qdd) / a).max(axis=1)
     assert np.mean(ratio > 0.99) > 0.8
+
+
+def test_huge_grid_is_refused_before_any_work(monkeypatch) -> None:
+    import sys
+
+    from planner.topp import MAX_GRID
+
+    def no_work(*args, **kwargs):
+        raise AssertionError("the path was built before n_grid was checked")
+
+    monkeypatch.setattr(sys.modules["planner.through"], "JointPath", no_work)
+    robot = models.ur5()
+    W = _waypoints(np.random.default_rng(15), m=3)
+    with pytest.raises(ArmtrackError, match=rf"n_grid must be at most {MAX_GRID}"):
+        through(robot, W, n_grid=10**6)
+    with pytest.raises(ArmtrackError, match=rf"n_grid must be at most {MAX_GRID}"):
+        through(robot, W, n_grid=MAX_GRID + 1)
+
+
+def test_unbounded_acceleration_is_refused_naming_the_joint() -> None:
+    robot = models.ur5()
+    W = _waypoints(np.random.default_rng(16), m=3)
+    acc = np.full(6, 10.0)
+    acc[2] = np.inf
+    for kw in ({}, {"jerk_limited": True}):
+        with pytest.raises(
+            ArmtrackError, match=r"joint 3 \(index 2\) has no acceleration limit"
+        ) as err:
+            through(robot, W, Limits(acceleration=acc, torque=np.inf), **kw)
+        assert err.value.index == 2
+    # with every torque limited the acceleration is bounded through the dynamics
+    traj = through(robot, W, Limits(acceleration=acc, torque=robot.tau_lim))
+    assert np.isfinite(traj.sample(np.linspace(0, traj.duration, 2001))[2]).all()
