@@ -10,11 +10,19 @@ Run: ``.venv/bin/python benchmarks/bench_trajectories.py [--paths 20] [--seed 0]
   overshoot of every limit is measured on 10 kHz samples of each trajectory.
 * ``through(..., jerk_limited=True)`` and "stop at every waypoint with ruckig"
   durations are reported against toppra's.
+* Torque-limited: 8 ur5 waypoints, velocity, acceleration and torque limits.
+  toppra gets a ``JointTorqueConstraint`` on pinocchio's RNEA of the same robot
+  (its ``Interpolation`` discretisation, its default gridpoints) next to the same
+  velocity and acceleration constraints; ``planner.through`` the same limits.
+  Both are timed interleaved in the same run; the torque overshoot of both is
+  measured with RNEA on the same 10 kHz sampling.
 * ``ptp`` against raw ruckig per call: raw = building the InputParameter, a
   Trajectory and calculating (fresh objects, and with reused Ruckig/Input objects).
 
-Floors (issue 4): through duration <= 1.02x toppra's, compute time <= 0.5x,
-overshoot <= 1e-3 relative; ptp overhead <= 2x raw ruckig.
+Floors: through duration <= 1.02x toppra's, overshoot <= 1e-3 relative (issue
+4); through compute time <= 0.15x toppra's with velocity and acceleration
+limits, <= 0.3x with torque limits, torque limits held (issue 14); ptp overhead
+<= 2x raw ruckig.
 """
 
 from __future__ import annotations
@@ -24,6 +32,7 @@ import logging
 import time
 
 import numpy as np
+import pinocchio as pin
 import ruckig
 import toppra
 import toppra.algorithm as talgo
@@ -124,7 +133,7 @@ def bench_through(n_paths: int, seed: int, reps: int) -> dict[str, np.ndarray]:
     )
     print(
         f"  through time / toppra     : {np.median(R[:, 5]):.3f} / "
-        f"{R[:, 5].max():.3f}   (floor <= 0.5)  "
+        f"{R[:, 5].max():.3f}   (floor <= 0.15)  "
         f"[{np.median(R[:, 4]):.2f} ms vs {np.median(R[:, 3]):.2f} ms]"
     )
     print(
@@ -141,6 +150,127 @@ def bench_through(n_paths: int, seed: int, reps: int) -> dict[str, np.ndarray]:
         f"  stop at waypoints / toppra: {np.median(R[:, 9]):.4f} / {R[:, 9].max():.4f}"
     )
     return {"rows": R}
+
+
+TAU = np.array([60.0, 60.0, 30.0, 6.0, 6.0, 6.0])  # binds on these paths
+V_TAU, A_TAU = 3.0, 30.0
+
+
+def torque_waypoints(rng: np.random.Generator) -> np.ndarray:
+    """8 ur5 waypoints with the shoulder where gravity stays below TAU."""
+    W = rng.uniform(-2.0, 2.0, (8, 6))
+    W[:, 1] = rng.uniform(-2.5, -0.6, 8)
+    return W
+
+
+def run_toppra_torque(W: np.ndarray, model, data):
+    ss = np.concatenate([[0.0], np.cumsum(np.linalg.norm(np.diff(W, axis=0), axis=1))])
+    path = toppra.SplineInterpolator(ss, W, bc_type="clamped")
+    n = W.shape[1]
+    v, a = np.full(n, V_TAU), np.full(n, A_TAU)
+    pc_v = tcons.JointVelocityConstraint(np.column_stack([-v, v]))
+    pc_a = tcons.JointAccelerationConstraint(np.column_stack([-a, a]))
+    pc_t = tcons.JointTorqueConstraint(
+        lambda q, qd, qdd: pin.rnea(model, data, q, qd, qdd),
+        np.column_stack([-TAU, TAU]),
+        np.zeros(n),
+        discretization_scheme=tcons.DiscretizationType.Interpolation,
+    )
+    inst = talgo.TOPPRA([pc_v, pc_a, pc_t], path, parametrizer="ParametrizeConstAccel")
+    return inst.compute_trajectory(0, 0)
+
+
+def torque_overshoot(pool, q, qd, qdd) -> float:
+    tau = np.empty((q.shape[1], q.shape[0]), order="F")
+    pin.rneaInParallel(
+        1,
+        pool,
+        np.asfortranarray(q.T),
+        np.asfortranarray(qd.T),
+        np.asfortranarray(qdd.T),
+        tau,
+    )
+    return float((np.abs(tau.T) / TAU).max() - 1.0)
+
+
+def bench_torque(n_paths: int, seed: int, reps: int) -> None:
+    robot = models.ur5()
+    model, data = robot.model, robot.model.createData()
+    pool = pin.ModelPool(model, 1)
+    lim = Limits(velocity=V_TAU, acceleration=A_TAU, torque=TAU)
+    rng = np.random.default_rng(seed + 2)
+    W0 = torque_waypoints(rng)
+    run_toppra_torque(W0, model, data)  # warm-up
+    through(robot, W0, lim)
+    print()
+    print(
+        "torque-limited through vs TOPP-RA + JointTorqueConstraint (pinocchio "
+        "RNEA), 8 ur5 waypoints"
+    )
+    print(
+        f"{'path':>4} {'toppra s':>9} {'ours s':>9} {'dur ratio':>9} "
+        f"{'toppra ms':>9} {'ours ms':>8} {'time ratio':>10} {'toppra tau over':>15} "
+        f"{'ours tau over':>13}"
+    )
+    rows = []
+    k = 0
+    while len(rows) < n_paths and k < 5 * n_paths:
+        k += 1
+        W = torque_waypoints(rng)
+        try:
+            through(robot, W, lim)
+        except ValueError:
+            continue  # gravity above a torque limit somewhere: draw again
+        tt, ot = [], []
+        jt = traj = None
+        for _ in range(reps):
+            t_t, jt = median_time(lambda W=W: run_toppra_torque(W, model, data), 1)
+            t_o, traj = median_time(lambda W=W: through(robot, W, lim), 1)
+            tt.append(t_t)
+            ot.append(t_o)
+        if jt is None:
+            continue
+        t_top, t_our = float(np.median(tt)), float(np.median(ot))
+        ts = np.linspace(0.0, jt.duration, int(jt.duration * 10000) + 1)
+        over_t = torque_overshoot(pool, jt(ts), jt(ts, 1), jt(ts, 2))
+        ts = np.linspace(0.0, traj.duration, int(traj.duration * 10000) + 1)
+        over_o = torque_overshoot(pool, *traj.sample(ts))
+        row = (
+            jt.duration,
+            traj.duration,
+            traj.duration / jt.duration,
+            t_top * 1e3,
+            t_our * 1e3,
+            t_our / t_top,
+            over_t,
+            over_o,
+        )
+        rows.append(row)
+        print(
+            f"{len(rows) - 1:>4} {row[0]:>9.4f} {row[1]:>9.4f} {row[2]:>9.4f} "
+            f"{row[3]:>9.2f} {row[4]:>8.2f} {row[5]:>10.3f} {row[6]:>15.2e} "
+            f"{row[7]:>13.2e}"
+        )
+    R = np.array(rows)
+    print()
+    print(f"torque summary over {len(rows)} paths (median / worst):")
+    print(
+        f"  torque through duration / toppra : {np.median(R[:, 2]):.4f} / "
+        f"{R[:, 2].max():.4f}   (report)"
+    )
+    print(
+        f"  torque through time / toppra     : {np.median(R[:, 5]):.3f} / "
+        f"{R[:, 5].max():.3f}   (floor <= 0.3)  "
+        f"[{np.median(R[:, 4]):.2f} ms vs {np.median(R[:, 3]):.2f} ms]"
+    )
+    print(
+        f"  torque overshoot ours (10 kHz)   : {np.median(R[:, 7]):.2e} / "
+        f"{R[:, 7].max():.2e}   (floor <= 1e-6)"
+    )
+    print(
+        f"  torque overshoot toppra (10 kHz) : {np.median(R[:, 6]):.2e} / "
+        f"{R[:, 6].max():.2e}"
+    )
 
 
 def bench_ptp(n_pairs: int, seed: int, reps: int) -> None:
@@ -232,11 +362,13 @@ def _raw_duration(a, b, vl, al, jl) -> float:
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--paths", type=int, default=20)
+    ap.add_argument("--torque-paths", type=int, default=8)
     ap.add_argument("--reps", type=int, default=5)
     ap.add_argument("--seed", type=int, default=0)
     args = ap.parse_args()
     t0 = time.perf_counter()
     bench_through(args.paths, args.seed, args.reps)
+    bench_torque(args.torque_paths, args.seed, args.reps)
     bench_ptp(500, args.seed, args.reps)
     print(f"\ntotal benchmark time {time.perf_counter() - t0:.1f} s")
 

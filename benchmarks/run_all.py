@@ -88,10 +88,30 @@ def _trajectories(text: str) -> list[Row]:
             lambda v: v <= 1.02,
         ),
         (
-            r"through time / toppra\s+: ([\d.]+) / ([\d.]+)",
-            "through compute time / TOPP-RA (worst)",
-            "<= 0.5",
-            lambda v: v <= 0.5,
+            r"  through time / toppra\s+: ([\d.]+) / ([\d.]+)",
+            "through (vel+acc) compute time / TOPP-RA (median)",
+            "<= 0.15",
+            lambda v: v <= 0.15,
+            1,
+        ),
+        (
+            r"torque through time / toppra\s+: ([\d.]+) / ([\d.]+)",
+            "through (torque) compute time / TOPP-RA+torque (median)",
+            "<= 0.3",
+            lambda v: v <= 0.3,
+            1,
+        ),
+        (
+            r"torque overshoot ours \(10 kHz\)\s+: (\S+) / (\S+)",
+            "through torque overshoot (worst, rel.)",
+            "<= 1e-6",
+            lambda v: v <= 1e-6,
+        ),
+        (
+            r"torque overshoot toppra \(10 kHz\)\s+: (\S+) / (\S+)",
+            "TOPP-RA+torque torque overshoot (worst, rel.)",
+            "report",
+            lambda v: True,
         ),
         (
             r"overshoot ours \(10 kHz\)\s+: (\S+) / (\S+)",
@@ -106,10 +126,10 @@ def _trajectories(text: str) -> list[Row]:
             lambda v: True,
         ),
     ]
-    for pat, label, floor, ok in specs:
+    for pat, label, floor, ok, *group in specs:
         m = re.search(pat, text)
         if m:
-            v = float(m[2])
+            v = float(m[group[0] if group else 2])
             rows.append(("trajectories", label, v, floor, ok(v)))
     m = re.search(r"overhead ([\d.]+)x fresh, ([\d.]+)x reused", text)
     if m:

@@ -8,6 +8,7 @@ that names the argument and the joint.
 
 from __future__ import annotations
 
+import math
 import operator
 from typing import Any
 
@@ -28,15 +29,18 @@ def qlim_bounds(robot: Any) -> tuple[Array, Array] | None:
     ``robot.qlim`` (n, 2); None when the robot has no position limits.
     """
     model = getattr(robot, "model", None)
-    if model is not None and hasattr(model, "lowerPositionLimit"):
-        return model.lowerPositionLimit, model.upperPositionLimit
+    lo = getattr(model, "lowerPositionLimit", None)
+    if lo is not None:
+        return lo, model.upperPositionLimit  # type: ignore[union-attr]
     ql = getattr(robot, "qlim", None)
     if ql is None:
         return None
     return ql[:, 0], ql[:, 1]
 
 
-def check_within_qlim(q: Array, robot: Any, name: str) -> None:
+def check_within_qlim(
+    q: Array, robot: Any, name: str, bounds: tuple[Array, Array] | None = None
+) -> None:
     """Raise unless every joint of ``q`` lies within ``robot.qlim`` (ends included).
 
     Args:
@@ -44,12 +48,14 @@ def check_within_qlim(q: Array, robot: Any, name: str) -> None:
         robot: anything with a pinocchio ``model`` or a ``qlim`` (n, 2) array;
             a robot without position limits passes every ``q``.
         name: the argument name used in the message (e.g. ``"q_start"``).
+        bounds: ``qlim_bounds(robot)`` when the caller already has them.
 
     Raises:
         InvalidArgument: ``"{name} must lie within robot.qlim; joint 2 (index
             1) is ..."``, with the 0-based ``index`` attribute.
     """
-    bounds = qlim_bounds(robot)
+    if bounds is None:
+        bounds = qlim_bounds(robot)
     if bounds is None:
         return
     lo, hi = bounds
@@ -81,7 +87,7 @@ def require_finite_acceleration(acc: Array, what: str) -> None:
         InvalidArgument: names the first such joint and what to pass (0-based
             ``index`` attribute).
     """
-    if np.isfinite(acc).all():
+    if math.isfinite(acc.sum()) or np.isfinite(acc).all():  # sum: the fast test
         return
     j = int(np.flatnonzero(~np.isfinite(acc))[0])
     raise InvalidArgument(

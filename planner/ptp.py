@@ -26,6 +26,7 @@ segment is rest-free and jerk-limited, and passes its waypoints exactly.
 
 from __future__ import annotations
 
+import math
 import threading
 from typing import Any
 
@@ -35,7 +36,7 @@ from numpy.typing import NDArray
 
 from robots.validation import as_vector
 
-from .checks import check_within_qlim, require_finite_acceleration
+from .checks import check_within_qlim, qlim_bounds, require_finite_acceleration
 from .errors import InfeasibleTrajectory
 from .limits import Limits, resolve
 from .trajectory import Segment, Trajectory
@@ -233,13 +234,13 @@ def _calculate(
     n = q0.shape[0]
     otg, inp = _ruckig_objects(n)
     zeros = [0.0] * n
-    v0, a0, v1, a1 = (zeros if x is None else x for x in boundary)
+    v0, a0, v1, a1 = boundary
     inp.current_position = q0.tolist()
-    inp.current_velocity = v0
-    inp.current_acceleration = a0
+    inp.current_velocity = zeros if v0 is None else v0
+    inp.current_acceleration = zeros if a0 is None else a0
     inp.target_position = q1.tolist()
-    inp.target_velocity = v1
-    inp.target_acceleration = a1
+    inp.target_velocity = zeros if v1 is None else v1
+    inp.target_acceleration = zeros if a1 is None else a1
     inp.max_velocity, inp.max_acceleration, inp.max_jerk = limits
     tr = ruckig.Trajectory(n)
     try:
@@ -295,10 +296,10 @@ def ruckig_segment(
         InfeasibleTrajectory: ruckig rejects the input or fails (names the
             limit), or the motion leaves ``robot.qlim``.
     """
-    v, a, j = (np.asarray(x, dtype=float) for x in limits)
-    if j.max(initial=0.0) > JERK_UNLIMITED:
-        j = np.where(j > JERK_UNLIMITED, np.inf, j)
-    tr = _calculate(q0, q1, (v.tolist(), a.tolist(), j.tolist()), boundary, label)
+    v, a, j = (x.tolist() if isinstance(x, np.ndarray) else list(x) for x in limits)
+    if max(j) > JERK_UNLIMITED:
+        j = [math.inf if x > JERK_UNLIMITED else x for x in j]
+    tr = _calculate(q0, q1, (v, a, j), boundary, label)
     if robot is not None:
         check_extrema(tr, robot, *where)
     n = q0.shape[0]
@@ -403,8 +404,9 @@ def ptp(
     n = robot.n
     q0 = as_vector(q_start, n, "q_start")
     q1 = as_vector(q_goal, n, "q_goal")
-    check_within_qlim(q0, robot, "q_start")
-    check_within_qlim(q1, robot, "q_goal")
+    bounds = qlim_bounds(robot)
+    check_within_qlim(q0, robot, "q_start", bounds)
+    check_within_qlim(q1, robot, "q_goal", bounds)
     lims = _ptp_limits(limits, robot)
     boundary = (
         None if v_start is None else as_vector(v_start, n, "v_start"),

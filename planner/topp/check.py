@@ -8,8 +8,8 @@ On grid interval ``i``, with the fraction ``f ∈ [0, 1]``, ``x(f) = χ0 + χ1 f
   vertex);
 * ``q̇² = q′² x`` is a quintic whose interior critical points solve a
   quadratic: also exact;
-* torque ``τ = a(s) u + b(s) x + c(s)`` is sampled at interior points and the
-  ends (see :class:`Checker`).
+* torque ``τ(f)`` is evaluated exactly at five points and, near its limit,
+  maximised by a 1-D search on the exact expression (see :class:`Checker`).
 
 Intervals whose worst ratio ``|value| / limit`` exceeds ``1 + tol`` get their
 stage limits scaled down (:class:`Scales`) and the problem is re-solved.
@@ -133,12 +133,56 @@ def _velocity_sq_max(p: IntervalPolys, chi0: Array, chi1: Array) -> Array:
     )
 
 
+#: fractions of an interval where torque is evaluated before the refinement
+TORQUE_FRACS = np.array([0.0, 0.25, 0.5, 0.75, 1.0])
+#: (interval, joint) pairs whose sampled torque comes within this fraction of
+#: the limit get their maximum located by the 1-D search
+REFINE_BAND = 1e-2
+#: successive parabolic interpolation steps of that search
+REFINE_STEPS = 5
+
+
+def _parabola_vertex(f: Array, g: Array) -> Array:
+    """Abscissa of the vertex of the parabola through (f, g), (P, 3) each.
+
+    Clamped to ``[f[:, 0], f[:, 2]]``; the middle point where degenerate.
+    """
+    a, b, c = f[:, 0], f[:, 1], f[:, 2]
+    ga, gb, gc = g[:, 0], g[:, 1], g[:, 2]
+    p = (b - a) * (gb - gc)
+    q = (b - c) * (gb - ga)
+    num = (b - a) * p - (b - c) * q
+    den = p - q
+    with np.errstate(divide="ignore", invalid="ignore"):
+        v = b - 0.5 * num / den
+    v = np.where(np.isfinite(v), v, b)
+    return np.clip(v, a, c)
+
+
+def _bracket(f: Array, g: Array) -> tuple[Array, Array]:
+    """The 3 consecutive points (by f) centred on the best of (P, k) points."""
+    order = np.argsort(f, axis=1, kind="stable")
+    f = np.take_along_axis(f, order, axis=1)
+    g = np.take_along_axis(g, order, axis=1)
+    centre = np.clip(np.argmax(g, axis=1), 1, f.shape[1] - 2)
+    idx = centre[:, None] + np.arange(-1, 2)[None, :]
+    return np.take_along_axis(f, idx, axis=1), np.take_along_axis(g, idx, axis=1)
+
+
 class Checker:
     """Per-interval worst ratio |value| / limit on the continuous motion.
 
+    Torque on interval i is a known function of the fraction f: ``τ(f) =
+    rnea(q(s), q′(s) ṡ, q′(s) u + q″(s) x)`` with ``x(f) = χ0 + χ1 f``. It is
+    evaluated exactly at :data:`TORQUE_FRACS` (the ends and the midpoint from
+    the stage terms, the quarter points by RNEA); wherever a joint comes within
+    :data:`REFINE_BAND` of its limit, the maximum of ``|τ_j(f)|`` near the best
+    sample is located by successive parabolic interpolation on the exact
+    expression (one RNEA per step), and the largest value seen is the ratio.
+
     The grid does not change between tightening rounds: the path polynomials of
-    every interval and the dynamics terms at the torque sample points are
-    computed once, and :meth:`ratios` evaluates any subset of intervals.
+    every interval are computed once, and :meth:`ratios` evaluates any subset of
+    intervals.
 
     Args:
         path: the path.
@@ -146,7 +190,8 @@ class Checker:
         vel: (n,) velocity limits; ``acc`` and ``tau`` likewise (inf: none).
         dynamics: the robot's batch dynamics for torque limits (None: no
             torque check).
-        n_tau: interior torque samples per interval.
+        terms: torque terms at the grid points (N+1 rows) and at the interval
+            midpoints (N rows), as computed for the stages.
     """
 
     def __init__(
@@ -157,7 +202,7 @@ class Checker:
         acc: Array,
         tau: Array,
         dynamics: BatchDynamics | None,
-        n_tau: int = 6,
+        terms: tuple[TorqueTerms, TorqueTerms] | None = None,
     ) -> None:
         self.path, self.s = path, s
         self.vel, self.acc, self.tau, self.dynamics = vel, acc, tau, dynamics
@@ -165,22 +210,72 @@ class Checker:
         self.polys = interval_polys(path, s)
         self.acc_fin = np.isfinite(acc)
         self.vel_fin = np.isfinite(vel)
-        self.ft = np.linspace(0.0, 1.0, n_tau + 2)
-        self.ft[0] = 1e-12
-        self.ft[-1] = 1.0 - 1e-12
-        self._terms: TorqueTerms | None = None
+        self.terms = terms
+        self._piece = path.piece(0.5 * (s[:-1] + s[1:]))
+        self._d0 = s[:-1] - path.knots[self._piece]
 
-    def _torque_terms(self) -> TorqueTerms:
-        if self._terms is None:
-            assert self.dynamics is not None
-            s, ft = self.s, self.ft
-            st = (s[:-1, None] + self.delta * ft[None, :]).ravel()
-            terms = self.dynamics.path_terms(*self.path.evaluate(st))
-            m = ft.size
-            self._terms = TorqueTerms(
-                *(v.reshape(-1, m, v.shape[1]) for v in (terms.a, terms.b, terms.c))
+    def _path_at(self, idx: Array, f: Array) -> tuple[Array, Array, Array]:
+        """q, q′, q″ (m, n) at fraction ``f`` of intervals ``idx`` (m,) each.
+
+        Evaluated on the interval's own spline piece (as the trajectory is).
+        """
+        c = self.path.coeffs[self._piece[idx]]
+        d = (self._d0[idx] + f * self.delta[idx, 0])[:, None]
+        c1, c2, c3 = c[:, 1], c[:, 2], c[:, 3]
+        q = c[:, 0] + d * (c1 + d * (c2 + d * c3))
+        return q, c1 + d * (2 * c2 + 3 * d * c3), 2 * c2 + 6 * d * c3
+
+    def _torque_at(self, idx: Array, f: Array, x: Array, u: Array) -> Array:
+        """Exact τ (m, n) at fraction ``f`` of intervals ``idx``."""
+        assert self.dynamics is not None
+        q, dq, ddq = self._path_at(idx, f)
+        xi = np.maximum(x[idx] + 2.0 * u[idx] * self.delta[idx, 0] * f, 0.0)
+        return self.dynamics.rnea(
+            q, dq * np.sqrt(xi)[:, None], dq * u[idx, None] + ddq * xi[:, None]
+        )
+
+    def _torque_samples(self, idx: Array, x: Array, u: Array) -> Array:
+        """|τ| / τ_max at :data:`TORQUE_FRACS` of intervals ``idx``, (m, 5, n)."""
+        assert self.terms is not None
+        grid, mid = self.terms
+        uu = u[idx, None]
+        x0 = x[idx, None]
+        x1 = x[idx + 1, None]
+        xm = np.maximum(x0 + u[idx, None] * self.delta[idx], 0.0)
+        t0 = grid.a[idx] * uu + grid.b[idx] * x0 + grid.c[idx]
+        t1 = grid.a[idx + 1] * uu + grid.b[idx + 1] * x1 + grid.c[idx + 1]
+        tm = mid.a[idx] * uu + mid.b[idx] * xm + mid.c[idx]
+        both = np.concatenate([idx, idx])
+        fq = np.repeat(TORQUE_FRACS[[1, 3]], idx.size)
+        tq = self._torque_at(both, fq, x, u).reshape(2, idx.size, -1)
+        return np.stack([t0, tq[0], tm, tq[1], t1], axis=1) / self.tau
+
+    def _torque_ratio(self, idx: Array, x: Array, u: Array) -> Array:
+        """Worst |τ_j| / τ_max,j per interval of ``idx`` (refined near limits)."""
+        r = self._torque_samples(idx, x, u)  # signed ratios, (m, 5, n)
+        best = np.abs(r).max(axis=(1, 2))
+        top = np.abs(r).max(axis=1)  # (m, n)
+        ii, jj = np.nonzero(top >= 1.0 - REFINE_BAND)
+        if ii.size == 0:
+            return best
+        # maximise g = sign(τ_j) τ_j / τ_max,j around the best sample of each pair
+        rs = r[ii, :, jj]
+        k = np.argmax(np.abs(rs), axis=1)
+        sign = np.sign(rs[np.arange(ii.size), k])
+        f = np.broadcast_to(TORQUE_FRACS, rs.shape).copy()
+        fb, gb = _bracket(f, sign[:, None] * rs)
+        seen = gb.max(axis=1)
+        for _ in range(REFINE_STEPS):
+            v = _parabola_vertex(fb, gb)
+            tv = self._torque_at(idx[ii], v, x, u)[np.arange(ii.size), jj]
+            gv = sign * tv / self.tau[jj]
+            seen = np.maximum(seen, gv)
+            fb, gb = _bracket(
+                np.concatenate([fb, v[:, None]], axis=1),
+                np.concatenate([gb, gv[:, None]], axis=1),
             )
-        return self._terms
+        np.maximum.at(best, ii, seen)
+        return best
 
     def ratios(self, x: Array, u: Array, idx: Array | None = None) -> Ratios:
         """(acceleration, velocity, torque) worst ratios on intervals ``idx``."""
@@ -203,11 +298,9 @@ class Checker:
             )
         rt = np.zeros(us.shape[0])
         if self.dynamics is not None and us.shape[0]:
-            t = self._torque_terms().rows(sel)
-            xt = np.maximum(chi0 + chi1 * self.ft[None, :], 0.0)[:, :, None]
-            tq = t.a * us[:, None, None] + t.b * xt + t.c
+            ids = np.arange(u.size) if idx is None else np.asarray(idx)
             with np.errstate(divide="ignore", invalid="ignore"):
-                rt = (np.abs(tq) / self.tau).max(axis=(1, 2))
+                rt = self._torque_ratio(ids, x, u)
         return Ratios(ra, rv, rt)
 
 

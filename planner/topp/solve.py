@@ -101,6 +101,7 @@ class _PathSamples:
     pts: list[tuple[Array, Array]]  # (q′, q″) at FRACS, (N, n) each
     dqv: Array  # (N, len(VFRACS), n): q′ where velocity is imposed
     terms: TorqueTerms | None  # torque terms at the grid points
+    mid: TorqueTerms | None  # at the interval midpoints
     tau_pts: list[TorqueTerms] | None  # and at FRACS
 
 
@@ -114,7 +115,7 @@ def _sample(path: JointPath, s: Array, dyn: BatchDynamics | None) -> _PathSample
     _, dqv, _ = path.evaluate((s[:-1, None] + delta[:, None] * VFRACS).ravel())
     _, dq1, ddq1 = path.evaluate(s[1:] - eps)
     assert len(FRACS) == 3
-    terms = tau_pts = None
+    terms = mid = tau_pts = None
     if dyn is not None:
         both = dyn.path_terms(
             np.concatenate([q, qm]),
@@ -130,6 +131,7 @@ def _sample(path: JointPath, s: Array, dyn: BatchDynamics | None) -> _PathSample
         [(dq0, ddq0), (dqm, ddqm), (dq1, ddq1)],
         dqv.reshape(N, VFRACS.size, -1),
         terms,
+        mid,
         tau_pts,
     )
 
@@ -245,7 +247,8 @@ def topp(
     dyn = BatchDynamics(robot) if use_tau else None
     ps = _sample(path, s, dyn)
     scales = Scales(N, margin)
-    check = _IncrementalCheck(Checker(path, s, vel, acc, tau, dyn))
+    both = None if ps.terms is None or ps.mid is None else (ps.terms, ps.mid)
+    check = _IncrementalCheck(Checker(path, s, vel, acc, tau, dyn, both))
     rounds = _Rounds(s)
     worst = np.inf
     for it in range(1, max_rounds + 1):

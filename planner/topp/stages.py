@@ -166,30 +166,13 @@ def _ragged(
     return [flat[i:j] for i, j in zip([0, *ends[:-1]], ends, strict=True)]
 
 
-def prune(
-    icpt: Array, slope: Array, x0: Array, x1: Array, *, lower: bool
-) -> tuple[Array, Array]:
-    """Keep the lines of each row not dominated by another one on [x0, x1].
+def _pareto_keep(v0: Array, v1: Array, finite: Array, bounded: Array) -> Array:
+    """Lines not dominated by another single line (see :func:`prune`), (m, r).
 
-    ``lower``: lines bound u from below (the max matters); else from above (the
-    min matters). Line m dominates line k when it is at least as binding at both
-    ends, strictly at one of them (or, for identical lines, m comes first). Sorted
-    by (value at x0, value at x1, index), a line is dominated exactly when the
-    running maximum of the x1 values before it reaches its own: O(r log r) per
-    row instead of all r² pairs. Rows are compacted to the widest kept count;
-    padding is a neutral line (intercept ∓inf, slope 0).
+    Sorted by the value at x0 only: lines tied there may both be kept (a
+    superset of the non-dominated set is still exact for the passes).
     """
-    finite = np.isfinite(icpt)
-    sl = np.where(finite, slope, 0.0)
-    bounded = np.isfinite(x1)
-    x1b = np.where(bounded, x1, x0)
-    sign = 1.0 if lower else -1.0
-    v0 = np.where(finite, sign * (icpt + sl * x0[:, None]), -np.inf)
-    v1 = np.where(finite, sign * (icpt + sl * x1b[:, None]), -np.inf)
-    m, r = icpt.shape
-    if r == 0 or m == 0:
-        return icpt, sl
-    order = np.lexsort((-v1, -v0), axis=1)
+    order = np.argsort(-v0, axis=1)
     v1s = np.take_along_axis(v1, order, axis=1)
     before = np.empty_like(v1s)
     before[:, 0] = -np.inf
@@ -197,14 +180,62 @@ def prune(
     dom_sorted = before >= v1s
     dominated = np.empty_like(dom_sorted)
     np.put_along_axis(dominated, order, dom_sorted, axis=1)
-    keep = finite & ~(dominated & bounded[:, None])
-    width = max(int(keep.sum(axis=1).max(initial=0)), 1)
-    order = np.argsort(~keep, axis=1, kind="stable")[:, :width]
-    kk = np.take_along_axis(keep, order, axis=1)
-    neutral = -np.inf if lower else np.inf
-    out_i = np.where(kk, np.take_along_axis(icpt, order, axis=1), neutral)
-    out_s = np.where(kk, np.take_along_axis(sl, order, axis=1), 0.0)
+    return finite & ~(dominated & bounded[:, None])
+
+
+def _compact(
+    keep: Array, icpt: Array, sl: Array, neutral: float
+) -> tuple[Array, Array]:
+    """Kept lines of each row first (in index order), padded with neutral lines."""
+    m = keep.shape[0]
+    count = keep.sum(axis=1)
+    width = max(int(count.max(initial=0)), 1)
+    rows, cols = np.nonzero(keep)
+    pos = (np.cumsum(keep, axis=1) - 1)[rows, cols]
+    out_i = np.full((m, width), neutral)
+    out_s = np.zeros((m, width))
+    out_i[rows, pos] = icpt[rows, cols]
+    out_s[rows, pos] = sl[rows, cols]
     return out_i, out_s
+
+
+def prune(
+    icpt: Array, slope: Array, x0: Array, x1: Array, *, lower: bool
+) -> tuple[Array, Array]:
+    """Keep the lines of each row not dominated by another one on [x0, x1].
+
+    ``lower``: lines bound u from below (the max matters); else from above (the
+    min matters). Line m dominates line k when it is at least as binding at both
+    ends, strictly at one of them (or, for identical lines, m comes first). Where
+    one line is the most binding at both ends (the usual case) it is the only
+    one kept; other rows are sorted by the value at x0, and a line is dominated
+    when the running maximum of the x1 values before it reaches its own: O(r
+    log r) per row instead of all r² pairs. Dropping a dominated line never
+    changes the envelope on [x0, x1], where every controllable x lies. Rows are
+    compacted to the widest kept count; padding is a neutral line (intercept
+    ∓inf, slope 0).
+    """
+    finite = np.isfinite(icpt)
+    sl = np.where(finite, slope, 0.0)
+    m, r = icpt.shape
+    if r == 0 or m == 0:
+        return icpt, sl
+    bounded = np.isfinite(x1)
+    x1b = np.where(bounded, x1, x0)
+    sign = 1.0 if lower else -1.0
+    v0 = np.where(finite, sign * (icpt + sl * x0[:, None]), -np.inf)
+    v1 = np.where(finite, sign * (icpt + sl * x1b[:, None]), -np.inf)
+    m0 = np.argmax(v0, axis=1)
+    ar = np.arange(m)
+    # one line best at both ends dominates all others (ties: the first index,
+    # as the sort below would keep)
+    single = (m0 == np.argmax(v1, axis=1)) & bounded & finite[ar, m0]
+    keep = np.zeros((m, r), dtype=bool)
+    keep[ar[single], m0[single]] = True
+    hard = ~single
+    if hard.any():
+        keep[hard] = _pareto_keep(v0[hard], v1[hard], finite[hard], bounded[hard])
+    return _compact(keep, icpt, sl, -np.inf if lower else np.inf)
 
 
 def _pair_bounds(
