@@ -235,3 +235,49 @@ def test_unbounded_acceleration_is_refused_naming_the_joint() -> None:
     # with every torque limited the acceleration is bounded through the dynamics
     traj = through(robot, W, Limits(acceleration=acc, torque=robot.tau_lim))
     assert np.isfinite(traj.sample(np.linspace(0, traj.duration, 2001))[2]).all()
+
+
+def _raw_torques(robot, q, qd, qdd):
+    """τ (m, n) by pinocchio's batched RNEA on the robot's model (the oracle)."""
+    import pinocchio as pin
+
+    tau = np.empty((robot.n, q.shape[0]), order="F")
+    pin.rneaInParallel(
+        1,
+        pin.ModelPool(robot.model, 1),
+        np.asfortranarray(q.T),
+        np.asfortranarray(qd.T),
+        np.asfortranarray(qdd.T),
+        tau,
+    )
+    return tau.T
+
+
+def test_torque_limits_hold_at_400_khz_on_many_seeded_cases() -> None:
+    # the continuous check locates each torque maximum between grid points: the
+    # limits hold on 400 kHz samples and the reported overshoot bounds them. On
+    # coarse grids (40 intervals) a check that only samples each interval missed
+    # maxima between its samples in 2 of these 13 cases (by up to 3.5e-5
+    # relative, reporting 0.0)
+    robot = models.ur5()
+    rng = np.random.default_rng(1)
+    checked = binding = 0
+    for _ in range(34):
+        W = np.array([0.0, -1.6, 1.2, -1.2, -1.5, 0.0]) + np.cumsum(
+            np.vstack([np.zeros(6), rng.uniform(-0.5, 0.5, (2, 6))]), axis=0
+        )
+        tau = rng.uniform([50, 60, 30, 4, 4, 4], [90, 100, 50, 9, 9, 9])
+        n_grid = int(rng.choice([20, 40, 100]))
+        if n_grid != 40:
+            continue
+        lim = Limits(velocity=3.0, acceleration=40.0, torque=tau)
+        traj = through(robot, W, lim, n_grid=n_grid)
+        t = np.linspace(0.0, traj.duration, int(traj.duration * 4e5) + 2)
+        tq = _raw_torques(robot, *traj.sample(t))
+        worst = (np.abs(tq) / tau).max() - 1.0
+        assert worst <= max(traj.metadata["topp"]["overshoot"], 0.0) + 1e-9, worst
+        assert worst <= TOL
+        checked += 1
+        binding += worst > -1e-3
+    assert checked >= 10
+    assert binding >= checked // 2  # the torque limits are reached
