@@ -56,19 +56,27 @@ def _backward(
     Stage ``i``'s set is the x-interval that reaches ``K_{i+1} = [y_lo, y_hi]``:
     its own bounds ``[slo, shi]`` cut by the lines of the ``up``/``lw`` lists.
     """
-    slo, shi, c2hi, c2lo = st.slo, st.shi, st.c2hi, st.c2lo
-    up1, lw1, up2, lw2, has_lw1 = st.up1, st.lw1, st.up2, st.lw2, st.has_lw1
+    slo, shi, c2hi, c2lo, has_lw1 = st.slo, st.shi, st.c2hi, st.c2lo, st.has_lw1
+    a1u, b1u, s1u = st.up1.a, st.up1.b, st.up1.start
+    a1l, b1l, s1l = st.lw1.a, st.lw1.b, st.lw1.start
+    a2u, b2u, s2u = st.up2.a, st.up2.b, st.up2.start
+    a2l, b2l, s2l = st.lw2.a, st.lw2.b, st.lw2.start
     kmin, kmax = st.N + 1, -1
     y_hi, y_lo = khi[top + 1], klo[top + 1]
     reached0 = True
     for i in range(top, -1, -1):
         hi_i = shi[i]
         lo_i = slo[i]
-        v = min([a * y_hi + b for a, b in up1[i]])
+        k0, k1 = s1u[i], s1u[i + 1]
+        if k1 - k0 == 1:
+            v = a1u[k0] * y_hi + b1u[k0]
+        else:
+            v = min([a1u[k] * y_hi + b1u[k] for k in range(k0, k1)])
         if v < hi_i:
             hi_i = v
         if has_lw1[i]:
-            v = max([a * y_hi + b for a, b in lw1[i]])
+            k0, k1 = s1l[i], s1l[i + 1]
+            v = max([a1l[k] * y_hi + b1l[k] for k in range(k0, k1)])
             if v > lo_i:
                 lo_i = v
         if y_lo == 0.0:
@@ -77,10 +85,12 @@ def _backward(
             if c2lo[i] > lo_i:
                 lo_i = c2lo[i]
         else:
-            v = min([a * y_lo + b for a, b in up2[i]])
+            k0, k1 = s2u[i], s2u[i + 1]
+            v = min([a2u[k] * y_lo + b2u[k] for k in range(k0, k1)])
             if v < hi_i:
                 hi_i = v
-            v = max([a * y_lo + b for a, b in lw2[i]])
+            k0, k1 = s2l[i], s2l[i + 1]
+            v = max([a2l[k] * y_lo + b2l[k] for k in range(k0, k1)])
             if v > lo_i:
                 lo_i = v
         if not hi_i >= lo_i - 1e-12 * max(1.0, abs(hi_i)):
@@ -116,7 +126,9 @@ def _forward(
     old_x: list[float] | None,
 ) -> None:
     """Greedy largest ``u`` from stage ``start``; stop past ``last`` where x agrees."""
-    upper, lower, hs = st.upper, st.lower, st.h
+    au, bu, su = st.upper.a, st.upper.b, st.upper.start
+    al, bl, sl = st.lower.a, st.lower.b, st.lower.start
+    hs = st.h
     N = st.N
     xi = x[start]
     for i in range(start, N):
@@ -124,11 +136,19 @@ def _forward(
             break
         hh = hs[i]
         umax = (khi[i + 1] - xi) * hh
-        v = min([a + b * xi for a, b in upper[i]])
+        k0, k1 = su[i], su[i + 1]
+        if k1 - k0 == 1:
+            v = au[k0] + bu[k0] * xi
+        else:
+            v = min([au[k] + bu[k] * xi for k in range(k0, k1)])
         if v < umax:
             umax = v
         umin = (klo[i + 1] - xi) * hh
-        v = max([a + b * xi for a, b in lower[i]])
+        k0, k1 = sl[i], sl[i + 1]
+        if k1 - k0 == 1:
+            v = al[k0] + bl[k0] * xi
+        else:
+            v = max([al[k] + bl[k] * xi for k in range(k0, k1)])
         if v > umin:
             umin = v
         ui = umax if umax >= umin else umin

@@ -144,26 +144,54 @@ def followable(xvel: Array, xvel_mid: Array) -> Array:
     return xvel * scale
 
 
-def _ragged(
-    mask: Array, a: Array, b: Array, fa: float, fb: float
-) -> list[list[tuple[float, float]]]:
-    """Per-row lists of the pairs ``(a, b)`` where ``mask`` holds.
+class LineSet:
+    """Per-stage lists of lines ``(a, b)`` stored flat, for the Python passes.
 
-    A row without any entry gets one neutral line ``(fa, fb)`` (so that the
-    passes never take the min/max of an empty list).
+    Stage ``i`` owns ``a[start[i]:start[i + 1]]`` and the same slice of ``b``;
+    every stage has at least one line (a neutral one when it has none). Flat
+    lists of floats keep the garbage collector out of the passes: a list of
+    tuples per stage allocated thousands of tracked objects per solve.
     """
-    m = a.shape[0]
-    if a.shape[1] == 0:
-        return [[(fa, fb)] for _ in range(m)]
-    empty = ~mask.any(axis=1)
-    if empty.any():
-        a = np.where(mask, a, fa)
-        b = np.where(mask, b, fb)
-        mask = mask.copy()
-        mask[empty, 0] = True
-    flat = list(zip(a[mask].tolist(), b[mask].tolist(), strict=True))
-    ends = np.cumsum(mask.sum(axis=1)).tolist()
-    return [flat[i:j] for i, j in zip([0, *ends[:-1]], ends, strict=True)]
+
+    __slots__ = ("a", "b", "start", "_a", "_b", "_mask", "_fill")
+
+    def __init__(self, mask: Array, a: Array, b: Array, fill: tuple[float, float]):
+        self._fill = fill
+        self._a, self._b, self._mask = self._padded(mask, a, b)
+        self._flatten()
+
+    def _padded(self, mask: Array, a: Array, b: Array) -> tuple[Array, Array, Array]:
+        fa, fb = self._fill
+        if a.shape[1] == 0:
+            m = a.shape[0]
+            return np.full((m, 1), fa), np.full((m, 1), fb), np.ones((m, 1), bool)
+        empty = ~mask.any(axis=1)
+        if empty.any():
+            a = np.where(mask, a, fa)
+            b = np.where(mask, b, fb)
+            mask = mask.copy()
+            mask[empty, 0] = True
+        return a, b, mask
+
+    def _flatten(self) -> None:
+        mask = self._mask
+        self.a = self._a[mask].tolist()
+        self.b = self._b[mask].tolist()
+        self.start = [0, *np.cumsum(mask.sum(axis=1)).tolist()]
+
+    def replace(self, idx: Array, mask: Array, a: Array, b: Array) -> None:
+        """Replace the lines of stages ``idx``."""
+        a, b, mask = self._padded(mask, a, b)
+        w = max(self._a.shape[1], a.shape[1])
+        fa, fb = self._fill
+        grow = [(0, 0), (0, w - self._a.shape[1])]
+        self._a = np.pad(self._a, grow, constant_values=fa)
+        self._b = np.pad(self._b, grow, constant_values=fb)
+        self._mask = np.pad(self._mask, grow, constant_values=False)
+        cols = slice(0, a.shape[1])
+        self._a[idx], self._b[idx], self._mask[idx] = fa, fb, False
+        self._a[idx, cols], self._b[idx, cols], self._mask[idx, cols] = a, b, mask
+        self._flatten()
 
 
 def _pareto_keep(v0: Array, v1: Array, finite: Array, bounded: Array) -> Array:
@@ -262,8 +290,8 @@ class Stages:
 
     Built from two-sided rows ``lo ≤ A u + B x ≤ hi`` (arrays (N, r)); also holds
     the stage-only feasible interval ``[slo, shi]`` of x (all lower/upper pairs,
-    ``0 ≤ x ≤ xvel``) and the per-stage coefficient lists of the backward and
-    forward passes (ragged: only the lines that matter on that stage).
+    ``0 ≤ x ≤ xvel``) and the per-stage lines of the backward and forward
+    passes (:class:`LineSet`: only the lines that matter on that stage).
 
     ``A`` and ``B`` do not change between tightening rounds (only the bounds do):
     everything that depends on them alone is computed once here, and
@@ -286,13 +314,15 @@ class Stages:
         self._Bs = np.where(bp | bn, B, 1.0)
         self._h = (0.5 / np.diff(s))[:, None]
         self.h = self._h[:, 0].tolist()
-        none: list[Any] = [None] * N
         self.slo, self.shi = [0.0] * N, [0.0] * N
         self.c2hi, self.c2lo = [0.0] * N, [0.0] * N
         self.has_lw1 = [False] * N
-        self.up1, self.lw1 = list(none), list(none)
-        self.up2, self.lw2 = list(none), list(none)
-        self.upper, self.lower = list(none), list(none)
+        self.up1: LineSet
+        self.lw1: LineSet
+        self.up2: LineSet
+        self.lw2: LineSet
+        self.upper: LineSet
+        self.lower: LineSet
 
     def _lines(
         self, sel: Any, lo: Array, hi: Array
@@ -344,19 +374,25 @@ class Stages:
             "c2hi": c2hi.tolist(),
             "c2lo": c2lo.tolist(),
             "has_lw1": lw1.any(axis=1).tolist(),
-            "up1": _ragged(up1, a1, b1, 0.0, _INF),
-            "lw1": _ragged(lw1, a1, b1, 0.0, -_INF),
-            "up2": _ragged(up2, a2, b2, 0.0, _INF),
-            "lw2": _ragged(lw2, a2, b2, 0.0, -_INF),
-            "upper": _ragged(fin_u, iu, su, _INF, 0.0),
-            "lower": _ragged(fin_l, il, sl, -_INF, 0.0),
+        }
+        lines = {
+            "up1": (up1, a1, b1, (0.0, _INF)),
+            "lw1": (lw1, a1, b1, (0.0, -_INF)),
+            "up2": (up2, a2, b2, (0.0, _INF)),
+            "lw2": (lw2, a2, b2, (0.0, -_INF)),
+            "upper": (fin_u, iu, su, (_INF, 0.0)),
+            "lower": (fin_l, il, sl, (-_INF, 0.0)),
         }
         if idx is None:
             for k, v in new.items():
                 setattr(self, k, v)
+            for k, (mask, a, b, fill) in lines.items():
+                setattr(self, k, LineSet(mask, a, b, fill))
             return
         rows = idx.tolist()
         for k, v in new.items():
             dst = getattr(self, k)
             for j, i in enumerate(rows):
                 dst[i] = v[j]
+        for k, (mask, a, b, _) in lines.items():
+            getattr(self, k).replace(idx, mask, a, b)
