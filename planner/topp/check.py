@@ -139,7 +139,7 @@ TORQUE_FRACS = np.array([0.0, 0.25, 0.5, 0.75, 1.0])
 #: the limit get their maximum located by the 1-D search
 REFINE_BAND = 1e-2
 #: successive parabolic interpolation steps of that search
-REFINE_STEPS = 5
+REFINE_STEPS = 4
 
 
 def _parabola_vertex(f: Array, g: Array) -> Array:

@@ -285,6 +285,30 @@ def _pair_bounds(
     return sxlo, sxhi
 
 
+def _stage_bounds(
+    il: Array, sl: Array, iu: Array, su: Array, xlo: Array, xhi: Array, k: int = 3
+) -> tuple[Array, Array]:
+    """:func:`_pair_bounds` with the rows of at most ``k`` lines a side done narrow.
+
+    The lines of a row come first (:func:`prune` compacts them); the padding
+    lines are neutral, so dropping them changes nothing.
+    """
+    if il.shape[1] <= k and iu.shape[1] <= k:
+        return _pair_bounds(il, sl, iu, su, xlo, xhi)
+    narrow = (np.isfinite(il[:, k:]).sum(axis=1) == 0) & (
+        np.isfinite(iu[:, k:]).sum(axis=1) == 0
+    )
+    sxlo = np.empty(il.shape[0])
+    sxhi = np.empty(il.shape[0])
+    for rows, w in ((narrow, k), (~narrow, None)):
+        if rows.any():
+            c = slice(0, w)
+            sxlo[rows], sxhi[rows] = _pair_bounds(
+                il[rows, c], sl[rows, c], iu[rows, c], su[rows, c], xlo[rows], xhi[rows]
+            )
+    return sxlo, sxhi
+
+
 class Stages:
     """Stage lines ``u ≥ il + sl x`` (lower) and ``u ≤ iu + su x`` (upper).
 
@@ -355,7 +379,7 @@ class Stages:
             x1 = np.where(x1 < x0, x0, x1)
             il, sl = prune(il, slope, x0, x1, lower=True)
             iu, su = prune(iu, slope, x0, x1, lower=False)
-            sxlo, sxhi = _pair_bounds(il, sl, iu, su, xlo, xhi)
+            sxlo, sxhi = _stage_bounds(il, sl, iu, su, xlo, xhi)
             # backward: new upper line u <= (y_hi - x) h against the lower lines
             d1 = sl + h
             fin_l = np.isfinite(il)
