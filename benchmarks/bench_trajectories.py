@@ -66,6 +66,30 @@ def run_toppra(W: np.ndarray):
     return inst.compute_trajectory(0, 0)
 
 
+def interleaved(fn_a, fn_b, reps: int) -> tuple[float, float, object, object]:
+    """Median times of ``fn_a`` and ``fn_b`` called alternately (and results)."""
+    ta, tb = [], []
+    out_a = out_b = None
+    for _ in range(reps):
+        t, out_a = median_time(fn_a, 1)
+        ta.append(t)
+        t, out_b = median_time(fn_b, 1)
+        tb.append(t)
+    return float(np.median(ta)), float(np.median(tb)), out_a, out_b
+
+
+def row_head(jt, traj, t_top: float, t_our: float) -> tuple[float, ...]:
+    """Durations, their ratio, times [ms] and their ratio."""
+    return (
+        jt.duration,
+        traj.duration,
+        traj.duration / jt.duration,
+        t_top * 1e3,
+        t_our * 1e3,
+        t_our / t_top,
+    )
+
+
 def overshoot(qd: np.ndarray, qdd: np.ndarray) -> float:
     return float(max((np.abs(qd) / V).max(), (np.abs(qdd) / A).max()) - 1.0)
 
@@ -91,14 +115,9 @@ def bench_through(n_paths: int, seed: int, reps: int) -> dict[str, np.ndarray]:
     for k in range(n_paths):
         W = rng.uniform(-2.0, 2.0, (10, 6))
         # interleave the two so that load changes hit both alike
-        tt, ot = [], []
-        jt = traj = None
-        for _ in range(reps):
-            t_t, jt = median_time(lambda W=W: run_toppra(W), 1)
-            t_o, traj = median_time(lambda W=W: through(robot, W, lim), 1)
-            tt.append(t_t)
-            ot.append(t_o)
-        t_top, t_our = float(np.median(tt)), float(np.median(ot))
+        t_top, t_our, jt, traj = interleaved(
+            lambda W=W: run_toppra(W), lambda W=W: through(robot, W, lim), reps
+        )
         ts = np.linspace(0.0, jt.duration, int(jt.duration * 10000) + 1)
         over_t = overshoot(jt(ts, 1), jt(ts, 2))
         ts = np.linspace(0.0, traj.duration, int(traj.duration * 10000) + 1)
@@ -107,12 +126,7 @@ def bench_through(n_paths: int, seed: int, reps: int) -> dict[str, np.ndarray]:
         jerk = through(robot, W, lim, jerk_limited=True)
         stop = stop_and_go(robot, W, lim)
         row = (
-            jt.duration,
-            traj.duration,
-            traj.duration / jt.duration,
-            t_top * 1e3,
-            t_our * 1e3,
-            t_our / t_top,
+            *row_head(jt, traj, t_top, t_our),
             over_t,
             over_o,
             jerk.duration / jt.duration,
@@ -221,30 +235,16 @@ def bench_torque(n_paths: int, seed: int, reps: int) -> None:
             through(robot, W, lim)
         except ValueError:
             continue  # gravity above a torque limit somewhere: draw again
-        tt, ot = [], []
-        jt = traj = None
-        for _ in range(reps):
-            t_t, jt = median_time(lambda W=W: run_toppra_torque(W, model, data), 1)
-            t_o, traj = median_time(lambda W=W: through(robot, W, lim), 1)
-            tt.append(t_t)
-            ot.append(t_o)
-        if jt is None:
-            continue
-        t_top, t_our = float(np.median(tt)), float(np.median(ot))
+        t_top, t_our, jt, traj = interleaved(
+            lambda W=W: run_toppra_torque(W, model, data),
+            lambda W=W: through(robot, W, lim),
+            reps,
+        )
         ts = np.linspace(0.0, jt.duration, int(jt.duration * 10000) + 1)
         over_t = torque_overshoot(pool, jt(ts), jt(ts, 1), jt(ts, 2))
         ts = np.linspace(0.0, traj.duration, int(traj.duration * 10000) + 1)
         over_o = torque_overshoot(pool, *traj.sample(ts))
-        row = (
-            jt.duration,
-            traj.duration,
-            traj.duration / jt.duration,
-            t_top * 1e3,
-            t_our * 1e3,
-            t_our / t_top,
-            over_t,
-            over_o,
-        )
+        row = (*row_head(jt, traj, t_top, t_our), over_t, over_o)
         rows.append(row)
         print(
             f"{len(rows) - 1:>4} {row[0]:>9.4f} {row[1]:>9.4f} {row[2]:>9.4f} "
