@@ -281,3 +281,19 @@ def test_torque_limits_hold_at_400_khz_on_many_seeded_cases() -> None:
         binding += worst > -1e-3
     assert checked >= 10
     assert binding >= checked // 2  # the torque limits are reached
+
+
+def test_waypoint_times_survive_save_and_load(tmp_path) -> None:
+    from planner import Trajectory
+
+    robot = models.ur5()
+    W = _waypoints(np.random.default_rng(17), m=4)
+    for kw in ({}, {"jerk_limited": True}):
+        traj = through(robot, W, Limits(torque=np.inf), **kw)
+        path = tmp_path / "t.npz"
+        traj.save(path)
+        back = Trajectory.load(path)
+        np.testing.assert_array_equal(back.waypoint_times, traj.waypoint_times)
+        np.testing.assert_allclose(back.sample(back.waypoint_times)[0], W, atol=1e-9)
+        with pytest.raises(ArmtrackError, match="waypoint_times must be"):
+            Trajectory(traj.breaks, traj.coeffs, waypoint_times=[0.0, -1.0])
