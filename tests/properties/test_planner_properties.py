@@ -277,7 +277,9 @@ def through_or_certified_qlim_infeasible(robot, W, lim, **kw):
         if "smooth path" in msg:
             assert spline_excess(robot, W) > 0.0, msg
         else:
-            lo, hi = (float(v) for v in msg.split("reaches [")[1].split("]")[0].split(","))
+            lo, hi = (
+                float(v) for v in msg.split("reaches [")[1].split("]")[0].split(",")
+            )
             assert lo < robot.qlim[j, 0] or hi > robot.qlim[j, 1], msg
         return None
 
@@ -361,7 +363,9 @@ def test_through_stays_inside_joint_position_limits(case, jerk_limited):
     # waypoints inside qlim must give a motion inside qlim (a robot cannot follow a
     # path through its joint stops), whatever the interpolant does between them
     name, robot, lim, W = case
-    traj = through_or_certified_qlim_infeasible(robot, W, lim, jerk_limited=jerk_limited)
+    traj = through_or_certified_qlim_infeasible(
+        robot, W, lim, jerk_limited=jerk_limited
+    )
     if traj is None:
         return
     q, _, _ = traj.sample(dense_times(traj.duration))
