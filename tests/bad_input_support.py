@@ -1,0 +1,135 @@
+"""The bad-input battery's shared harness (issue 8, API.md "Bad input"; issue 15).
+
+The battery is split per package (``tests/robots/test_bad_input_robots.py``,
+``tests/planner/test_bad_input_planner.py``,
+``tests/controllers/test_bad_input_controllers.py``,
+``tests/armtrack/test_bad_input_cli.py``); each file holds one :class:`Battery`, a
+table of ``(id, call, expected, match)``. ``call(tmp)`` gets a fresh temporary
+directory (for the file cases) and must raise ``expected`` — a
+``robots.ArmtrackError`` subclass, hence a ``ValueError`` — with a message matching
+``match``, which names the offending argument. CLI cases use the marker
+:data:`EXIT2`: ``armtrack.cli.main([...])`` must *return* 2 and print one
+``armtrack: error: ...`` line matching ``match`` on stderr. Every case must fail
+fast (``FAIL_FAST_S``).
+
+Count the whole battery with
+``pytest --collect-only -q tests -k test_bad_input_is_rejected``.
+"""
+
+from __future__ import annotations
+
+import re
+import time
+from collections.abc import Callable
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from robots import ArmtrackError
+
+FAIL_FAST_S = 5.0  # every bad input must be rejected well within this [s]
+EXIT2 = "exit-2"  # marker: a CLI case, main() must return 2
+NAN = float("nan")
+INF = float("inf")
+HUGE_INT = 10**309  # a Python int that overflows a float
+
+
+class Battery:
+    """One package's table of bad-input cases."""
+
+    def __init__(self, prefix: str) -> None:
+        self.prefix = prefix
+        self.cases: list[tuple[str, Callable, type | str, str]] = []
+
+    def case(self, id_: str, call: Callable, expected: type | str, match: str) -> None:
+        """Add one case: ``call(tmp)`` must raise ``expected`` matching ``match``."""
+        self.cases.append((id_, call, expected, match))
+
+    def params(self) -> list:
+        """The cases as ``pytest.param(call, expected, match, id=...)``."""
+        return [pytest.param(c, e, m, id=i) for i, c, e, m in self.cases]
+
+    def check_table(self, minimum: int) -> None:
+        """Ids are unique and the table holds at least ``minimum`` cases."""
+        ids = [c[0] for c in self.cases]
+        dup = sorted({i for i in ids if ids.count(i) > 1})
+        assert not dup, dup
+        assert len(ids) >= minimum, len(ids)
+
+
+def check_rejected(
+    call: Callable, expected: type | str, match: str, tmp_path: Path
+) -> None:
+    """Run one case and assert it is rejected fast with a named ArmtrackError."""
+    __tracebackhide__ = True
+    start = time.perf_counter()
+    if expected == EXIT2:
+        rc, err = call(tmp_path)
+        elapsed = time.perf_counter() - start
+        assert rc == 2, f"main returned {rc}, stderr {err!r}"
+        lines = err.strip().splitlines()
+        assert len(lines) == 1 and lines[0].startswith("armtrack: error: "), err
+        assert re.search(match, lines[0]), (match, lines[0])
+    else:
+        assert issubclass(expected, ArmtrackError) and issubclass(expected, ValueError)
+        with pytest.raises(expected, match=match) as info:
+            call(tmp_path)
+        elapsed = time.perf_counter() - start
+        assert isinstance(info.value, ArmtrackError)
+        assert isinstance(info.value, ValueError)
+        assert str(info.value).strip(), "the message must not be empty"
+    assert elapsed < FAIL_FAST_S, f"took {elapsed:.2f} s to reject bad input"
+
+
+def write(tmp: Path, name: str, text: str | bytes) -> Path:
+    """Write ``text`` (or bytes) to ``tmp / name`` and return the path."""
+    p = tmp / name
+    if isinstance(text, bytes):
+        p.write_bytes(text)
+    else:
+        p.write_text(text, encoding="utf-8")
+    return p
+
+
+def yaml_file(tmp: Path, text: str) -> Path:
+    """Write a robot description ``robot.yaml`` into ``tmp``."""
+    return write(tmp, "robot.yaml", text)
+
+
+class NoSample:
+    """A reference without ``sample``."""
+
+    duration = 1.0
+
+
+class BadShapeRef:
+    """A reference whose samples have 5 columns (for a 2-joint robot)."""
+
+    duration = 0.5
+
+    def sample(self, t):
+        t = np.atleast_1d(t)
+        return (np.zeros((t.size, 5)),) * 3
+
+
+URDF_OK = """<?xml version="1.0"?>
+<robot name="two">
+  <link name="base"/>
+  <link name="l1"><inertial><mass value="1"/><origin xyz="0.25 0 0"/>
+    <inertia ixx="0.01" iyy="0.01" izz="0.01" ixy="0" ixz="0" iyz="0"/></inertial></link>
+  <link name="l2"><inertial><mass value="1"/><origin xyz="0.25 0 0"/>
+    <inertia ixx="0.01" iyy="0.01" izz="0.01" ixy="0" ixz="0" iyz="0"/></inertial></link>
+  <joint name="j1" type="revolute"><parent link="base"/><child link="l1"/>
+    <axis xyz="0 0 1"/><limit lower="-3" upper="3" effort="10" velocity="2"/></joint>
+  <joint name="j2" type="revolute"><parent link="l1"/><child link="l2"/>
+    <origin xyz="0.5 0 0"/><axis xyz="0 0 1"/>
+    <limit lower="-3" upper="3" effort="10" velocity="2"/></joint>
+</robot>
+"""
+
+YAML_OK = """name: two
+links:
+  - {a: 0.5, alpha: 0, d: 0, theta: 0, mass: 1}
+  - {a: 0.5, alpha: 0, d: 0, theta: 0, mass: 1}
+"""
