@@ -14,12 +14,21 @@ Start and end states are stored separately and returned *exactly* at ``t <= 0`` 
 
 Files: :meth:`Trajectory.save` writes a ``.npz`` of plain float arrays plus one JSON
 string of metadata; :meth:`Trajectory.load` reads it with ``allow_pickle=False``.
+Before reading, ``load`` checks the zip members' declared (uncompressed) sizes
+against :data:`MAX_FILE_BYTES` (a decompression bomb is refused before any byte is
+inflated) and the metadata's nesting depth against :data:`MAX_METADATA_DEPTH`.
+
+Magnitudes: a trajectory whose position, velocity, acceleration or jerk could
+exceed :data:`robots.validation.MAX_MAGNITUDE` on an interval (bounded by
+``Σ_d |c_d| h^d`` for interval length ``h``) is refused at construction, so
+sampling never overflows to inf/NaN.
 """
 
 from __future__ import annotations
 
 import json
 import math
+import os
 import zipfile
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
@@ -30,11 +39,22 @@ import numpy as np
 from numpy.typing import NDArray
 
 from robots.errors import InvalidArgument
-from robots.validation import as_output_path
+from robots.validation import MAX_MAGNITUDE, as_output_path, as_scalar, writing
 
 Array = NDArray[np.float64]
 
 _FORMAT = "armtrack.trajectory/1"
+_MEMBERS = frozenset(
+    {"breaks.npy", "coeffs.npy", "start.npy", "end.npy", "meta.npy", "sigma.npy"}
+)
+
+#: Largest total declared (uncompressed) size of a trajectory file's members that
+#: :meth:`Trajectory.load` reads [bytes] (≈ 4 million intervals of a degree-6,
+#: 6-joint trajectory).
+MAX_FILE_BYTES = 1 << 30
+
+#: Deepest nesting of lists/dicts accepted in ``Trajectory.metadata``.
+MAX_METADATA_DEPTH = 64
 
 
 class TrajectoryFileError(InvalidArgument):
@@ -160,8 +180,8 @@ class Trajectory:
         start_state: tuple[Any, Any, Any] | None = None,
         end_state: tuple[Any, Any, Any] | None = None,
     ) -> None:
-        b = np.asarray(breaks, dtype=float)
-        c = np.asarray(coeffs, dtype=float)
+        b = _float_array(breaks, "breaks")
+        c = _float_array(coeffs, "coeffs")
         if b.ndim != 1 or b.size < 2:
             raise InvalidArgument(
                 f"breaks must be an array of shape (K+1,) with K >= 1, got shape "
@@ -182,13 +202,19 @@ class Trajectory:
             raise InvalidArgument(
                 "breaks must start at 0 and increase strictly", argument="breaks"
             )
+        _check_magnitude(b, c)
+        if sigma is not None and not isinstance(sigma, SigmaProfile):
+            raise InvalidArgument(
+                f"sigma must be a SigmaProfile or None, got {type(sigma).__name__}",
+                argument="sigma",
+            )
         self._set(b, c)
         self.n = int(c.shape[2])
         self.duration = float(b[-1])
         self.segments = [_as_segment(x) for x in segments]
         self.events = [_as_event(x) for x in events]
         self.sigma = sigma
-        self.metadata = dict(metadata or {})
+        self.metadata = _as_metadata(metadata)
         self._builder = None
         self._ruckig = None
         self._start = self._state(start_state, 0.0, "start_state")
@@ -237,7 +263,7 @@ class Trajectory:
         if state is None:
             q, qd, qdd = self._eval(np.array([t]))
             return q[0], qd[0], qdd[0]
-        if len(state) != 3:
+        if not isinstance(state, (tuple, list)) or len(state) != 3:
             raise InvalidArgument(
                 f"{name} must be a tuple (q, qd, qdd) of vectors of length {self.n}",
                 argument=name,
@@ -320,7 +346,7 @@ class Trajectory:
             InvalidArgument: ``t`` is not a finite scalar or 1-D array.
         """
         if isinstance(t, (float, int)) and not isinstance(t, bool):
-            tf = float(t)
+            tf = float(t) if isinstance(t, float) else as_scalar(t, "t")
             if not math.isfinite(tf):
                 raise InvalidArgument(f"t must be finite, got {tf}", argument="t")
             if tf <= 0.0:
@@ -354,8 +380,21 @@ class Trajectory:
         return q, qd, qdd
 
     def jerk(self, t: Any) -> Array:
-        """Return the jerk ``q⃛`` at time(s) ``t`` [rad/s³], (n,) or (m, n)."""
-        ta = np.atleast_1d(np.asarray(t, dtype=float))
+        """Return the jerk ``q⃛`` at time(s) ``t`` [rad/s³], (n,) or (m, n).
+
+        Raises:
+            InvalidArgument: ``t`` is not a finite scalar or 1-D array.
+        """
+        if isinstance(t, (bool, str, bytes)):
+            raise InvalidArgument(
+                f"t must be a number or a 1-D array of times, got {t!r}", argument="t"
+            )
+        ta = np.atleast_1d(_float_array(t, "t"))
+        if ta.ndim != 1 or not np.isfinite(ta).all():
+            raise InvalidArgument(
+                f"t must be a finite scalar or an array of shape (m,), got {t!r:.80}",
+                argument="t",
+            )
         self._ensure()
         c3 = _deriv(self._ddcoeffs)  # type: ignore[arg-type]
         b = self._breaks
@@ -363,6 +402,26 @@ class Trajectory:
         tau = np.clip(ta, 0.0, self.duration) - b[idx]
         out = _horner(c3, idx, tau)
         return out[0] if np.ndim(t) == 0 else out
+
+    def __getstate__(self) -> dict[str, Any]:
+        """Return the pickle state: the built pieces, never the lazy builder.
+
+        ruckig's objects are dropped too, so every trajectory pickles.
+        """
+        self._ensure()
+        skip = ("_builder", "_ruckig")
+        return {
+            k: getattr(self, k)
+            for k in type(self).__slots__
+            if k not in skip and hasattr(self, k)
+        }
+
+    def __setstate__(self, state: dict[str, Any]) -> None:
+        """Restore from :meth:`__getstate__`."""
+        self._builder = None
+        self._ruckig = None
+        for k, v in state.items():
+            setattr(self, k, v)
 
     def __repr__(self) -> str:
         labels = [s.label for s in self.segments]
@@ -394,12 +453,15 @@ class Trajectory:
         Args:
             trajectories: two or more trajectories with the same ``n``.
             atol: allowed mismatch of position [rad or m], velocity and acceleration
-                between the end of one and the start of the next.
+                between the end of one and the start of the next; a finite
+                number >= 0.
 
         Raises:
-            InvalidArgument: fewer than one trajectory, different ``n``, or a
-                discontinuity (the message names the pair and the quantity).
+            InvalidArgument: fewer than one trajectory, different ``n``, a bad
+                ``atol`` (NaN would accept any jump), or a discontinuity (the
+                message names the pair and the quantity).
         """
+        atol = as_scalar(atol, "atol", nonnegative=True)
         trajs = list(trajectories)
         if not trajs or not all(isinstance(x, Trajectory) for x in trajs):
             raise InvalidArgument(
@@ -502,8 +564,9 @@ class Trajectory:
         The file is written exactly at ``path`` (no suffix is added).
 
         Raises:
-            InvalidArgument: the metadata is not JSON-serialisable, or ``path`` is
-                not a writable file path (its directory must exist).
+            InvalidArgument: the metadata is not JSON-serialisable, ``path`` is
+                not a writable file path (its directory must exist), or the
+                write fails (full disk, permissions).
         """
         meta = {
             "format": _FORMAT,
@@ -530,7 +593,7 @@ class Trajectory:
                 [self.sigma.t, self.sigma.s, self.sigma.sigma_min]
             )
         target = as_output_path(path, "path")
-        with open(target, "wb") as fh:
+        with writing(target, "path"), open(target, "wb") as fh:
             np.savez(fh, **arrays)
 
     @classmethod
@@ -539,8 +602,11 @@ class Trajectory:
 
         Raises:
             TrajectoryFileError: the file is missing, not an ``.npz``, pickled,
-                corrupted or of another format.
+                corrupted, of another format, larger than :data:`MAX_FILE_BYTES`
+                once inflated, or with metadata nested deeper than
+                :data:`MAX_METADATA_DEPTH`.
         """
+        _check_members(path)
         try:
             with np.load(path, allow_pickle=False) as data:
                 breaks = np.array(data["breaks"], dtype=float)
@@ -560,6 +626,7 @@ class Trajectory:
             EOFError,
             zipfile.BadZipFile,
             TypeError,
+            RecursionError,
         ) as err:
             raise TrajectoryFileError(
                 f"path must name an armtrack trajectory .npz file (saved by "
@@ -584,7 +651,7 @@ class Trajectory:
                 start_state=(start[0], start[1], start[2]),
                 end_state=(end[0], end[1], end[2]),
             )
-        except (InvalidArgument, KeyError, IndexError, TypeError) as err:
+        except (InvalidArgument, KeyError, IndexError, TypeError, ValueError) as err:
             raise TrajectoryFileError(
                 f"path must name a valid armtrack trajectory file; {str(path)!r} "
                 f"has inconsistent contents: {err}",
@@ -616,3 +683,88 @@ def _as_event(x: Any) -> Event:
             f"events must be Event or (name, time) tuples, got {x!r}",
             argument="events",
         ) from err
+
+
+def _float_array(x: Any, name: str) -> Array:
+    """``np.asarray(x, float)`` with its failures (str, objects, 1e309) named."""
+    if isinstance(x, (str, bytes)):
+        raise InvalidArgument(
+            f"{name} must be an array of numbers, got {x!r:.80}", argument=name
+        )
+    try:
+        return np.asarray(x, dtype=float)
+    except (TypeError, ValueError, OverflowError) as err:
+        raise InvalidArgument(
+            f"{name} must be an array of numbers, got {type(x).__name__}",
+            argument=name,
+        ) from err
+
+
+def _check_magnitude(b: Array, c: Array) -> None:
+    """Refuse pieces whose value or first three derivatives could overflow."""
+    h = np.diff(b)[:, None, None] ** np.arange(c.shape[1])[None, :, None]
+    d = c
+    for what in ("position", "velocity", "acceleration", "jerk"):
+        with np.errstate(over="ignore", invalid="ignore"):
+            bound = float((np.abs(d) * h[:, : d.shape[1]]).sum(axis=1).max())
+        if not bound <= MAX_MAGNITUDE:
+            raise InvalidArgument(
+                f"coeffs: the {what} reaches up to {bound:.3g} on an interval "
+                f"(must stay <= {MAX_MAGNITUDE:g}); the polynomial overflows",
+                argument="coeffs",
+            )
+        d = _deriv(d)
+
+
+def _as_metadata(metadata: Any) -> dict[str, Any]:
+    """Check ``metadata``: None or a mapping with string keys, nested <= the bound."""
+    if metadata is None:
+        return {}
+    if not isinstance(metadata, dict):
+        raise InvalidArgument(
+            f"metadata must be a dict (JSON-serialisable) or None, got "
+            f"{type(metadata).__name__}",
+            argument="metadata",
+        )
+    stack: list[tuple[Any, int]] = [(metadata, 1)]
+    while stack:
+        obj, depth = stack.pop()
+        if depth > MAX_METADATA_DEPTH:
+            raise InvalidArgument(
+                f"metadata must be nested at most {MAX_METADATA_DEPTH} levels deep",
+                argument="metadata",
+            )
+        if isinstance(obj, dict):
+            stack.extend((v, depth + 1) for v in obj.values())
+        elif isinstance(obj, (list, tuple)):
+            stack.extend((v, depth + 1) for v in obj)
+    return dict(metadata)
+
+
+def _check_members(path: Any) -> None:
+    """Refuse a file whose zip members would inflate beyond MAX_FILE_BYTES."""
+    if not isinstance(path, (str, bytes, os.PathLike)):
+        raise TrajectoryFileError(
+            f"path must name an armtrack trajectory .npz file (str or os.PathLike), "
+            f"got {type(path).__name__}",
+            argument="path",
+        )
+    try:
+        with zipfile.ZipFile(path) as z:
+            infos = z.infolist()
+    except (OSError, zipfile.BadZipFile, ValueError, TypeError) as err:
+        raise TrajectoryFileError(
+            f"path must name an armtrack trajectory .npz file (saved by "
+            f"Trajectory.save); {str(path)[:200]!r} is not: {err}",
+            argument="path",
+        ) from err
+    names = {i.filename for i in infos}
+    total = sum(i.file_size for i in infos)
+    if not names <= _MEMBERS or total > MAX_FILE_BYTES:
+        raise TrajectoryFileError(
+            f"path must name an armtrack trajectory .npz file of at most "
+            f"{MAX_FILE_BYTES} bytes inflated with members {sorted(_MEMBERS)}; "
+            f"{str(path)[:200]!r} declares {total} bytes in "
+            f"{sorted(names)[:10]}",
+            argument="path",
+        )

@@ -7,7 +7,10 @@ float64 vector of the right length) because they guard hot calls such as
 
 from __future__ import annotations
 
+import contextlib
 import math
+import os
+from collections.abc import Iterator
 from typing import Any
 
 import numpy as np
@@ -22,6 +25,10 @@ _hypot = math.hypot
 #: Largest accepted norm of a joint-space vector (SI units). Anything larger is
 #: unphysical and would overflow the dynamics (D grows with q² for prismatic joints).
 MAX_MAGNITUDE = 1e50
+
+#: Longest file name (one path component) accepted for an output file [bytes]
+#: (NAME_MAX of Linux, macOS and Windows file systems).
+_NAME_MAX = 255
 
 
 def _describe(x: Any) -> str:
@@ -149,6 +156,10 @@ def as_scalar(
         )
     try:
         v = float(x)
+    except OverflowError as err:  # a Python int beyond the float range (>= 1e309)
+        raise InvalidArgument(
+            f"{name} must be finite, got an int too large for a float", argument=name
+        ) from err
     except (TypeError, ValueError) as err:
         raise InvalidArgument(
             f"{name} must be a real number, got {_describe(x)}", argument=name
@@ -254,36 +265,82 @@ def as_output_path(path: Any, name: str = "path") -> str:
     """Return ``path`` as a string for a file to write, checking it can be written.
 
     The file is written exactly where the caller said (no suffix is added), so
-    nothing outside the given path is ever touched.
+    nothing outside the given path is ever touched. ``bytes`` and bytes
+    ``os.PathLike`` paths are decoded with :func:`os.fsdecode`. Wrap the write
+    itself in :func:`writing` so that an OS failure (a full disk, permissions)
+    becomes an :class:`InvalidArgument` too.
 
     Raises:
-        InvalidArgument: not a str/PathLike, empty, an existing directory, or its
-            directory does not exist.
+        InvalidArgument: not a str/bytes/PathLike, empty, containing a NUL,
+            ending with a path separator or naming an existing directory, a
+            file name longer than 255 bytes, or a directory that does not exist.
     """
-    import os
-
-    if not isinstance(path, (str, os.PathLike)):
+    if not isinstance(path, (str, bytes, os.PathLike)):
         raise InvalidArgument(
             f"{name} must be a file path (str or os.PathLike), got {_describe(path)}",
             argument=name,
         )
-    text = os.fspath(path)
-    if not text or os.path.isdir(text):
+    try:
+        text = os.fsdecode(os.fspath(path))
+    except (TypeError, UnicodeDecodeError) as err:
         raise InvalidArgument(
-            f"{name} must be a file path, got the directory or empty path {text!r}",
+            f"{name} must be a file path (str or os.PathLike), got {_describe(path)}",
+            argument=name,
+        ) from err
+    shown = repr(text[:120] + ("..." if len(text) > 120 else ""))
+    if "\0" in text:
+        raise InvalidArgument(
+            f"{name} must be a file path without NUL characters, got {shown}",
+            argument=name,
+        )
+    seps = (os.sep, os.altsep) if os.altsep else (os.sep,)
+    if not text or text.endswith(seps) or os.path.isdir(text):
+        raise InvalidArgument(
+            f"{name} must be a file path, got the directory or empty path {shown}",
+            argument=name,
+        )
+    base = os.path.basename(text)
+    if len(os.fsencode(base)) > _NAME_MAX:
+        raise InvalidArgument(
+            f"{name}: the file name must be at most {_NAME_MAX} bytes, got "
+            f"{len(os.fsencode(base))} ({shown})",
             argument=name,
         )
     folder = os.path.dirname(os.path.abspath(text))
     if not os.path.isdir(folder):
         raise InvalidArgument(
-            f"{name}: directory {folder!r} does not exist (create it first)",
+            f"{name}: directory {folder[:200]!r} does not exist (create it first)",
             argument=name,
         )
-    return str(text)
+    return text
+
+
+@contextlib.contextmanager
+def writing(path: str, name: str = "path") -> Iterator[None]:
+    """Turn an ``OSError`` raised while writing ``path`` into an InvalidArgument.
+
+    Example::
+
+        target = as_output_path(path, "path")
+        with writing(target, "path"), open(target, "wb") as fh:
+            fh.write(data)
+
+    Raises:
+        InvalidArgument: the write failed (full disk, permission, ...); the
+            message names the argument, the path and the OS reason.
+    """
+    try:
+        yield
+    except OSError as err:
+        reason = err.strerror or type(err).__name__
+        raise InvalidArgument(
+            f"{name}: cannot write {path[:200]!r}: {reason}", argument=name
+        ) from err
 
 
 __all__ = [
     "as_output_path",
+    "writing",
     "as_vector",
     "as_array",
     "as_scalar",

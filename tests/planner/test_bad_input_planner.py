@@ -32,6 +32,7 @@ from robots.errors import (
 )
 from tests.bad_input_support import (
     FAIL_FAST_S,
+    HUGE_INT,
     INF,
     NAN,
     Battery,
@@ -371,7 +372,7 @@ case(
     "ptp-acceleration-zero",
     lambda t: ptp(UR5, Z6, G6, Limits(acceleration=[1, 1, 0, 1, 1, 1])),
     InvalidArgument,
-    r"limits\.acceleration must be > 0.*joint 2",
+    r"limits\.acceleration must be > 0.*joint 3 \(index 2\)",
 )
 case(
     "ptp-jerk-negative",
@@ -766,6 +767,204 @@ def _zip_of_text(tmp: Path) -> Path:
     with zipfile.ZipFile(p, "w") as z:
         z.writestr("breaks.npy", "not an npy file")
     return p
+
+
+# ---- issue 15: Limits validate at construction ---------------------------
+LIMIT_FIELDS = ("velocity", "acceleration", "jerk", "torque")
+BAD_LIMITS = [
+    ("zero", 0.0, "must be > 0"),
+    ("negative", -1.0, "must be > 0"),
+    ("nan", NAN, "must not contain NaN"),
+    ("minus-inf", -INF, "must be > 0"),
+    ("true", True, "must be a number > 0"),
+    ("false", False, "must be a number > 0"),
+    ("str-number", "1", "must be a number > 0"),
+    ("bytes", b"1", "must be a number > 0"),
+    ("huge-int", HUGE_INT, "int too large for a float"),
+    ("list-with-str", [1.0, "1"], "must be a number > 0"),
+    ("list-with-none", [1.0, None], "must be a number > 0"),
+    ("matrix", [[1.0, 2.0], [3.0, 4.0]], r"shape \(2, 2\)"),
+    ("empty", [], r"shape \(0,\)"),
+    ("vector-zero", [1.0, 0.0, 1.0], r"joint 2 \(index 1\)"),
+    ("vector-negative", [1.0, 1.0, -3.0], r"joint 3 \(index 2\)"),
+    ("vector-nan", [1.0, NAN], "must not contain NaN"),
+    ("bool-array", np.array([True, True]), "must be a number > 0"),
+    ("complex", 1.0 + 2.0j, "must be a number > 0"),
+    ("dict", {"a": 1.0}, "must be a number > 0"),
+]
+for _field in LIMIT_FIELDS:
+    for _name, _value, _match in BAD_LIMITS:
+        case(
+            f"Limits-{_field}-{_name}",
+            lambda t, f=_field, v=_value: Limits(**{f: v}),
+            InvalidArgument,
+            rf"limits\.{_field} " + _match
+            if _match.startswith("must")
+            else rf"limits\.{_field}.*" + _match,
+        )
+
+# ---- issue 15: Trajectory construction, sampling, concatenation -----------
+_B2 = [0.0, 1.0]
+_C2 = np.zeros((1, 2, 2))
+_C_HUGE = np.zeros((1, 4, 2))
+_C_HUGE[0, 3, 0] = 1e308
+_C_BIG_VEL = np.zeros((1, 2, 2))
+_C_BIG_VEL[0, 1, 1] = 1e60
+TRAJ_JUMP = ptp(R2, [1.3, 0.0], [1.5, -0.3])
+_TRAJ_CASES = [
+    ("metadata-str", lambda t: Trajectory(_B2, _C2, metadata="abc"), "metadata"),
+    ("metadata-int", lambda t: Trajectory(_B2, _C2, metadata=5), "metadata"),
+    ("metadata-list", lambda t: Trajectory(_B2, _C2, metadata=[("a", 1)]), "metadata"),
+    (
+        "metadata-deep",
+        lambda t: Trajectory(_B2, _C2, metadata={"a": _nested(500)}),
+        "metadata must be nested at most",
+    ),
+    ("start-state-int", lambda t: Trajectory(_B2, _C2, start_state=5), "start_state"),
+    ("start-state-str", lambda t: Trajectory(_B2, _C2, start_state="abc"), "start"),
+    ("end-state-short", lambda t: Trajectory(_B2, _C2, end_state=(0, 0)), "end_state"),
+    ("coeffs-str", lambda t: Trajectory(_B2, "abc"), "coeffs must be an array"),
+    ("coeffs-none", lambda t: Trajectory(_B2, None), "coeffs"),
+    ("coeffs-objects", lambda t: Trajectory(_B2, [[{"a": 1}]]), "coeffs"),
+    ("coeffs-huge-int", lambda t: Trajectory(_B2, [[[HUGE_INT]]]), "coeffs"),
+    ("breaks-str", lambda t: Trajectory("abc", _C2), "breaks must be an array"),
+    ("breaks-huge-int", lambda t: Trajectory([0, HUGE_INT], _C2), "breaks"),
+    ("coeffs-1e308", lambda t: Trajectory(_B2, _C_HUGE), "coeffs: the position"),
+    ("coeffs-1e60-velocity", lambda t: Trajectory(_B2, _C_BIG_VEL), "coeffs: the"),
+    (
+        "coeffs-long-interval",
+        lambda t: Trajectory([0.0, 1e30], np.ones((1, 3, 1))),
+        "coeffs: the position",
+    ),
+    ("sigma-str", lambda t: Trajectory(_B2, _C2, sigma="bogus"), "sigma must be a"),
+    ("sigma-array", lambda t: Trajectory(_B2, _C2, sigma=np.ones(3)), "sigma"),
+    ("jerk-nan", lambda t: TRAJ_R2.jerk(NAN), "t must be a finite"),
+    ("jerk-inf", lambda t: TRAJ_R2.jerk(INF), "t must be a finite"),
+    ("jerk-array-nan", lambda t: TRAJ_R2.jerk([0.1, NAN]), "t must be a finite"),
+    ("jerk-str", lambda t: TRAJ_R2.jerk("0.1"), "t must be a number"),
+    ("jerk-bool", lambda t: TRAJ_R2.jerk(True), "t must be a number"),
+    ("jerk-matrix", lambda t: TRAJ_R2.jerk(np.zeros((2, 2))), r"shape \(m,\)"),
+    ("jerk-huge-int", lambda t: TRAJ_R2.jerk(HUGE_INT), "t must be"),
+    ("sample-huge-int", lambda t: TRAJ_R2.sample(HUGE_INT), "t must be finite"),
+    (
+        "concat-atol-nan",
+        lambda t: Trajectory.concatenate([TRAJ_R2, TRAJ_JUMP], atol=NAN),
+        "atol must be finite",
+    ),
+    (
+        "concat-atol-negative",
+        lambda t: Trajectory.concatenate([TRAJ_R2, TRAJ_R2], atol=-1.0),
+        "atol must be >= 0",
+    ),
+    (
+        "concat-atol-str",
+        lambda t: Trajectory.concatenate([TRAJ_R2, TRAJ_R2], atol="1e-6"),
+        "atol must be a real number",
+    ),
+    (
+        "concat-atol-inf-jump",
+        lambda t: Trajectory.concatenate([TRAJ_R2, TRAJ_JUMP], atol=INF),
+        "atol must be finite",
+    ),
+    (
+        "concat-jump",
+        lambda t: Trajectory.concatenate([TRAJ_R2, TRAJ_JUMP]),
+        "must be continuous",
+    ),
+]
+for _id, _call, _match in _TRAJ_CASES:
+    case(f"traj-{_id}", _call, InvalidArgument, _match)
+
+
+def _nested(depth: int) -> list:
+    out: list = []
+    for _ in range(depth):
+        out = [out]
+    return out
+
+
+# ---- issue 15: hostile trajectory files -----------------------------------
+def _bomb(tmp: Path, declared: int = 4_000_000_000) -> Path:
+    """A zip whose one member declares ``declared`` inflated bytes (a bomb's header).
+
+    The declared size is what a decompressor trusts; the check must refuse it
+    before inflating anything.
+    """
+    p = tmp / "bomb.npz"
+    with zipfile.ZipFile(p, "w", compression=zipfile.ZIP_DEFLATED) as z:
+        z.writestr("breaks.npy", bytes(1 << 16))
+    data = bytearray(p.read_bytes())
+    size = declared.to_bytes(4, "little")
+    local = data.find(b"PK\x03\x04")
+    central = data.find(b"PK\x01\x02")
+    data[local + 22 : local + 26] = size
+    data[central + 24 : central + 28] = size
+    p.write_bytes(bytes(data))
+    return p
+
+
+def _deep_meta(tmp: Path) -> Path:
+    import json
+
+    meta = {"format": "armtrack.trajectory/1", "segments": [], "events": []}
+    text = json.dumps(meta)[:-1] + ', "metadata": {"a": ' + "[" * 100_000
+    return _rewritten(tmp, meta=np.array(text + "]" * 100_000 + "}}"))
+
+
+def _extra_member(tmp: Path) -> Path:
+    p = _saved_traj(tmp)
+    with zipfile.ZipFile(p, "a") as z:
+        z.writestr("evil.py", "print('hi')")
+    return p
+
+
+def _shallow_deep_meta(tmp: Path) -> Path:
+    import json
+
+    meta = {
+        "format": "armtrack.trajectory/1",
+        "segments": [],
+        "events": [],
+        "metadata": {"a": _nested(200)},
+    }
+    return _rewritten(tmp, meta=np.array(json.dumps(meta)))
+
+
+_FILE_CASES = [
+    ("load-bomb", lambda t: Trajectory.load(_bomb(t)), "declares 4000000000 bytes"),
+    ("load-deep-json", lambda t: Trajectory.load(_deep_meta(t)), "path"),
+    ("load-deep-metadata", lambda t: Trajectory.load(_shallow_deep_meta(t)), "path"),
+    ("load-extra-member", lambda t: Trajectory.load(_extra_member(t)), "evil.py"),
+    ("load-directory", lambda t: Trajectory.load(t), "path must name"),
+    ("load-int", lambda t: Trajectory.load(5), "path must name"),
+]
+for _id, _call, _match in _FILE_CASES:
+    case(f"traj-{_id}", _call, TrajectoryFileError, _match)
+
+
+class _BytesPath:
+    def __fspath__(self) -> bytes:
+        return b"/nonexistent-dir/out.npz"
+
+
+_WRITE_CASES = [
+    ("dir-slash", lambda t: str(t / "newdir") + "/", "directory or empty path"),
+    ("existing-dir", lambda t: str(t), "directory or empty path"),
+    ("nul", lambda t: str(t / "a\0b.npz"), "without NUL"),
+    ("long-name", lambda t: str(t / ("x" * 300)), "at most 255 bytes"),
+    ("missing-dir", lambda t: str(t / "no" / "x.npz"), "does not exist"),
+    ("bytes-pathlike-missing-dir", lambda t: _BytesPath(), "does not exist"),
+    ("int", lambda t: 5, "must be a file path"),
+    ("empty", lambda t: "", "directory or empty path"),
+    ("dev-full", lambda t: "/dev/full", "cannot write '/dev/full': No space"),
+]
+for _id, _path, _match in _WRITE_CASES:
+    case(
+        f"traj-save-{_id}",
+        lambda t, p=_path: TRAJ_R2.save(p(t)),
+        InvalidArgument,
+        "path.*" + _match,
+    )
 
 
 @pytest.mark.parametrize(("call", "expected", "match"), BATTERY.params())

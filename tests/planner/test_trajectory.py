@@ -190,3 +190,86 @@ def test_bad_sample_times() -> None:
         traj.sample("soon")
     with pytest.raises(ArmtrackError, match="label must be one of"):
         traj.segment("nope")
+
+
+# ----------------------------------------------------------- issue 15 items
+def test_every_trajectory_pickles_and_samples_identically() -> None:
+    # ptp builds its pieces lazily (a closure over ruckig's result); the pickle
+    # carries the built pieces, so the copy samples bit-for-bit the same
+    robot = models.ur5()
+    traj = ptp(robot, np.zeros(6), np.full(6, 0.4))
+    copy = pickle.loads(pickle.dumps(traj))
+    t = np.linspace(0.0, traj.duration, 257)
+    for a, b in zip(traj.sample(t), copy.sample(t), strict=True):
+        np.testing.assert_array_equal(a, b)
+    assert copy.duration == traj.duration and copy.segments == traj.segments
+
+
+def test_decompression_bomb_is_refused_before_inflating(tmp_path, monkeypatch):
+    import planner.trajectory as mod
+
+    # a real deflate bomb (64 MiB of zeros in ~64 KiB) against a 1 MiB bound
+    monkeypatch.setattr(mod, "MAX_FILE_BYTES", 1 << 20)
+    p = tmp_path / "bomb.npz"
+    with zipfile.ZipFile(p, "w", compression=zipfile.ZIP_DEFLATED) as z:
+        z.writestr("breaks.npy", bytes(64 << 20))
+    assert p.stat().st_size < 1 << 20
+    calls = []
+    monkeypatch.setattr(np, "load", lambda *a, **k: calls.append(a))
+    with pytest.raises(TrajectoryFileError, match="declares 67108864 bytes"):
+        Trajectory.load(p)
+    assert calls == []  # nothing was read
+
+
+def test_a_file_at_the_bound_still_loads(tmp_path, monkeypatch):
+    import planner.trajectory as mod
+
+    traj, _ = _cubic_traj()
+    p = tmp_path / "t.npz"
+    traj.save(p)
+    with zipfile.ZipFile(p) as z:
+        total = sum(i.file_size for i in z.infolist())
+    monkeypatch.setattr(mod, "MAX_FILE_BYTES", total)
+    back = Trajectory.load(p)
+    np.testing.assert_array_equal(back.coeffs, traj.coeffs)
+    monkeypatch.setattr(mod, "MAX_FILE_BYTES", total - 1)
+    with pytest.raises(TrajectoryFileError, match=f"declares {total} bytes"):
+        Trajectory.load(p)
+
+
+def test_metadata_nested_to_the_bound_round_trips(tmp_path):
+    from planner.trajectory import MAX_METADATA_DEPTH
+
+    deep: list = []
+    for _ in range(MAX_METADATA_DEPTH - 2):  # dict + list levels within the bound
+        deep = [deep]
+    traj, _ = _cubic_traj()
+    traj = traj.with_labels(metadata={"a": deep})
+    traj.save(tmp_path / "m.npz")
+    assert Trajectory.load(tmp_path / "m.npz").metadata == {"a": deep}
+    with pytest.raises(ArmtrackError, match="nested at most"):
+        traj.with_labels(metadata={"a": [deep, [[[deep]]]]})
+
+
+def test_large_but_representable_coefficients_are_kept() -> None:
+    # the magnitude bound is Σ|c_d| h^d per derivative: 1e49 over [0, 1] passes
+    c = np.zeros((1, 2, 1))
+    c[0, 0, 0] = 1e49
+    q, qd, _ = Trajectory([0.0, 1.0], c).sample(0.5)
+    assert q[0] == 1e49 and qd[0] == 0.0
+
+
+def test_bytes_path_writes_the_decoded_name(tmp_path, monkeypatch):
+    monkeypatch.chdir(tmp_path)
+    traj, _ = _cubic_traj()
+    traj.save(b"out.npz")
+    assert sorted(x.name for x in tmp_path.iterdir()) == ["out.npz"]
+    np.testing.assert_array_equal(Trajectory.load("out.npz").coeffs, traj.coeffs)
+
+
+def test_concatenate_with_zero_atol_accepts_exact_continuity() -> None:
+    robot = models.planar_2r()
+    a = ptp(robot, [0.0, 0.0], [0.4, -0.3])
+    b = ptp(robot, [0.4, -0.3], [0.1, 0.2])
+    joined = Trajectory.concatenate([a, b], atol=0.0)
+    np.testing.assert_allclose(joined.duration, a.duration + b.duration, rtol=1e-15)
