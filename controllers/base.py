@@ -15,15 +15,30 @@ from abc import ABC, abstractmethod
 from typing import Any, Protocol, runtime_checkable
 
 import numpy as np
+import pinocchio as pin
 from numpy.typing import NDArray
 
 from robots import Robot
 from robots.errors import InvalidArgument
-from robots.validation import as_array, as_vector
+from robots.validation import MAX_MAGNITUDE, as_array, as_vector
 
 Array = NDArray[np.float64]
 
-__all__ = ["Controller", "Reference", "as_gain", "as_tau_limit", "check_model"]
+#: Largest accepted gain entry (SI units): with errors of a few radians and
+#: inertias of a few kg·m² the torque stays far from float overflow.
+MAX_GAIN = MAX_MAGNITUDE
+
+__all__ = [
+    "Controller",
+    "GainController",
+    "ModelController",
+    "Reference",
+    "as_gain",
+    "as_gain_matrix",
+    "as_tau_limit",
+    "check_model",
+    "gain_dim",
+]
 
 
 @runtime_checkable
@@ -55,8 +70,9 @@ def as_gain(k: Any, n: int | None, name: str) -> float | Array:
         (n, n) matrix, as a fresh read-only float64 array.
 
     Raises:
-        InvalidArgument: wrong shape, NaN/inf, a negative entry, or a matrix that
-            is not symmetric positive semidefinite.
+        InvalidArgument: wrong shape, NaN/inf, a negative entry, an entry above
+            :data:`MAX_GAIN`, or a matrix that is not symmetric positive
+            semidefinite.
     """
     if isinstance(k, (bool, np.bool_, str, bytes)) or k is None:
         raise InvalidArgument(
@@ -66,9 +82,10 @@ def as_gain(k: Any, n: int | None, name: str) -> float | Array:
         )
     try:
         a = np.array(k, dtype=np.float64)
-    except (TypeError, ValueError) as err:
+    except (TypeError, ValueError, OverflowError) as err:
         raise InvalidArgument(
-            f"{name} must be a number, an (n,) vector or an (n, n) matrix, got {k!r}",
+            f"{name} must be a number, an (n,) vector or an (n, n) matrix, got "
+            f"{repr(k)[:80]}",
             argument=name,
         ) from err
     if a.ndim > 2 or (a.ndim == 2 and a.shape[0] != a.shape[1]):
@@ -85,6 +102,12 @@ def as_gain(k: Any, n: int | None, name: str) -> float | Array:
         )
     if not np.isfinite(a).all():
         raise InvalidArgument(f"{name} must be finite, got {a}", argument=name)
+    if a.size and float(np.abs(a).max()) > MAX_GAIN:
+        raise InvalidArgument(
+            f"{name} must be <= {MAX_GAIN:g} in magnitude (larger gains overflow "
+            f"the torque), got {float(np.abs(a).max()):.3g}",
+            argument=name,
+        )
     if a.ndim == 2:
         scale = max(1.0, float(np.abs(a).max()))
         if np.abs(a - a.T).max() > 1e-12 * scale:
@@ -214,6 +237,22 @@ class Controller(ABC):
         """
         return self
 
+    def _damping(self, q: Array) -> Array | None:
+        """Return ``-∂τ/∂q̇`` (n, n) at ``q`` (the controller's damping), or None.
+
+        :func:`controllers.simulate` with ``integrator="implicit"`` integrates
+        this part implicitly; None (the default for a user's controller) leaves
+        only the plant's viscous friction implicit.
+        """
+        return None
+
+    def _stiffness(self, q: Array) -> Array | None:
+        """Return ``-∂τ/∂q`` (n, n) at ``q`` (the proportional part), or None.
+
+        Used only to say which ``dt`` would be stable when a simulation diverges.
+        """
+        return None
+
     def torque(self, q: Any, qd: Any, q_ref: Any, qd_ref: Any, qdd_ref: Any) -> Array:
         """Return the joint torque (n,) [N·m or N] for the state and the reference.
 
@@ -228,7 +267,8 @@ class Controller(ABC):
             τ (n,), clipped to ``±tau_limit`` when the controller has one.
 
         Raises:
-            InvalidArgument: an input of the wrong length or not finite.
+            InvalidArgument: an input of the wrong length or not finite, or a
+                torque that is not finite.
         """
         n = self.n if self.n is not None else int(np.size(q))
         q = as_vector(q, n, "q")
@@ -239,6 +279,14 @@ class Controller(ABC):
         tau = np.asarray(self._compute(q, qd, q_ref, qd_ref, qdd_ref), dtype=float)
         if tau.shape != (n,):
             tau = np.broadcast_to(tau, (n,)).copy()
+        if not np.isfinite(tau).all():
+            j = int(np.flatnonzero(~np.isfinite(tau))[0])
+            raise InvalidArgument(
+                f"{type(self).__name__}: the torque of joint {j + 1} (index {j}) is "
+                f"not finite for this state; check the gains and the model",
+                argument="controller",
+                index=j,
+            )
         if self.tau_limit is not None:
             np.clip(tau, -self.tau_limit, self.tau_limit, out=tau)
         return tau
@@ -265,3 +313,122 @@ def check_model(model: Any, name: str = "model") -> Any:
             argument=name,
         )
     return model
+
+
+def gain_dim(*gains: float | Array) -> int | None:
+    """Return the joint count fixed by vector/matrix gains (None for scalars).
+
+    Raises:
+        InvalidArgument: the gains disagree on the joint count.
+    """
+    dims = {g.shape[0] for g in gains if isinstance(g, np.ndarray)}
+    if len(dims) > 1:
+        raise InvalidArgument(
+            f"kp and kd must have the same joint count, got {sorted(dims)}",
+            argument="kd",
+        )
+    return dims.pop() if dims else None
+
+
+class GainController(Controller):
+    """A controller with a proportional and a derivative gain (``kp``, ``kd``).
+
+    The gains are kept in one form for the hot loop: scalars or (n,) vectors act
+    elementwise; if either is an (n, n) matrix both are stored as matrices.
+    """
+
+    _kp: Any
+    _kd: Any
+    _matrix: bool
+
+    def _set_gains(self, kp: Any, kd: Any, n: int | None) -> None:
+        self._kp = as_gain(kp, n, "kp")
+        self._kd = as_gain(kd, n, "kd")
+        kpm = isinstance(self._kp, np.ndarray) and self._kp.ndim == 2
+        kdm = isinstance(self._kd, np.ndarray) and self._kd.ndim == 2
+        self._matrix = kpm or kdm
+        if self._matrix:
+            dim = n if n is not None else gain_dim(self._kp, self._kd)
+            # One form for the hot loop: both as (n, n) matrices.
+            self._kp = as_gain_matrix(self._kp, dim)
+            self._kd = as_gain_matrix(self._kd, dim)
+
+    @property
+    def kp(self) -> float | Array:
+        """Proportional gain (scalar, (n,) or (n, n)) [N·m/rad]."""
+        return self._kp
+
+    @property
+    def kd(self) -> float | Array:
+        """Derivative gain (scalar, (n,) or (n, n)) [N·m·s/rad]."""
+        return self._kd
+
+    def _damping(self, q: Array) -> Array | None:
+        return as_gain_matrix(self._kd, self.n if self.n is not None else q.shape[0])
+
+    def _stiffness(self, q: Array) -> Array | None:
+        return as_gain_matrix(self._kp, self.n if self.n is not None else q.shape[0])
+
+    def _pd(self, e: Array, ed: Array) -> Array:
+        if self._matrix:
+            return self._kp @ e + self._kd @ ed
+        v = self._kp * e
+        v += self._kd * ed
+        return v
+
+
+def as_gain_matrix(k: float | Array, n: int | None) -> Array:
+    """Return a gain (scalar, (n,) or (n, n)) as a read-only (n, n) matrix."""
+    if isinstance(k, np.ndarray) and k.ndim == 2:
+        return k
+    assert n is not None  # a matrix gain fixes n
+    m = np.diag(np.broadcast_to(np.asarray(k, dtype=float), (n,))).astype(float)
+    m.setflags(write=False)
+    return m
+
+
+class ModelController(GainController):
+    """Base of the controllers that evaluate a dynamics model (PD + g, CT).
+
+    On a :class:`robots.Robot` they call pinocchio directly on a private
+    ``Data`` (so parallel simulations do not share one); ``_fresh`` gives a copy
+    with its own.
+    """
+
+    model: Any
+    n: int
+
+    def __init__(self, model: Any, kp: Any, kd: Any, *, tau_limit: Any = None) -> None:
+        self.model = check_model(model)
+        self.n = int(model.n)
+        self._set_gains(kp, kd, self.n)
+        self.tau_limit = as_tau_limit(tau_limit, model, self.n, "tau_limit")
+        self._setup()
+
+    def _setup(self) -> None:
+        self._is_robot = isinstance(self.model, Robot)
+        if self._is_robot:
+            self._pm = self.model.model
+            self._pdata = self._pm.createData()
+
+    def _mass_matrix(self, q: Array) -> Array:
+        """The controller model's D(q) (n, n), on its own pinocchio Data."""
+        if self._is_robot:
+            M = pin.crba(self._pm, self._pdata, q)
+            return np.triu(M) + np.triu(M, 1).T
+        return np.asarray(self.model.mass_matrix(q), dtype=float)
+
+    def _fresh(self) -> Any:
+        new = object.__new__(type(self))
+        new.__dict__.update(self.__dict__)
+        new._setup()
+        return new
+
+    def __getstate__(self) -> dict[str, Any]:
+        """Pickle state without the pinocchio Data (rebuilt on unpickling)."""
+        return {k: v for k, v in self.__dict__.items() if k not in ("_pm", "_pdata")}
+
+    def __setstate__(self, state: dict[str, Any]) -> None:
+        """Restore from :meth:`__getstate__` with a fresh pinocchio Data."""
+        self.__dict__.update(state)
+        self._setup()

@@ -18,15 +18,14 @@ import numpy as np
 import pinocchio as pin
 from numpy.typing import NDArray
 
-from .base import Controller
-from .pd import _ModelMixin
+from .base import ModelController, as_gain_matrix
 
 Array = NDArray[np.float64]
 
 __all__ = ["ComputedTorque"]
 
 
-class ComputedTorque(_ModelMixin, Controller):
+class ComputedTorque(ModelController):
     r"""Computed-torque control on the controller's model.
 
     Args:
@@ -52,6 +51,12 @@ class ComputedTorque(_ModelMixin, Controller):
             return pin.rnea(self._pm, self._pdata, q, qd, v)
         m = self.model
         return m.mass_matrix(q) @ v + m.coriolis(q, qd) @ qd + m.gravity(q)
+
+    def _damping(self, q: Array) -> Array | None:
+        return self._mass_matrix(q) @ as_gain_matrix(self._kd, self.n)
+
+    def _stiffness(self, q: Array) -> Array | None:
+        return self._mass_matrix(q) @ as_gain_matrix(self._kp, self.n)
 
     def __repr__(self) -> str:
         name = getattr(self.model, "name", type(self.model).__name__)

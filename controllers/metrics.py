@@ -74,9 +74,11 @@ def joint_table(
 ) -> str:
     """Return a text table of per-joint errors, worst joint (by max/bound) first.
 
+    Joints are numbered from 1 in the table (index j is joint j + 1).
+
     Args:
         stats: the figures from :func:`error_stats`.
-        joints: joint indices to include (default all).
+        joints: 0-based joint indices to include (default all).
         rms_bound: (n,) RMS bounds to show next to the figures, or None.
         max_bound: (n,) max-abs bounds, or None.
         limit: show at most this many rows.
@@ -107,7 +109,8 @@ def joint_table(
             max_bound is not None and stats.max_joint[j] > max_bound[j]
         )
         lines.append(
-            f"{j:>5} {stats.rms_joint[j]:>11.3e} {rb:>11} {stats.max_joint[j]:>11.3e} "
-            f"{mb:>11} {stats.t_max_joint[j]:>12.4f}  {'FAIL' if bad else 'ok'}"
+            f"{j + 1:>5} {stats.rms_joint[j]:>11.3e} {rb:>11} "
+            f"{stats.max_joint[j]:>11.3e} {mb:>11} {stats.t_max_joint[j]:>12.4f}  "
+            f"{'FAIL' if bad else 'ok'}"
         )
     return "\n".join(lines)

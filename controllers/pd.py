@@ -16,103 +16,14 @@ import numpy as np
 import pinocchio as pin
 from numpy.typing import NDArray
 
-from robots import Robot
-
-from .base import Controller, as_gain, as_tau_limit, check_model
+from .base import GainController, ModelController, as_tau_limit, gain_dim
 
 Array = NDArray[np.float64]
 
 __all__ = ["PD", "PDGravity"]
 
 
-def _gain_dim(*gains: float | Array) -> int | None:
-    dims = {g.shape[0] for g in gains if isinstance(g, np.ndarray)}
-    if len(dims) > 1:
-        from robots.errors import InvalidArgument
-
-        raise InvalidArgument(
-            f"kp and kd must have the same joint count, got {sorted(dims)}",
-            argument="kd",
-        )
-    return dims.pop() if dims else None
-
-
-class _GainMixin:
-    _kp: Any
-    _kd: Any
-    _matrix: bool
-
-    def _set_gains(self, kp: Any, kd: Any, n: int | None) -> None:
-        self._kp = as_gain(kp, n, "kp")
-        self._kd = as_gain(kd, n, "kd")
-        kpm = isinstance(self._kp, np.ndarray) and self._kp.ndim == 2
-        kdm = isinstance(self._kd, np.ndarray) and self._kd.ndim == 2
-        self._matrix = kpm or kdm
-        if self._matrix:
-            dim = n if n is not None else _gain_dim(self._kp, self._kd)
-            # One form for the hot loop: both as (n, n) matrices.
-            self._kp = _as_matrix(self._kp, dim)
-            self._kd = _as_matrix(self._kd, dim)
-
-    @property
-    def kp(self) -> float | Array:
-        """Proportional gain (scalar, (n,) or (n, n)) [N·m/rad]."""
-        return self._kp
-
-    @property
-    def kd(self) -> float | Array:
-        """Derivative gain (scalar, (n,) or (n, n)) [N·m·s/rad]."""
-        return self._kd
-
-    def _pd(self, e: Array, ed: Array) -> Array:
-        if self._matrix:
-            return self._kp @ e + self._kd @ ed
-        v = self._kp * e
-        v += self._kd * ed
-        return v
-
-
-def _as_matrix(k: float | Array, n: int | None) -> Array:
-    if isinstance(k, np.ndarray) and k.ndim == 2:
-        return k
-    assert n is not None  # a matrix gain fixes n
-    m = np.diag(np.broadcast_to(np.asarray(k, dtype=float), (n,))).astype(float)
-    m.setflags(write=False)
-    return m
-
-
-class _ModelMixin(_GainMixin):
-    """Shared set-up of the controllers that evaluate a dynamics model.
-
-    On a :class:`robots.Robot` they call pinocchio directly on a private
-    ``Data`` (so parallel simulations do not share one); ``_fresh`` gives a copy
-    with its own.
-    """
-
-    model: Any
-    n: int
-
-    def __init__(self, model: Any, kp: Any, kd: Any, *, tau_limit: Any = None) -> None:
-        self.model = check_model(model)
-        self.n = int(model.n)
-        self._set_gains(kp, kd, self.n)
-        self.tau_limit = as_tau_limit(tau_limit, model, self.n, "tau_limit")
-        self._setup()
-
-    def _setup(self) -> None:
-        self._is_robot = isinstance(self.model, Robot)
-        if self._is_robot:
-            self._pm = self.model.model
-            self._pdata = self._pm.createData()
-
-    def _fresh(self) -> Any:
-        new = object.__new__(type(self))
-        new.__dict__.update(self.__dict__)
-        new._setup()
-        return new
-
-
-class PD(_GainMixin, Controller):
+class PD(GainController):
     r"""Model-free PD control, :math:`\tau = K_p e + K_d \dot e`.
 
     Args:
@@ -130,7 +41,7 @@ class PD(_GainMixin, Controller):
     def __init__(self, kp: Any, kd: Any, *, tau_limit: Any = None) -> None:
         self._set_gains(kp, kd, None)
         if isinstance(self._kp, np.ndarray) or isinstance(self._kd, np.ndarray):
-            self.n = _gain_dim(self._kp, self._kd)
+            self.n = gain_dim(self._kp, self._kd)
         self.tau_limit = as_tau_limit(tau_limit, None, self.n, "tau_limit")
         if self.n is None and self.tau_limit is not None:
             self.n = self.tau_limit.shape[0]
@@ -144,7 +55,7 @@ class PD(_GainMixin, Controller):
         return f"PD(kp={self._kp!r}, kd={self._kd!r})"
 
 
-class PDGravity(_ModelMixin, Controller):
+class PDGravity(ModelController):
     r"""PD control with gravity compensation, :math:`\tau = K_p e + K_d \dot e + g(q)`.
 
     ``g`` comes from the controller's ``model``, which may differ from the plant

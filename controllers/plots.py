@@ -21,7 +21,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from robots.errors import InvalidArgument, MissingDependency
-from robots.validation import as_array, as_scalar
+from robots.validation import as_array, as_output_path, as_scalar, writing
 
 Array = NDArray[np.float64]
 
@@ -45,29 +45,13 @@ def _figure(n_rows: int, *, width: float = 9.0, row_height: float = 2.8) -> Any:
 
 
 def _check_path(path: Any) -> str:
-    if not isinstance(path, (str, os.PathLike)):
-        raise InvalidArgument(
-            f"path must be a file path (str or os.PathLike), got {type(path).__name__}",
-            argument="path",
-        )
-    text = os.fspath(path)
-    if not text or os.path.isdir(text):
-        raise InvalidArgument(
-            f"path must be a file path, got the directory {text!r}", argument="path"
-        )
-    folder = os.path.dirname(os.path.abspath(text))
-    if not os.path.isdir(folder):
-        raise InvalidArgument(
-            f"path: directory {folder!r} does not exist (create it first); "
-            f"got path {text!r}",
-            argument="path",
-        )
-    return text
+    return as_output_path(path, "path")
 
 
 def _save(fig: Any, path: str) -> str:
     fig.tight_layout()
-    fig.savefig(path, format="png", dpi=_DPI)
+    with writing(path, "path"):
+        fig.savefig(path, format="png", dpi=_DPI)
     return path
 
 

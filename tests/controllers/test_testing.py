@@ -29,16 +29,16 @@ def test_failure_message_tables_the_worst_joint_first_with_its_time():
     with pytest.raises(AssertionError) as info:
         testing.assert_tracking(res, max=3e-3)
     msg = str(info.value)
-    assert "joints [1, 2]" in msg
+    assert "joints 2, 3 (indices 1, 2)" in msg
     rows = [line.split() for line in msg.splitlines()[3:]]
-    assert [int(r[0]) for r in rows] == [2, 1, 0]  # by max error / bound
+    assert [int(r[0]) for r in rows] == [3, 2, 1]  # by max error / bound, from 1
     assert float(rows[0][5]) == pytest.approx(0.7)  # time of the spike
     assert rows[0][-1] == "FAIL" and rows[2][-1] == "ok"
 
 
 def test_rms_bound_is_per_joint():
     res = fake_result([1e-3, 4e-3])
-    with pytest.raises(AssertionError, match=r"joints \[1\]"):
+    with pytest.raises(AssertionError, match=r"joint 2 \(index 1\)"):
         testing.assert_tracking(res, rms=2e-3)
     testing.assert_tracking(res, rms=[1e-3, 3e-3])  # 4e-3 / sqrt(2) = 2.83e-3
 
