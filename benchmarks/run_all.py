@@ -140,12 +140,26 @@ def _control(text: str) -> list[Row]:
     ]
 
 
+def _tuning(text: str) -> list[Row]:
+    rows = []
+    m = re.search(r"design_pd = ([\d.]+) ms", text)
+    if m:
+        v = float(m[1])
+        rows.append(("tuning", "design_pd ms/call", v, "<= 50 ms", v <= 50.0))
+    m = re.search(r"old / design_pd = ([\d.]+)x", text)
+    if m:
+        v = float(m[1])
+        rows.append(("tuning", "old step_response path / design_pd", v, "report", True))
+    return rows
+
+
 BENCHES: dict[str, tuple[str, Callable[[str], list[Row]]]] = {
     "dynamics": ("bench_dynamics.py", _dynamics),
     "lagrangian": ("bench_lagrangian.py", _lagrangian),
     "ik": ("bench_ik.py", _ik),
     "trajectories": ("bench_trajectories.py", _trajectories),
     "control": ("bench_control.py", _control),
+    "tuning": ("bench_tuning.py", _tuning),
 }
 
 

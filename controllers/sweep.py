@@ -82,6 +82,20 @@ class SweepResult:
         return "\n".join(lines)
 
 
+def _values(v: Any, name: Any) -> list[Any]:
+    """The values of one grid entry: a non-empty iterable that is not a string."""
+    if isinstance(v, (str, bytes, Mapping)) or not isinstance(v, Iterable):
+        raise InvalidArgument(
+            f"grid[{name!r}] must be a list of values (e.g. {{{name!r}: [{v!r:.20}]}})"
+            f", got {type(v).__name__}",
+            argument="grid",
+        )
+    out = list(v)
+    if not out:
+        raise InvalidArgument(f"grid[{name!r}] must not be empty", argument="grid")
+    return out
+
+
 def expand_grid(
     grid: Mapping[str, Iterable[Any]] | Sequence[Mapping[str, Any]],
 ) -> list[dict[str, Any]]:
@@ -92,7 +106,8 @@ def expand_grid(
             sequence of parameter dicts used as they are.
 
     Raises:
-        InvalidArgument: an empty grid or entries that are not mappings.
+        InvalidArgument: an empty grid, a value that is not a list of values
+            (``{"kp": 5}``), or entries that are not mappings.
     """
     if isinstance(grid, Mapping):
         names = list(grid)
@@ -100,7 +115,7 @@ def expand_grid(
             raise InvalidArgument(
                 "grid must contain at least one gain set", argument="grid"
             )
-        values = [list(grid[k]) for k in names]
+        values = [_values(grid[k], k) for k in names]
         combos = [dict(zip(names, c, strict=True)) for c in itertools.product(*values)]
     elif isinstance(grid, Sequence) and not isinstance(grid, (str, bytes)):
         if not all(isinstance(p, Mapping) for p in grid):

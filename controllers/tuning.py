@@ -33,7 +33,8 @@ from numpy.typing import NDArray
 from robots.errors import InvalidArgument
 from robots.validation import as_scalar
 
-from .base import check_model
+from .base import MAX_GAIN, check_model
+from .step_response import second_order_step_info
 
 Array = NDArray[np.float64]
 
@@ -53,7 +54,11 @@ __all__ = [
 ]
 
 
-@dataclass(frozen=True)
+def _fmt(x: float) -> str:
+    return f"{x:.4g}"
+
+
+@dataclass(frozen=True, repr=False)
 class CTDesign:
     """Computed-torque gains and the predicted per-joint error dynamics.
 
@@ -63,9 +68,9 @@ class CTDesign:
         method: ``"place"``, ``"acker"`` or ``"lqr"``.
         poles: (2,) closed-loop poles of one joint's error dynamics.
         system: the closed-loop transfer function ``Kp / (s² + Kd s + Kp)``
-            (``control.TransferFunction``) of joint 0.
-        step: ``control.step_info`` of ``system`` (RiseTime, Overshoot [%],
-            SettlingTime, ...).
+            (``control.TransferFunction``) of joint 1 (index 0).
+        step: the ``control.step_info`` metrics of ``system`` (RiseTime,
+            Overshoot [%], SettlingTime, ...), in closed form (:func:`step_info`).
     """
 
     kp: Array
@@ -76,6 +81,16 @@ class CTDesign:
     poles: Array
     system: Any
     step: dict[str, float]
+
+    def __repr__(self) -> str:
+        st = self.step
+        return (
+            f"CTDesign(n={self.kp.shape[0]}, kp={_fmt(self.kp[0])} 1/s², "
+            f"kd={_fmt(self.kd[0])} 1/s, wn={_fmt(self.wn)} rad/s, "
+            f"zeta={_fmt(self.zeta)}, method={self.method!r}, rise "
+            f"{_fmt(st['RiseTime'])} s, overshoot {st['Overshoot']:.2f} %, settling "
+            f"{_fmt(st['SettlingTime'])} s)"
+        )
 
 
 @dataclass(frozen=True)
@@ -95,7 +110,7 @@ class Margins:
     inertia: float
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, repr=False)
 class PDDesign:
     """PD gains from the effective joint inertia, with margins.
 
@@ -106,7 +121,8 @@ class PDDesign:
         wn, zeta: the design frequency [rad/s] and damping ratio at ``inertia_max``.
         margins_at_max, margins_at_min: per-joint :class:`Margins` of the loop at
             the largest and the smallest inertia.
-        step: ``control.step_info`` per joint at ``inertia_max`` (list of dicts).
+        step: the ``control.step_info`` metrics per joint at ``inertia_max``
+            (closed form, :func:`step_info`). ``str(design)`` is a table.
     """
 
     kp: Array
@@ -118,6 +134,32 @@ class PDDesign:
     margins_at_max: tuple[Margins, ...]
     margins_at_min: tuple[Margins, ...]
     step: tuple[dict[str, float], ...]
+
+    def __repr__(self) -> str:
+        return (
+            f"PDDesign(n={self.kp.shape[0]}, wn={_fmt(self.wn)} rad/s, "
+            f"zeta={_fmt(self.zeta)}, kp={np.array2string(self.kp, precision=4)}, "
+            f"kd={np.array2string(self.kd, precision=4)})"
+        )
+
+    def __str__(self) -> str:
+        """A table: one row per joint (numbered from 1) with gains and figures."""
+        head = (
+            f"PD design at wn = {_fmt(self.wn)} rad/s, zeta = {_fmt(self.zeta)} "
+            "(at the largest inertia)\n"
+            f"{'joint':>5} {'kp':>10} {'kd':>10} {'J max':>10} {'J min':>10} "
+            f"{'PM max':>7} {'PM min':>7} {'rise [s]':>9} {'OS [%]':>7}"
+        )
+        rows = [head]
+        for j in range(self.kp.shape[0]):
+            rows.append(
+                f"{j + 1:>5} {self.kp[j]:>10.4g} {self.kd[j]:>10.4g} "
+                f"{self.inertia_max[j]:>10.4g} {self.inertia_min[j]:>10.4g} "
+                f"{self.margins_at_max[j].phase_margin:>7.1f} "
+                f"{self.margins_at_min[j].phase_margin:>7.1f} "
+                f"{self.step[j]['RiseTime']:>9.4g} {self.step[j]['Overshoot']:>7.2f}"
+            )
+        return "\n".join(rows)
 
 
 @dataclass(frozen=True)
@@ -159,17 +201,41 @@ def closed_loop(kp: float, kd: float, inertia: float = 1.0) -> control.TransferF
 
 
 def step_info(kp: float, kd: float, inertia: float = 1.0) -> dict[str, float]:
-    """Return ``control.step_info`` of :func:`closed_loop` (rise time 10–90 %).
+    """Return the step metrics of :func:`closed_loop` in closed form.
+
+    The keys and definitions are ``control.step_info``'s (rise time 10–90 %,
+    2 % settling, overshoot in %); the values are exact
+    (:func:`controllers.step_response.second_order_step_info`), not read off a
+    sampled response. For ζ >= 1 ``PeakTime`` is inf (the final value is the
+    supremum).
 
     Args:
-        kp: proportional gain.
-        kd: derivative gain.
-        inertia: J.
+        kp: proportional gain, > 0.
+        kd: derivative gain, > 0.
+        inertia: J, > 0.
+
+    Raises:
+        InvalidArgument: a gain or the inertia not finite and > 0.
     """
-    sys = closed_loop(kp, kd, inertia)
-    wn = math.sqrt(kp / inertia)
-    T = np.linspace(0.0, 40.0 / wn, 40001)
-    return dict(control.step_info(sys, T=T))
+    return second_order_step_info(
+        as_scalar(kp, "kp", positive=True),
+        as_scalar(kd, "kd", positive=True),
+        as_scalar(inertia, "inertia", positive=True),
+    )
+
+
+def _wn_zeta(wn: Any, zeta: Any) -> tuple[float, float]:
+    """Validate a natural frequency and damping ratio (gains stay <= MAX_GAIN)."""
+    wn = as_scalar(wn, "wn", positive=True)
+    zeta = as_scalar(zeta, "zeta", positive=True)
+    bound = math.sqrt(MAX_GAIN) / 1e3  # wn² J stays a valid gain for J <= 1e6
+    if wn > bound or zeta > 1e6:
+        raise InvalidArgument(
+            f"wn must be <= {bound:g} rad/s and zeta <= 1e6 (the gains must stay "
+            f"finite), got wn = {wn:g}, zeta = {zeta:g}",
+            argument="wn" if wn > bound else "zeta",
+        )
+    return wn, zeta
 
 
 def _poles(wn: float, zeta: float) -> Array:
@@ -196,8 +262,7 @@ def design_computed_torque(
         InvalidArgument: wn or zeta not positive, bad n or method, or ζ < 1/√2
             with ``"lqr"``.
     """
-    wn = as_scalar(wn, "wn", positive=True)
-    zeta = as_scalar(zeta, "zeta", positive=True)
+    wn, zeta = _wn_zeta(wn, zeta)
     if not isinstance(n, (int, np.integer)) or n < 1:
         raise InvalidArgument(f"n must be an integer >= 1, got {n!r}", argument="n")
     sys = double_integrator()
@@ -326,8 +391,7 @@ def design_pd(
     Raises:
         InvalidArgument: bad wn/zeta or no configurations.
     """
-    wn = as_scalar(wn, "wn", positive=True)
-    zeta = as_scalar(zeta, "zeta", positive=True)
+    wn, zeta = _wn_zeta(wn, zeta)
     Jmax, Jmin = effective_inertia(model, reference, samples=samples, q=q)
     kp = Jmax * wn * wn
     kd = 2.0 * zeta * wn * Jmax

@@ -125,3 +125,47 @@ def test_bad_sweep_arguments_raise(setup, args, kwargs, match):
     arm, ref, make = setup
     with pytest.raises(ArmtrackError, match=match):
         sweep(args.get("grid", GRID), make, arm, ref, **kwargs)
+
+
+def test_process_pool_sweep_on_a_ptp_reference_gives_the_serial_answer():
+    # issue 15: a ptp Trajectory (lazily built from ruckig) crosses to processes
+    import multiprocessing
+    from concurrent.futures import ProcessPoolExecutor
+
+    from planner import ptp
+
+    arm = models.planar_2r()
+    ref = ptp(arm, [0.0, 0.0], [0.5, -0.4])
+    make = functools.partial(make_pdg, arm)
+    grid = {"kp": [50.0, 400.0], "kd": [10.0]}
+    serial = sweep(grid, make, arm, ref, keep_results=True)
+    ctx = multiprocessing.get_context("spawn")  # no inherited state: a real pickle
+    with ProcessPoolExecutor(max_workers=2, mp_context=ctx) as pool:
+        par = sweep(grid, make, arm, ref, executor=pool, keep_results=True)
+    assert [e.params for e in par.entries] == [e.params for e in serial.entries]
+    for a, b in zip(par.entries, serial.entries, strict=True):
+        np.testing.assert_array_equal(a.result.q, b.result.q)
+
+
+def test_controllers_results_and_designs_pickle():
+    import pickle
+
+    from controllers import PD, tuning
+
+    arm = models.planar_2r()
+    ref = Sine([0.3, 0.5], 0.3, 3.0, 0.2)
+    for ctrl in (
+        PD(10.0, 1.0),
+        PDGravity(arm, [10.0, 5.0], 1.0),
+        ComputedTorque(arm, 100.0, 20.0),
+    ):
+        copy = pickle.loads(pickle.dumps(ctrl))
+        a = simulate(arm, ctrl, ref, q0=[0.25, 0.45])
+        b = simulate(arm, copy, ref, q0=[0.25, 0.45])
+        np.testing.assert_array_equal(a.q, b.q)
+        back = pickle.loads(pickle.dumps(a))
+        np.testing.assert_array_equal(back.error, a.error)
+    design = tuning.design_pd(arm, ref, wn=10.0)
+    np.testing.assert_array_equal(pickle.loads(pickle.dumps(design)).kp, design.kp)
+    ct = tuning.design_computed_torque(10.0)
+    assert pickle.loads(pickle.dumps(ct)).step == ct.step

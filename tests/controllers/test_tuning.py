@@ -2,6 +2,7 @@
 
 import math
 
+import control
 import numpy as np
 import pytest
 
@@ -157,3 +158,56 @@ def test_compare_response_needs_a_step():
         tuning.compare_response(d, res)
     with pytest.raises(ArmtrackError, match="give a reference or an"):
         tuning.effective_inertia(arm)
+
+
+# ------------------------------------------- closed-form step metrics (issue 14)
+@pytest.mark.parametrize(
+    ("kp", "kd", "J"),
+    [
+        (100.0, 4.0, 1.0),  # zeta = 0.2
+        (100.0, 10.0, 1.0),  # 0.5
+        (400.0, 28.28, 1.0),  # 0.707
+        (100.0, 20.0, 1.0),  # 1 (critical)
+        (100.0, 30.0, 1.0),  # 1.5
+        (2.5, 0.3, 0.05),  # a PD joint: wn = 7.07, zeta = 0.42
+        (900.0, 400.0, 2.0),  # overdamped, J != 1
+    ],
+)
+def test_closed_form_step_metrics_match_python_control(kp, kd, J):
+    # independent oracle: python-control's step_info on a dense sampled response;
+    # its times are quantised to the grid, so they agree to within two samples
+    from controllers.step_response import second_order_step_info
+
+    ours = second_order_step_info(kp, kd, J)
+    wn, zeta = math.sqrt(kp / J), kd / (2.0 * math.sqrt(kp * J))
+    horizon = 10.0 * (2.0 * zeta + 1.0 / zeta) / wn  # the slowest mode settles
+    T = np.linspace(0.0, horizon, 60001)
+    ref = control.step_info(control.tf([kp], [J, kd, kp]), T=T)
+    grid = T[1]
+    # a sampled maximum misses the true one by at most max|y''| grid² / 2, and
+    # |y''| <= 2 wn² for these responses
+    peak_tol = wn * wn * grid * grid
+    assert ours["RiseTime"] == pytest.approx(ref["RiseTime"], abs=2 * grid)
+    assert ours["SettlingTime"] == pytest.approx(ref["SettlingTime"], abs=2 * grid)
+    assert ours["Overshoot"] == pytest.approx(ref["Overshoot"], abs=100 * peak_tol)
+    assert ours["SettlingMax"] == pytest.approx(ref["SettlingMax"], abs=peak_tol)
+    assert ours["SettlingMin"] == pytest.approx(ref["SettlingMin"], abs=1e-4)
+    if zeta < 1.0:
+        assert ours["PeakTime"] == pytest.approx(ref["PeakTime"], abs=2 * grid)
+        assert ours["Peak"] == pytest.approx(ref["Peak"], abs=peak_tol)
+    else:
+        assert ours["PeakTime"] == math.inf and ours["Overshoot"] == 0.0
+
+
+def test_design_pd_prints_a_table_numbered_from_one():
+    arm = models.ur5()
+    q = np.tile(arm.default_q, (3, 1)) + np.linspace(0.0, 0.3, 3)[:, None]
+    d = tuning.design_pd(arm, q=q, wn=15.0)
+    lines = str(d).splitlines()
+    assert len(lines) == 2 + arm.n and "{" not in str(d)
+    rows = [line.split() for line in lines[2:]]
+    assert [int(r[0]) for r in rows] == list(range(1, arm.n + 1))
+    np.testing.assert_allclose([float(r[1]) for r in rows], d.kp, rtol=1e-3)
+    assert repr(d).startswith("PDDesign(n=6, wn=15 rad/s") and len(repr(d)) < 300
+    ct = tuning.design_computed_torque(10.0, 0.7)
+    assert repr(ct).startswith("CTDesign(n=1, kp=100 1/s²") and "{" not in repr(ct)
