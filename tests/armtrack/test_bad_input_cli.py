@@ -154,7 +154,7 @@ def test_bad_input_is_rejected_with_a_named_armtrack_error(
 
 
 def test_battery_is_large_and_ids_are_unique():
-    BATTERY.check_table(minimum=1)
+    BATTERY.check_table(minimum=10)
 
 
 def test_unreachable_ik_in_cli_is_exit_1_not_an_error():

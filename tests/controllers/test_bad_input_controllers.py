@@ -5,6 +5,8 @@ The harness and the conventions are in ``tests/bad_input_support.py``.
 
 from __future__ import annotations
 
+from types import SimpleNamespace
+
 import numpy as np
 import pytest
 
@@ -18,6 +20,7 @@ from robots.errors import (
     InvalidArgument,
 )
 from tests.bad_input_support import (
+    HUGE_INT,
     INF,
     NAN,
     BadShapeRef,
@@ -250,6 +253,249 @@ case(
 )
 
 
+# ---- issue 15: gains of every controller, table-driven ---------------------
+BAD_GAINS = [
+    ("nan", NAN, "must be finite"),
+    ("inf", INF, "must be finite"),
+    ("negative", -1.0, "must be >= 0"),
+    ("str-number", "1", "must be a number"),
+    ("none", None, "must be a number"),
+    ("true", True, "must be a number"),
+    ("huge-int", HUGE_INT, "must be a number"),
+    ("1e300", 1e300, "must be <= 1e\\+50"),
+    ("1e51-vector", [1.0, 1e51], "must be <= 1e\\+50"),
+    ("nonsymmetric", [[1.0, 2.0], [3.0, 4.0]], "must be a symmetric"),
+    ("3d", np.ones((2, 2, 2)), "must be a scalar"),
+    ("dict", {"a": 1.0}, "must be"),
+    ("list-with-str", [1.0, "a"], "must be"),
+]
+CTORS = {
+    "PD": lambda **g: PD(**g),
+    "PDGravity": lambda **g: PDGravity(R2, **g),
+    "ComputedTorque": lambda **g: ComputedTorque(R2, **g),
+}
+for _ctor, _make in CTORS.items():
+    for _arg in ("kp", "kd"):
+        for _name, _value, _match in BAD_GAINS:
+            case(
+                f"{_ctor}-{_arg}-bad-{_name}",
+                lambda t, m=_make, a=_arg, v=_value: m(**{"kp": 1.0, "kd": 1.0, a: v}),
+                InvalidArgument,
+                f"{_arg} {_match}",
+            )
+        if _ctor != "PD":  # PD takes any joint count
+            case(
+                f"{_ctor}-{_arg}-bad-length",
+                lambda t, m=_make, a=_arg: m(**{"kp": 1.0, "kd": 1.0, a: [1, 2, 3]}),
+                InvalidArgument,
+                f"{_arg} must be a scalar, a vector of length 2",
+            )
+
+# ---- issue 15: simulate options, table-driven -----------------------------
+BAD_PER_JOINT = [
+    ("str", "a", "must be a number"),
+    ("str-list", ["a", "b"], "must be a number"),
+    ("nan", NAN, "must be finite"),
+    ("negative", -1.0, r"must be >= 0 per joint; joint 1 \(index 0\)"),
+    ("negative-joint-2", [0.1, -1.0], r"must be >= 0 per joint; joint 2 \(index 1\)"),
+    ("length", [1.0, 2.0, 3.0], "must be a vector of length 2"),
+    ("huge-int", HUGE_INT, "must be a number"),
+    ("matrix", [[1.0]], "must be a number or a vector of length 2"),
+    ("true", True, "must be a number"),
+]
+for _opt in ("friction_viscous", "friction_coulomb", "noise_std", "noise_std_qd"):
+    for _name, _value, _match in BAD_PER_JOINT:
+        case(
+            f"simulate-{_opt}-{_name}",
+            lambda t, o=_opt, v=_value: _sim(**{o: v}),
+            InvalidArgument,
+            f"{_opt} {_match}",
+        )
+for _name, _value in [("negative", -1), ("str", "abc"), ("float", 1.5)]:
+    case(
+        f"simulate-seed-{_name}",
+        lambda t, v=_value: _sim(seed=v, noise_std=0.01),
+        InvalidArgument,
+        "seed must be None, an int >= 0 or a numpy Generator",
+    )
+case("simulate-seed-bool", lambda t: _sim(seed=True), InvalidArgument, "seed must be")
+case("simulate-seed-list", lambda t: _sim(seed=[1]), InvalidArgument, "seed must be")
+
+
+class _Eternal:
+    """A reference lasting 1e12 s (at 1 kHz: 1e15 steps)."""
+
+    duration = 1e12
+
+    def sample(self, t):
+        raise AssertionError("simulate must refuse before sampling")
+
+
+_STEP_CASES = [
+    (
+        "dt-1e-9",
+        dict(dt=1e-9),
+        "duration / dt = 3.57e\\+08 steps is more than max_steps",
+    ),
+    ("reference-1e12-s", dict(ref=_Eternal()), "1e\\+15 steps is more than max"),
+    ("duration-1e12", dict(duration=1e12), "steps is more than max_steps"),
+    ("dt-huge-int", dict(dt=HUGE_INT), "dt must be finite, got an int too large"),
+    ("dt-nan", dict(dt=NAN), "dt must be finite"),
+    ("dt-inf", dict(dt=INF), "dt must be finite"),
+    ("dt-true", dict(dt=True), "dt must be a real number"),
+    ("dt-none", dict(dt=None), "dt must be a real number"),
+    ("duration-huge-int", dict(duration=HUGE_INT), "duration must be finite"),
+    ("max_steps-str", dict(max_steps="many"), "max_steps must be an int"),
+    ("max_steps-bool", dict(max_steps=True), "max_steps must be an int"),
+    ("max_steps-small", dict(max_steps=10), "more than max_steps = 10"),
+    ("integrator-implicitfast", dict(integrator="implicitfast"), "integrator"),
+    ("integrator-none", dict(integrator=None), "integrator must be one of"),
+]
+for _name, _kw, _match in _STEP_CASES:
+    case(f"simulate-bad-{_name}", lambda t, k=_kw: _sim(**k), InvalidArgument, _match)
+
+# ---- issue 15: assert_tracking ----------------------------------------------
+RES_R2 = _sim()
+NO_TOOL = SimpleNamespace(t=RES_R2.t, error=RES_R2.error, tool_rms_error=None)
+_TRACK_CASES = [
+    ("tool_rms-nan", dict(tool_rms=NAN), "tool_rms must be finite"),
+    ("tool_rms-negative", dict(tool_rms=-1.0), "tool_rms must be > 0"),
+    ("tool_rms-zero", dict(tool_rms=0.0), "tool_rms must be > 0"),
+    ("tool_rms-str", dict(tool_rms="1"), "tool_rms must be a real number"),
+    ("tool_rms-huge-int", dict(tool_rms=HUGE_INT), "tool_rms must be finite"),
+    ("after-none", dict(rms=1.0, after=None), "after must be a real number"),
+    ("after-str", dict(rms=1.0, after="0.1"), "after must be a real number"),
+    ("after-nan", dict(rms=1.0, after=NAN), "after must be finite"),
+    ("after-inf", dict(rms=1.0, after=INF), "after must be finite"),
+    ("after-beyond", dict(rms=1.0, after=1e3), "after must be a time within"),
+    ("rms-huge-int", dict(rms=HUGE_INT), "rms must be a number > 0"),
+    ("max-nan", dict(max=NAN), "max must be a number > 0"),
+    ("joints-float", dict(rms=1.0, joints=[0.5]), "joints must be joint indices"),
+    ("joints-str", dict(rms=1.0, joints=["a"]), "joints must be joint indices"),
+    ("joints-negative", dict(rms=1.0, joints=[-1]), "joints must be joint indices"),
+    ("joints-empty", dict(rms=1.0, joints=[]), "joints must be joint indices"),
+]
+for _name, _kw, _match in _TRACK_CASES:
+    case(
+        f"assert_tracking-{_name}",
+        lambda t, k=_kw: controllers.testing.assert_tracking(RES_R2, **k),
+        InvalidArgument,
+        _match,
+    )
+case(
+    "assert_tracking-tool_rms-without-tool-error",
+    lambda t: controllers.testing.assert_tracking(NO_TOOL, tool_rms=1e-3),
+    InvalidArgument,
+    "tool_rms needs a result with a tool error",
+)
+
+
+# ---- issue 15: sweep grids ---------------------------------------------------
+def _make_pd(kp=10.0, kd=1.0):
+    return PD(kp, kd)
+
+
+_SWEEP_CASES = [
+    ("grid-scalar-value", {"kp": 5}, r"grid\['kp'\] must be a list of values"),
+    ("grid-str-value", {"kp": "ab"}, r"grid\['kp'\] must be a list of values"),
+    ("grid-dict-value", {"kp": {"a": 1}}, r"grid\['kp'\] must be a list"),
+    ("grid-empty-value", {"kp": []}, r"grid\['kp'\] must not be empty"),
+    ("grid-empty", {}, "grid must contain at least one gain set"),
+    ("grid-int", 5, "grid must be a mapping"),
+    ("grid-str", "kp", "grid must be a mapping"),
+    ("grid-list-of-ints", [1, 2], "grid must be a mapping name -> values"),
+]
+for _name, _grid, _match in _SWEEP_CASES:
+    case(
+        f"sweep-{_name}",
+        lambda t, g=_grid: controllers.sweep(g, _make_pd, R2, TRAJ_R2),
+        InvalidArgument,
+        _match,
+    )
+case(
+    "sweep-metric",
+    lambda t: controllers.sweep({"kp": [1.0]}, _make_pd, R2, TRAJ_R2, metric="x"),
+    InvalidArgument,
+    "metric must be one of",
+)
+case(
+    "sweep-executor",
+    lambda t: controllers.sweep(
+        {"kp": [1.0]}, _make_pd, R2, TRAJ_R2, executor=object()
+    ),
+    InvalidArgument,
+    "executor must be a concurrent.futures.Executor",
+)
+case(
+    "sweep-make_controller",
+    lambda t: controllers.sweep({"kp": [1.0]}, 5, R2, TRAJ_R2),
+    InvalidArgument,
+    "make_controller must be a callable",
+)
+
+# ---- issue 15: gain design -------------------------------------------------
+_TUNING_CASES = [
+    ("design_pd-wn-1e300", lambda: _tuning().design_pd(R2, TRAJ_R2, wn=1e300), "wn"),
+    (
+        "design_pd-wn-huge-int",
+        lambda: _tuning().design_pd(R2, TRAJ_R2, wn=HUGE_INT),
+        "wn must be finite",
+    ),
+    (
+        "design_pd-zeta-negative",
+        lambda: _tuning().design_pd(R2, TRAJ_R2, wn=5.0, zeta=-1.0),
+        "zeta must be > 0",
+    ),
+    (
+        "design_pd-zeta-1e300",
+        lambda: _tuning().design_pd(R2, TRAJ_R2, wn=5.0, zeta=1e300),
+        "zeta <= 1e6",
+    ),
+    (
+        "design_computed_torque-wn-huge-int",
+        lambda: _tuning().design_computed_torque(HUGE_INT),
+        "wn must be finite",
+    ),
+    ("step_info-kp-negative", lambda: _tuning().step_info(-1.0, 1.0), "kp must be >"),
+    ("step_info-kd-nan", lambda: _tuning().step_info(1.0, NAN), "kd must be finite"),
+    (
+        "step_info-inertia-zero",
+        lambda: _tuning().step_info(1.0, 1.0, 0.0),
+        "inertia must be > 0",
+    ),
+]
+for _name, _call, _match in _TUNING_CASES:
+    case(f"tuning-{_name}", lambda t, c=_call: c(), InvalidArgument, _match)
+
+
+def _tuning():
+    return controllers.tuning
+
+
+# ---- issue 15: every writer of this package --------------------------------
+_WRITERS = {
+    "plot": lambda p: controllers.plot(RES_R2, p),
+    "plot_trajectory": lambda p: controllers.plot_trajectory(TRAJ_R2, p),
+}
+_BAD_PATHS = [
+    ("dir-slash", lambda t: str(t / "newdir") + "/", "directory or empty path"),
+    ("existing-dir", lambda t: str(t), "directory or empty path"),
+    ("nul", lambda t: str(t / "a\0b.png"), "without NUL"),
+    ("long-name", lambda t: str(t / ("x" * 300)), "at most 255 bytes"),
+    ("dev-full", lambda t: "/dev/full", "cannot write '/dev/full'"),
+    ("missing-dir", lambda t: str(t / "no" / "x.png"), "does not exist"),
+    ("bytes-missing-dir", lambda t: b"/nonexistent-dir/x.png", "does not exist"),
+]
+for _writer, _write in _WRITERS.items():
+    for _name, _path, _match in _BAD_PATHS:
+        case(
+            f"{_writer}-path-{_name}",
+            lambda t, w=_write, p=_path: w(p(t)),
+            InvalidArgument,
+            "path.*" + _match,
+        )
+
+
 @pytest.mark.parametrize(("call", "expected", "match"), BATTERY.params())
 def test_bad_input_is_rejected_with_a_named_armtrack_error(
     tmp_path, call, expected, match
@@ -258,4 +504,4 @@ def test_bad_input_is_rejected_with_a_named_armtrack_error(
 
 
 def test_battery_is_large_and_ids_are_unique():
-    BATTERY.check_table(minimum=1)
+    BATTERY.check_table(minimum=220)

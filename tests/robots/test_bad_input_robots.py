@@ -740,7 +740,7 @@ def test_bad_input_is_rejected_with_a_named_armtrack_error(
 
 
 def test_battery_is_large_and_ids_are_unique():
-    BATTERY.check_table(minimum=1)
+    BATTERY.check_table(minimum=130)
 
 
 def test_dh_replace_revalidates():
