@@ -26,13 +26,24 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from robots import ArmtrackError
+from planner import ptp
+from robots import ArmtrackError, models
 
 FAIL_FAST_S = 5.0  # every bad input must be rejected well within this [s]
 EXIT2 = "exit-2"  # marker: a CLI case, main() must return 2
 NAN = float("nan")
 INF = float("inf")
 HUGE_INT = 10**309  # a Python int that overflows a float
+
+# shared fixtures of the battery files
+UR5 = models.ur5()
+R2 = models.planar_2r()
+PANDA = models.panda()
+ELBOW = models.elbow_6dof()
+Q_UR5 = np.array([0.1, -1.2, 1.3, -1.6, -1.5, 0.2])
+Q_R2 = np.array([0.3, 0.6])
+T_UR5 = UR5.fk(Q_UR5)
+TRAJ_R2 = ptp(R2, [0.0, 0.0], [0.4, -0.3])
 
 
 class Battery:
@@ -49,6 +60,27 @@ class Battery:
     def params(self) -> list:
         """The cases as ``pytest.param(call, expected, match, id=...)``."""
         return [pytest.param(c, e, m, id=i) for i, c, e, m in self.cases]
+
+    def tests(self, minimum: int) -> tuple[Callable, Callable]:
+        """The two tests of a battery file; bind them to module-level names.
+
+        Call it after the last ``case``:
+        ``test_bad_input_is_rejected..., test_battery_is_large... = B.tests(n)``.
+        """
+
+        @pytest.mark.parametrize(("call", "expected", "match"), self.params())
+        def test_bad_input_is_rejected_with_a_named_armtrack_error(
+            tmp_path, call, expected, match
+        ):
+            check_rejected(call, expected, match, tmp_path)
+
+        def test_battery_is_large_and_ids_are_unique():
+            self.check_table(minimum)
+
+        return (
+            test_bad_input_is_rejected_with_a_named_armtrack_error,
+            test_battery_is_large_and_ids_are_unique,
+        )
 
     def check_table(self, minimum: int) -> None:
         """Ids are unique and the table holds at least ``minimum`` cases."""

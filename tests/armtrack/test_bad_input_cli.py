@@ -9,14 +9,11 @@ import contextlib
 import io
 from pathlib import Path
 
-import pytest
-
 from armtrack import cli
 from tests.bad_input_support import (
     EXIT2,
     URDF_OK,
     Battery,
-    check_rejected,
     write,
     yaml_file,
 )
@@ -146,15 +143,10 @@ case(
 )
 
 
-@pytest.mark.parametrize(("call", "expected", "match"), BATTERY.params())
-def test_bad_input_is_rejected_with_a_named_armtrack_error(
-    tmp_path, call, expected, match
-):
-    check_rejected(call, expected, match, tmp_path)
-
-
-def test_battery_is_large_and_ids_are_unique():
-    BATTERY.check_table(minimum=10)
+(
+    test_bad_input_is_rejected_with_a_named_armtrack_error,
+    test_battery_is_large_and_ids_are_unique,
+) = BATTERY.tests(minimum=10)
 
 
 def test_unreachable_ik_in_cli_is_exit_1_not_an_error():

@@ -8,14 +8,9 @@ from __future__ import annotations
 from types import SimpleNamespace
 
 import numpy as np
-import pytest
 
 import controllers
 from controllers import PD, ComputedTorque, PDGravity, simulate
-from planner import (
-    ptp,
-)
-from robots import models
 from robots.errors import (
     InvalidArgument,
 )
@@ -23,24 +18,19 @@ from tests.bad_input_support import (
     HUGE_INT,
     INF,
     NAN,
+    Q_R2,
+    R2,
+    TRAJ_R2,
+    UR5,
     BadShapeRef,
     Battery,
     NoSample,
-    check_rejected,
 )
 
 BATTERY = Battery("controllers")
 case = BATTERY.case
 
 # ------------------------------------------------------------------ fixtures
-UR5 = models.ur5()
-R2 = models.planar_2r()
-PANDA = models.panda()
-ELBOW = models.elbow_6dof()
-Q_UR5 = np.array([0.1, -1.2, 1.3, -1.6, -1.5, 0.2])
-Q_R2 = np.array([0.3, 0.6])
-T_UR5 = UR5.fk(Q_UR5)
-TRAJ_R2 = ptp(R2, [0.0, 0.0], [0.4, -0.3])
 
 
 def _sim(**kw):
@@ -496,12 +486,7 @@ for _writer, _write in _WRITERS.items():
         )
 
 
-@pytest.mark.parametrize(("call", "expected", "match"), BATTERY.params())
-def test_bad_input_is_rejected_with_a_named_armtrack_error(
-    tmp_path, call, expected, match
-):
-    check_rejected(call, expected, match, tmp_path)
-
-
-def test_battery_is_large_and_ids_are_unique():
-    BATTERY.check_table(minimum=220)
+(
+    test_bad_input_is_rejected_with_a_named_armtrack_error,
+    test_battery_is_large_and_ids_are_unique,
+) = BATTERY.tests(minimum=220)

@@ -26,17 +26,23 @@ from planner import (
 )
 from planner.errors import InfeasibleTrajectory, PlanningError
 from planner.trajectory import TrajectoryFileError
-from robots import models
 from robots.errors import (
     InvalidArgument,
 )
 from tests.bad_input_support import (
+    ELBOW,
     FAIL_FAST_S,
     HUGE_INT,
     INF,
     NAN,
+    PANDA,
+    Q_R2,
+    Q_UR5,
+    R2,
+    T_UR5,
+    TRAJ_R2,
+    UR5,
     Battery,
-    check_rejected,
     write,
 )
 
@@ -44,14 +50,6 @@ BATTERY = Battery("planner")
 case = BATTERY.case
 
 # ------------------------------------------------------------------ fixtures
-UR5 = models.ur5()
-R2 = models.planar_2r()
-PANDA = models.panda()
-ELBOW = models.elbow_6dof()
-Q_UR5 = np.array([0.1, -1.2, 1.3, -1.6, -1.5, 0.2])
-Q_R2 = np.array([0.3, 0.6])
-T_UR5 = UR5.fk(Q_UR5)
-TRAJ_R2 = ptp(R2, [0.0, 0.0], [0.4, -0.3])
 
 
 def _with(T: np.ndarray, fn) -> np.ndarray:
@@ -967,15 +965,10 @@ for _id, _path, _match in _WRITE_CASES:
     )
 
 
-@pytest.mark.parametrize(("call", "expected", "match"), BATTERY.params())
-def test_bad_input_is_rejected_with_a_named_armtrack_error(
-    tmp_path, call, expected, match
-):
-    check_rejected(call, expected, match, tmp_path)
-
-
-def test_battery_is_large_and_ids_are_unique():
-    BATTERY.check_table(minimum=220)
+(
+    test_bad_input_is_rejected_with_a_named_armtrack_error,
+    test_battery_is_large_and_ids_are_unique,
+) = BATTERY.tests(minimum=220)
 
 
 # ------------------------------------------------ expected outcomes are data

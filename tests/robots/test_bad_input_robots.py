@@ -10,9 +10,6 @@ from dataclasses import replace
 import numpy as np
 import pytest
 
-from planner import (
-    ptp,
-)
 from robots import ArmtrackError, DHLink, from_dh, from_file, from_urdf, models, perturb
 from robots.description import to_file
 from robots.errors import (
@@ -24,12 +21,17 @@ from robots.errors import (
 from tests.bad_input_support import (
     INF,
     NAN,
+    PANDA,
+    Q_R2,
+    Q_UR5,
+    R2,
+    TRAJ_R2,
+    UR5,
     URDF_OK,
     YAML_OK,
     BadShapeRef,
     Battery,
     NoSample,
-    check_rejected,
     write,
     yaml_file,
 )
@@ -38,14 +40,6 @@ BATTERY = Battery("robots")
 case = BATTERY.case
 
 # ------------------------------------------------------------------ fixtures
-UR5 = models.ur5()
-R2 = models.planar_2r()
-PANDA = models.panda()
-ELBOW = models.elbow_6dof()
-Q_UR5 = np.array([0.1, -1.2, 1.3, -1.6, -1.5, 0.2])
-Q_R2 = np.array([0.3, 0.6])
-T_UR5 = UR5.fk(Q_UR5)
-TRAJ_R2 = ptp(R2, [0.0, 0.0], [0.4, -0.3])
 
 
 LINK = {"a": 0.5, "alpha": 0.0, "d": 0.0, "theta": 0.0, "mass": 1.0}
@@ -732,15 +726,10 @@ case(
 )
 
 
-@pytest.mark.parametrize(("call", "expected", "match"), BATTERY.params())
-def test_bad_input_is_rejected_with_a_named_armtrack_error(
-    tmp_path, call, expected, match
-):
-    check_rejected(call, expected, match, tmp_path)
-
-
-def test_battery_is_large_and_ids_are_unique():
-    BATTERY.check_table(minimum=130)
+(
+    test_bad_input_is_rejected_with_a_named_armtrack_error,
+    test_battery_is_large_and_ids_are_unique,
+) = BATTERY.tests(minimum=130)
 
 
 def test_dh_replace_revalidates():
