@@ -13,10 +13,10 @@ Start and end states are stored separately and returned *exactly* at ``t <= 0`` 
 ``t >= duration`` (sampling clamps to ``[0, duration]``).
 
 Files: :meth:`Trajectory.save` writes a ``.npz`` of plain float arrays plus one JSON
-string of metadata; :meth:`Trajectory.load` reads it with ``allow_pickle=False``.
-Before reading, ``load`` checks the zip members' declared (uncompressed) sizes
-against :data:`MAX_FILE_BYTES` (a decompression bomb is refused before any byte is
-inflated) and the metadata's nesting depth against :data:`MAX_METADATA_DEPTH`.
+string of metadata; :meth:`Trajectory.load` reads it with ``allow_pickle=False``
+after checking the members' declared sizes (:mod:`planner.trajectory_file`).
+Labels, the σ profile and the construction checks are in
+:mod:`planner.trajectory_parts`.
 
 Magnitudes: a trajectory whose position, velocity, acceleration or jerk could
 exceed :data:`robots.validation.MAX_MAGNITUDE` on an interval (bounded by
@@ -26,12 +26,8 @@ sampling never overflows to inf/NaN.
 
 from __future__ import annotations
 
-import json
 import math
-import os
-import zipfile
 from collections.abc import Callable, Sequence
-from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
@@ -39,101 +35,37 @@ import numpy as np
 from numpy.typing import NDArray
 
 from robots.errors import InvalidArgument
-from robots.validation import MAX_MAGNITUDE, as_output_path, as_scalar, writing
+from robots.validation import as_scalar
 
-Array = NDArray[np.float64]
-
-_FORMAT = "armtrack.trajectory/1"
-_MEMBERS = frozenset(
-    {
-        "breaks.npy",
-        "coeffs.npy",
-        "start.npy",
-        "end.npy",
-        "meta.npy",
-        "sigma.npy",
-        "waypoint_times.npy",
-    }
+from . import trajectory_file
+from .trajectory_file import MAX_FILE_BYTES, TrajectoryFileError
+from .trajectory_parts import (
+    MAX_METADATA_DEPTH,
+    Event,
+    Segment,
+    SigmaProfile,
+    as_event,
+    as_metadata,
+    as_segment,
+    check_continuous,
+    check_magnitude,
+    deriv,
+    float_array,
+    horner,
+    pad,
 )
 
-#: Largest total declared (uncompressed) size of a trajectory file's members that
-#: :meth:`Trajectory.load` reads [bytes] (≈ 4 million intervals of a degree-6,
-#: 6-joint trajectory).
-MAX_FILE_BYTES = 1 << 30
+__all__ = [
+    "MAX_FILE_BYTES",
+    "MAX_METADATA_DEPTH",
+    "Event",
+    "Segment",
+    "SigmaProfile",
+    "Trajectory",
+    "TrajectoryFileError",
+]
 
-#: Deepest nesting of lists/dicts accepted in ``Trajectory.metadata``.
-MAX_METADATA_DEPTH = 64
-
-
-class TrajectoryFileError(InvalidArgument):
-    """A trajectory file is missing, corrupted, pickled, or of an unknown format."""
-
-
-@dataclass(frozen=True)
-class Segment:
-    """A labelled time span of a trajectory.
-
-    Attributes:
-        label: e.g. ``"approach"``, ``"transfer"``.
-        start: start time [s].
-        end: end time [s].
-    """
-
-    label: str
-    start: float
-    end: float
-
-
-@dataclass(frozen=True)
-class Event:
-    """A named instant of a trajectory (e.g. ``"grasp"``, ``"release"``).
-
-    Attributes:
-        name: event name.
-        time: time [s].
-    """
-
-    name: str
-    time: float
-
-
-@dataclass(frozen=True)
-class SigmaProfile:
-    """σ_min of the tool Jacobian along a Cartesian motion.
-
-    Attributes:
-        t: (m,) times [s].
-        s: (m,) Cartesian path parameter in [0, 1] (per Cartesian segment).
-        sigma_min: (m,) smallest singular value of the task Jacobian.
-    """
-
-    t: Array
-    s: Array
-    sigma_min: Array
-
-
-def _deriv(c: Array) -> Array:
-    """Coefficients (K, D, n) of the τ-derivative of (K, D+1, n) coefficients."""
-    D = c.shape[1] - 1
-    if D == 0:
-        return np.zeros_like(c)
-    return c[:, 1:] * np.arange(1, D + 1, dtype=float)[None, :, None]
-
-
-def _horner(c: Array, idx: Array, tau: Array) -> Array:
-    out = c[idx, -1].copy()
-    for d in range(c.shape[1] - 2, -1, -1):
-        out *= tau[:, None]
-        out += c[idx, d]
-    return out
-
-
-def _pad(c: Array, degree: int) -> Array:
-    if c.shape[1] == degree + 1:
-        return c
-    out = np.zeros((c.shape[0], degree + 1, c.shape[2]))
-    out[:, : c.shape[1]] = c
-    return out
+Array = NDArray[np.float64]
 
 
 class Trajectory:
@@ -192,8 +124,8 @@ class Trajectory:
         end_state: tuple[Any, Any, Any] | None = None,
         waypoint_times: Any = None,
     ) -> None:
-        b = _float_array(breaks, "breaks")
-        c = _float_array(coeffs, "coeffs")
+        b = float_array(breaks, "breaks")
+        c = float_array(coeffs, "coeffs")
         if b.ndim != 1 or b.size < 2:
             raise InvalidArgument(
                 f"breaks must be an array of shape (K+1,) with K >= 1, got shape "
@@ -214,7 +146,7 @@ class Trajectory:
             raise InvalidArgument(
                 "breaks must start at 0 and increase strictly", argument="breaks"
             )
-        _check_magnitude(b, c)
+        check_magnitude(b, c)
         if sigma is not None and not isinstance(sigma, SigmaProfile):
             raise InvalidArgument(
                 f"sigma must be a SigmaProfile or None, got {type(sigma).__name__}",
@@ -223,10 +155,10 @@ class Trajectory:
         self._set(b, c)
         self.n = int(c.shape[2])
         self.duration = float(b[-1])
-        self.segments = [_as_segment(x) for x in segments]
-        self.events = [_as_event(x) for x in events]
+        self.segments = [as_segment(x) for x in segments]
+        self.events = [as_event(x) for x in events]
         self.sigma = sigma
-        self.metadata = _as_metadata(metadata)
+        self.metadata = as_metadata(metadata)
         self._builder = None
         self._start = self._state(start_state, 0.0, "start_state")
         self._end = self._state(end_state, self.duration, "end_state")
@@ -281,8 +213,8 @@ class Trajectory:
     def _set(self, b: Array, c: Array) -> None:
         self._breaks = b
         self._coeffs = c
-        self._dcoeffs = _deriv(c)
-        self._ddcoeffs = _deriv(self._dcoeffs)
+        self._dcoeffs = deriv(c)
+        self._ddcoeffs = deriv(self._dcoeffs)
 
     def _ensure(self) -> None:
         if self._breaks is None:
@@ -354,9 +286,9 @@ class Trajectory:
         np.clip(idx, 0, b.size - 2, out=idx)  # type: ignore[union-attr]
         tau = t - b[idx]  # type: ignore[index]
         return (
-            _horner(self._coeffs, idx, tau),  # type: ignore[arg-type]
-            _horner(self._dcoeffs, idx, tau),  # type: ignore[arg-type]
-            _horner(self._ddcoeffs, idx, tau),  # type: ignore[arg-type]
+            horner(self._coeffs, idx, tau),  # type: ignore[arg-type]
+            horner(self._dcoeffs, idx, tau),  # type: ignore[arg-type]
+            horner(self._ddcoeffs, idx, tau),  # type: ignore[arg-type]
         )
 
     def sample(self, t: Any) -> tuple[Array, Array, Array]:
@@ -420,18 +352,18 @@ class Trajectory:
             raise InvalidArgument(
                 f"t must be a number or a 1-D array of times, got {t!r}", argument="t"
             )
-        ta = np.atleast_1d(_float_array(t, "t"))
+        ta = np.atleast_1d(float_array(t, "t"))
         if ta.ndim != 1 or not np.isfinite(ta).all():
             raise InvalidArgument(
                 f"t must be a finite scalar or an array of shape (m,), got {t!r:.80}",
                 argument="t",
             )
         self._ensure()
-        c3 = _deriv(self._ddcoeffs)  # type: ignore[arg-type]
+        c3 = deriv(self._ddcoeffs)  # type: ignore[arg-type]
         b = self._breaks
         idx = np.clip(np.searchsorted(b, ta, side="right") - 1, 0, b.size - 2)
         tau = np.clip(ta, 0.0, self.duration) - b[idx]
-        out = _horner(c3, idx, tau)
+        out = horner(c3, idx, tau)
         return out[0] if np.ndim(t) == 0 else out
 
     def __getstate__(self) -> dict[str, Any]:
@@ -498,27 +430,9 @@ class Trajectory:
                 "trajectories must be a non-empty sequence of Trajectory",
                 argument="trajectories",
             )
-        n = trajs[0].n
-        for k, tr in enumerate(trajs[1:], start=1):
-            if tr.n != n:
-                raise InvalidArgument(
-                    f"trajectories must all have n = {n}; trajectory {k} has "
-                    f"n = {tr.n}",
-                    argument="trajectories",
-                )
-            prev = trajs[k - 1]
-            for name, a, b in zip(
-                ("q", "qd", "qdd"), prev._end, tr._start, strict=False
-            ):
-                gap = float(np.abs(a - b).max())
-                if gap > atol:
-                    raise InvalidArgument(
-                        f"trajectories must be continuous: the end {name} of "
-                        f"trajectory {k - 1} differs from the start {name} of "
-                        f"trajectory {k} by {gap:.3g} (> atol = {atol:g})",
-                        argument="trajectories",
-                        index=k,
-                    )
+        check_continuous(
+            [(tr.n, tr._start, tr._end) for tr in trajs], atol, "trajectories"
+        )
         if len(trajs) == 1:
             return trajs[0]
         degree = max(tr.coeffs.shape[1] for tr in trajs) - 1
@@ -532,7 +446,7 @@ class Trajectory:
         offset = 0.0
         for tr in trajs:
             breaks.append(tr.breaks[1:] + offset)
-            coeffs.append(_pad(tr.coeffs, degree))
+            coeffs.append(pad(tr.coeffs, degree))
             segs, evs = tr.shifted_labels(offset)
             segments += segs
             events += evs
@@ -568,6 +482,32 @@ class Trajectory:
             return NotImplemented
         return Trajectory.concatenate([self, other])
 
+    # ------------------------------------------------------------------- files
+    def save(self, path: str | Path) -> None:
+        """Write the trajectory to ``path`` (``.npz``: float arrays + JSON metadata).
+
+        The file is written exactly at ``path`` (no suffix is added); see
+        :mod:`planner.trajectory_file`.
+
+        Raises:
+            InvalidArgument: the metadata is not JSON-serialisable, ``path`` is
+                not a writable file path (its directory must exist), or the
+                write fails (full disk, permissions).
+        """
+        trajectory_file.save(self, path)
+
+    @classmethod
+    def load(cls, path: str | Path) -> Trajectory:
+        """Read a trajectory written by :meth:`save` (``allow_pickle=False``).
+
+        Raises:
+            TrajectoryFileError: the file is missing, not an ``.npz``, pickled,
+                corrupted, of another format, larger than
+                :data:`~planner.trajectory_file.MAX_FILE_BYTES` once inflated, or
+                with metadata nested too deep.
+        """
+        return trajectory_file.load(cls, path)
+
     def with_labels(
         self,
         *,
@@ -589,224 +529,4 @@ class Trajectory:
             waypoint_times=(
                 self.waypoint_times if waypoint_times is None else waypoint_times
             ),
-        )
-
-    # ------------------------------------------------------------------- files
-    def save(self, path: str | Path) -> None:
-        """Write the trajectory to ``path`` (``.npz``: float arrays + JSON metadata).
-
-        The file is written exactly at ``path`` (no suffix is added).
-
-        Raises:
-            InvalidArgument: the metadata is not JSON-serialisable, ``path`` is
-                not a writable file path (its directory must exist), or the
-                write fails (full disk, permissions).
-        """
-        meta = {
-            "format": _FORMAT,
-            "segments": [[s.label, s.start, s.end] for s in self.segments],
-            "events": [[e.name, e.time] for e in self.events],
-            "metadata": self.metadata,
-        }
-        try:
-            text = json.dumps(meta)
-        except (TypeError, ValueError) as err:
-            raise InvalidArgument(
-                f"metadata must be JSON-serialisable to save a trajectory: {err}",
-                argument="metadata",
-            ) from err
-        arrays: dict[str, Any] = {
-            "breaks": self.breaks,
-            "coeffs": self.coeffs,
-            "start": np.stack(self._start),
-            "end": np.stack(self._end),
-            "meta": np.array(text),
-        }
-        if self.sigma is not None:
-            arrays["sigma"] = np.stack(
-                [self.sigma.t, self.sigma.s, self.sigma.sigma_min]
-            )
-        if self.waypoint_times is not None:
-            arrays["waypoint_times"] = self.waypoint_times
-        target = as_output_path(path, "path")
-        with writing(target, "path"), open(target, "wb") as fh:
-            np.savez(fh, **arrays)
-
-    @classmethod
-    def load(cls, path: str | Path) -> Trajectory:
-        """Read a trajectory written by :meth:`save` (``allow_pickle=False``).
-
-        Raises:
-            TrajectoryFileError: the file is missing, not an ``.npz``, pickled,
-                corrupted, of another format, larger than :data:`MAX_FILE_BYTES`
-                once inflated, or with metadata nested deeper than
-                :data:`MAX_METADATA_DEPTH`.
-        """
-        _check_members(path)
-        try:
-            with np.load(path, allow_pickle=False) as data:
-                breaks = np.array(data["breaks"], dtype=float)
-                coeffs = np.array(data["coeffs"], dtype=float)
-                start = np.array(data["start"], dtype=float)
-                end = np.array(data["end"], dtype=float)
-                meta = json.loads(str(data["meta"]))
-                sig = (
-                    np.array(data["sigma"], dtype=float)
-                    if "sigma" in data.files
-                    else None
-                )
-                wpt = (
-                    np.array(data["waypoint_times"], dtype=float)
-                    if "waypoint_times" in data.files
-                    else None
-                )
-        except (
-            OSError,
-            ValueError,
-            KeyError,
-            EOFError,
-            zipfile.BadZipFile,
-            TypeError,
-            RecursionError,
-        ) as err:
-            raise TrajectoryFileError(
-                f"path must name an armtrack trajectory .npz file (saved by "
-                f"Trajectory.save, readable without pickle); {str(path)!r} is not: "
-                f"{err}",
-                argument="path",
-            ) from err
-        if not isinstance(meta, dict) or meta.get("format") != _FORMAT:
-            raise TrajectoryFileError(
-                f"path must name an armtrack trajectory file of format {_FORMAT!r}",
-                argument="path",
-            )
-        try:
-            sigma = None if sig is None else SigmaProfile(sig[0], sig[1], sig[2])
-            return cls(
-                breaks,
-                coeffs,
-                segments=[tuple(s) for s in meta["segments"]],
-                events=[tuple(e) for e in meta["events"]],
-                sigma=sigma,
-                metadata=meta["metadata"],
-                start_state=(start[0], start[1], start[2]),
-                end_state=(end[0], end[1], end[2]),
-                waypoint_times=wpt,
-            )
-        except (InvalidArgument, KeyError, IndexError, TypeError, ValueError) as err:
-            raise TrajectoryFileError(
-                f"path must name a valid armtrack trajectory file; {str(path)!r} "
-                f"has inconsistent contents: {err}",
-                argument="path",
-            ) from err
-
-
-def _as_segment(x: Any) -> Segment:
-    if isinstance(x, Segment):
-        return x
-    try:
-        label, start, end = x
-        return Segment(str(label), float(start), float(end))
-    except (TypeError, ValueError) as err:
-        raise InvalidArgument(
-            f"segments must be Segment or (label, start, end) tuples, got {x!r}",
-            argument="segments",
-        ) from err
-
-
-def _as_event(x: Any) -> Event:
-    if isinstance(x, Event):
-        return x
-    try:
-        name, time = x
-        return Event(str(name), float(time))
-    except (TypeError, ValueError) as err:
-        raise InvalidArgument(
-            f"events must be Event or (name, time) tuples, got {x!r}",
-            argument="events",
-        ) from err
-
-
-def _float_array(x: Any, name: str) -> Array:
-    """``np.asarray(x, float)`` with its failures (str, objects, 1e309) named."""
-    if isinstance(x, (str, bytes)):
-        raise InvalidArgument(
-            f"{name} must be an array of numbers, got {x!r:.80}", argument=name
-        )
-    try:
-        return np.asarray(x, dtype=float)
-    except (TypeError, ValueError, OverflowError) as err:
-        raise InvalidArgument(
-            f"{name} must be an array of numbers, got {type(x).__name__}",
-            argument=name,
-        ) from err
-
-
-def _check_magnitude(b: Array, c: Array) -> None:
-    """Refuse pieces whose value or first three derivatives could overflow."""
-    h = np.diff(b)[:, None, None] ** np.arange(c.shape[1])[None, :, None]
-    d = c
-    for what in ("position", "velocity", "acceleration", "jerk"):
-        with np.errstate(over="ignore", invalid="ignore"):
-            bound = float((np.abs(d) * h[:, : d.shape[1]]).sum(axis=1).max())
-        if not bound <= MAX_MAGNITUDE:
-            raise InvalidArgument(
-                f"coeffs: the {what} reaches up to {bound:.3g} on an interval "
-                f"(must stay <= {MAX_MAGNITUDE:g}); the polynomial overflows",
-                argument="coeffs",
-            )
-        d = _deriv(d)
-
-
-def _as_metadata(metadata: Any) -> dict[str, Any]:
-    """Check ``metadata``: None or a mapping with string keys, nested <= the bound."""
-    if metadata is None:
-        return {}
-    if not isinstance(metadata, dict):
-        raise InvalidArgument(
-            f"metadata must be a dict (JSON-serialisable) or None, got "
-            f"{type(metadata).__name__}",
-            argument="metadata",
-        )
-    stack: list[tuple[Any, int]] = [(metadata, 1)]
-    while stack:
-        obj, depth = stack.pop()
-        if depth > MAX_METADATA_DEPTH:
-            raise InvalidArgument(
-                f"metadata must be nested at most {MAX_METADATA_DEPTH} levels deep",
-                argument="metadata",
-            )
-        if isinstance(obj, dict):
-            stack.extend((v, depth + 1) for v in obj.values())
-        elif isinstance(obj, (list, tuple)):
-            stack.extend((v, depth + 1) for v in obj)
-    return dict(metadata)
-
-
-def _check_members(path: Any) -> None:
-    """Refuse a file whose zip members would inflate beyond MAX_FILE_BYTES."""
-    if not isinstance(path, (str, bytes, os.PathLike)):
-        raise TrajectoryFileError(
-            f"path must name an armtrack trajectory .npz file (str or os.PathLike), "
-            f"got {type(path).__name__}",
-            argument="path",
-        )
-    try:
-        with zipfile.ZipFile(path) as z:
-            infos = z.infolist()
-    except (OSError, zipfile.BadZipFile, ValueError, TypeError) as err:
-        raise TrajectoryFileError(
-            f"path must name an armtrack trajectory .npz file (saved by "
-            f"Trajectory.save); {str(path)[:200]!r} is not: {err}",
-            argument="path",
-        ) from err
-    names = {i.filename for i in infos}
-    total = sum(i.file_size for i in infos)
-    if not names <= _MEMBERS or total > MAX_FILE_BYTES:
-        raise TrajectoryFileError(
-            f"path must name an armtrack trajectory .npz file of at most "
-            f"{MAX_FILE_BYTES} bytes inflated with members {sorted(_MEMBERS)}; "
-            f"{str(path)[:200]!r} declares {total} bytes in "
-            f"{sorted(names)[:10]}",
-            argument="path",
         )

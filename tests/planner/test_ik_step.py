@@ -93,20 +93,43 @@ def test_osqp_stall_near_a_singularity_falls_back_to_bounded_least_squares():
     from scipy.optimize import lsq_linear
 
     robot = models.elbow_6dof()
-    q = np.array([-2.101642107359294, 1.7757303941790328, 1e-06, -5e-324,
-                  6.135101783969414e-175, -0.46495051008809485])
-    twist = np.array([-1.8385108319427994, -0.99999, -1.5612473375964608,
-                      -1.8385108319427994, 0.0, -0.46495051008809485])
+    q = np.array(
+        [
+            -2.101642107359294,
+            1.7757303941790328,
+            1e-06,
+            -5e-324,
+            6.135101783969414e-175,
+            -0.46495051008809485,
+        ]
+    )
+    twist = np.array(
+        [
+            -1.8385108319427994,
+            -0.99999,
+            -1.5612473375964608,
+            -1.8385108319427994,
+            0.0,
+            -0.46495051008809485,
+        ]
+    )
     dt = 0.029474
     res = ik_step(robot, q, twist, dt, damping=0.0)
     vmax = robot.vlim
     assert np.all(np.abs(res.dq) <= vmax * dt * (1 + 1e-9))
-    assert np.all(res.q_next >= robot.qlim[:, 0]) and np.all(res.q_next <= robot.qlim[:, 1])
+    assert np.all(res.q_next >= robot.qlim[:, 0]) and np.all(
+        res.q_next <= robot.qlim[:, 1]
+    )
     J = robot.jacobian(q)
     lb = np.maximum(robot.qlim[:, 0] - q, -vmax * dt)
     ub = np.minimum(robot.qlim[:, 1] - q, vmax * dt)
     lam = 1e-6
-    ref = lsq_linear(np.vstack([J, lam * np.eye(6)]), np.concatenate([twist * dt, np.zeros(6)]),
-                     bounds=(lb, ub), method="bvls", tol=1e-12).x
+    ref = lsq_linear(
+        np.vstack([J, lam * np.eye(6)]),
+        np.concatenate([twist * dt, np.zeros(6)]),
+        bounds=(lb, ub),
+        method="bvls",
+        tol=1e-12,
+    ).x
     cost = lambda x: np.sum((J @ x - twist * dt) ** 2)  # noqa: E731
     assert cost(res.dq) <= cost(ref) + 1e-9

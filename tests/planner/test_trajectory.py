@@ -206,7 +206,7 @@ def test_every_trajectory_pickles_and_samples_identically() -> None:
 
 
 def test_decompression_bomb_is_refused_before_inflating(tmp_path, monkeypatch):
-    import planner.trajectory as mod
+    import planner.trajectory_file as mod
 
     # a real deflate bomb (64 MiB of zeros in ~64 KiB) against a 1 MiB bound
     monkeypatch.setattr(mod, "MAX_FILE_BYTES", 1 << 20)
@@ -222,7 +222,7 @@ def test_decompression_bomb_is_refused_before_inflating(tmp_path, monkeypatch):
 
 
 def test_a_file_at_the_bound_still_loads(tmp_path, monkeypatch):
-    import planner.trajectory as mod
+    import planner.trajectory_file as mod
 
     traj, _ = _cubic_traj()
     p = tmp_path / "t.npz"
