@@ -17,7 +17,7 @@ from .base import Controller, Reference
 from .computed_torque import ComputedTorque
 from .pd import PD, PDGravity
 from .references import Quintic
-from .simulate import SimResult, SimulationDiverged, simulate
+from .simulate import SimOptions, SimResult, SimulationDiverged, simulate
 from .sweep import SweepEntry, SweepResult, sweep
 
 __all__ = [
@@ -27,6 +27,7 @@ __all__ = [
     "PDGravity",
     "Quintic",
     "Reference",
+    "SimOptions",
     "SimResult",
     "SimulationDiverged",
     "SweepEntry",

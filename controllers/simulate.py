@@ -17,6 +17,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Callable
+from dataclasses import dataclass, fields, replace
 from typing import Any
 
 import numpy as np
@@ -34,7 +35,7 @@ from .result import SimResult, SimulationDiverged
 
 Array = NDArray[np.float64]
 
-__all__ = ["MAX_STEPS", "SimResult", "SimulationDiverged", "simulate"]
+__all__ = ["MAX_STEPS", "SimOptions", "SimResult", "SimulationDiverged", "simulate"]
 
 _INTEGRATORS = ("semi-implicit", "rk4", "implicit")
 
@@ -197,47 +198,14 @@ def _min_limit(a: Array | None, b: Array | None) -> Array | None:
     return np.minimum(a, b)
 
 
-def simulate(
-    plant: Any,
-    controller: Controller,
-    reference: Any,
-    *,
-    dt: float = 1e-3,
-    q0: Any = None,
-    qd0: Any = None,
-    tau_limit: Any = None,
-    integrator: str = "semi-implicit",
-    friction_viscous: Any = None,
-    friction_coulomb: Any = None,
-    noise_std: Any = None,
-    noise_std_qd: Any = None,
-    seed: int | np.random.Generator | None = None,
-    disturbance: Callable[[float], Any] | Any = None,
-    duration: float | None = None,
-    progress: bool | Callable[[float], None] = False,
-    max_steps: int = MAX_STEPS,
-) -> SimResult:
-    r"""Simulate ``controller`` driving ``plant`` along ``reference``.
+@dataclass(frozen=True)
+class SimOptions:
+    """The rarely used options of :func:`simulate` (also accepted as keywords).
 
-    Args:
-        plant: the simulated system: a :class:`robots.Robot` (pinocchio ABA) or
-            any DynamicsModel with ``forward_dynamics(q, qd, tau)``.
-        controller: a :class:`~controllers.base.Controller`.
-        reference: anything with ``duration`` [s] and ``sample(t)`` →
-            ``(q, qd, qdd)``; sampled once at all step times (vectorised).
-        dt: fixed step [s], > 0.
-        q0: (n,) initial position [rad or m]; default the reference at t = 0.
-        qd0: (n,) initial velocity; default the reference velocity at t = 0.
-        tau_limit: torque saturation [N·m or N]: None (only the controller's own
-            limit, if any), True or ``"plant"`` (the plant's ``tau_lim``), or a
-            scalar / (n,) vector. Combined with the controller's limit (the
-            smaller wins). (``Limits.torque`` in the planner; both default to
-            the robot's ``tau_lim``.)
-        integrator: ``"semi-implicit"`` (symplectic Euler: q̇ first, then q with
-            the new q̇), ``"rk4"`` (classical Runge–Kutta, torque held) or
-            ``"implicit"`` (symplectic Euler with the controller's damping and
-            the viscous friction implicit, as MuJoCo's ``implicitfast``: stable
-            for stiff loops, see :mod:`controllers.integrate`).
+    ``simulate(..., friction_viscous=0.5)`` and
+    ``simulate(..., options=SimOptions(friction_viscous=0.5))`` are the same call.
+
+    Attributes:
         friction_viscous: F_v, scalar or (n,) >= 0 [N·m·s/rad]. Default: the
             plant's ``viscous`` attribute (URDF ``<dynamics damping>``) when it
             has one, else none; pass 0 for no friction.
@@ -249,23 +217,94 @@ def simulate(
         seed: None, an int >= 0 or a numpy Generator for the noise.
         disturbance: external torque on the plant: a callable ``t -> (n,)``, a
             constant (n,) or an (m, n) array at the step times [N·m or N].
-        duration: simulated time [s] (default ``reference.duration``).
         progress: True writes a one-line progress report to stderr; a callable
             receives the completed fraction in [0, 1]; False (default) is silent.
         max_steps: refuse runs of more steps than this (default
             :data:`MAX_STEPS`), checked before any work.
+    """
+
+    friction_viscous: Any = None
+    friction_coulomb: Any = None
+    noise_std: Any = None
+    noise_std_qd: Any = None
+    seed: int | np.random.Generator | None = None
+    disturbance: Callable[[float], Any] | Any = None
+    progress: bool | Callable[[float], None] = False
+    max_steps: int = MAX_STEPS
+
+
+_OPTION_NAMES = tuple(f.name for f in fields(SimOptions))
+
+
+def _options(options: Any, overrides: dict[str, Any]) -> SimOptions:
+    if options is None:
+        options = SimOptions()
+    elif not isinstance(options, SimOptions):
+        raise InvalidArgument(
+            f"options must be a controllers.SimOptions or None, got "
+            f"{type(options).__name__}",
+            argument="options",
+        )
+    unknown = sorted(set(overrides) - set(_OPTION_NAMES))
+    if unknown:
+        raise InvalidArgument(
+            f"simulate got unknown keyword(s) {', '.join(unknown)}; the options are "
+            f"{', '.join(_OPTION_NAMES)}",
+            argument=unknown[0],
+        )
+    return replace(options, **overrides)
+
+
+def simulate(
+    plant: Any,
+    controller: Controller,
+    reference: Any,
+    *,
+    dt: float = 1e-3,
+    q0: Any = None,
+    qd0: Any = None,
+    tau_limit: Any = None,
+    integrator: str = "semi-implicit",
+    duration: float | None = None,
+    options: SimOptions | None = None,
+    **option_kwargs: Any,
+) -> SimResult:
+    r"""Simulate ``controller`` driving ``plant`` along ``reference``.
+
+    Args:
+        plant: a :class:`robots.Robot` (pinocchio ABA) or any DynamicsModel with
+            ``forward_dynamics(q, qd, tau)``.
+        controller: a :class:`~controllers.base.Controller`.
+        reference: anything with ``duration`` [s] and ``sample(t)`` →
+            ``(q, qd, qdd)``; sampled once at all step times (vectorised).
+        dt: fixed step [s], > 0.
+        q0: (n,) initial position [rad or m]; default the reference at t = 0.
+        qd0: (n,) initial velocity; default the reference velocity at t = 0.
+        tau_limit: torque saturation [N·m or N]: None (only the controller's
+            limit), True or ``"plant"`` (the plant's ``tau_lim``, which the
+            planner's ``Limits.torque`` defaults to), or a scalar / (n,) vector;
+            combined with the controller's limit (the smaller wins).
+        integrator: ``"semi-implicit"`` (symplectic Euler), ``"rk4"`` (torque
+            held) or ``"implicit"`` (symplectic Euler with the controller's
+            damping and the viscous friction implicit, as MuJoCo's
+            ``implicitfast``: for stiff loops; :mod:`controllers.integrate`).
+        duration: simulated time [s] (default ``reference.duration``).
+        options: a :class:`SimOptions` (friction, noise, seed, disturbance,
+            progress, max_steps).
+        **option_kwargs: :class:`SimOptions` fields as keywords
+            (``friction_viscous=0.5``); they override ``options``.
 
     Returns:
         The :class:`SimResult` with ``m = floor(duration / dt) + 1`` samples.
 
     Raises:
-        InvalidArgument: bad dt, duration, q0/qd0 length, option values, more
-            than ``max_steps`` steps, a reference whose samples have the wrong
-            shape, or a controller for a different joint count.
-        SimulationDiverged: the state became non-finite (unstable loop); the
-            message names the stiffest joint and a stable dt, and suggests
-            ``integrator="implicit"``.
+        InvalidArgument: bad dt, duration, q0/qd0, option values or keywords,
+            more than ``max_steps`` steps, a reference whose samples have the
+            wrong shape, or a controller for a different joint count.
+        SimulationDiverged: the state became non-finite; the message names the
+            stiffest joint and a stable dt, and suggests ``integrator="implicit"``.
     """
+    opt = _options(options, option_kwargs)
     plant = check_model(plant, "plant")
     if not isinstance(controller, Controller):
         raise InvalidArgument(
@@ -276,33 +315,35 @@ def simulate(
     n = int(plant.n)
     controller._bind(n)
     dt = as_scalar(dt, "dt", positive=True)
-    if integrator not in _INTEGRATORS:
-        raise InvalidArgument(
-            f"integrator must be one of {', '.join(map(repr, _INTEGRATORS))}, got "
-            f"{integrator!r:.40}",
-            argument="integrator",
-        )
-    if progress is not False and progress is not True and not callable(progress):
-        raise InvalidArgument(
-            "progress must be True, False or a callable(fraction)",
-            argument="progress",
-        )
-    if isinstance(max_steps, bool) or not isinstance(max_steps, (int, np.integer)):
-        raise InvalidArgument(
-            f"max_steps must be an int >= 2, got {max_steps!r:.40}",
-            argument="max_steps",
-        )
+    _check_flags(integrator, opt)
     if duration is None:
         if not hasattr(reference, "duration"):
             _sample_reference(reference, np.zeros(1), n)  # raises the right error
         duration = reference.duration
     duration = as_scalar(duration, "duration", positive=True)
-    m = _steps(duration, dt, int(max_steps))
-    rng = _rng(seed)
-    fv = _friction(friction_viscous, plant, "viscous", n, "friction_viscous")
-    fc = _friction(friction_coulomb, plant, "coulomb", n, "friction_coulomb")
-    s_q = _per_joint(noise_std, n, "noise_std")
-    s_qd = _per_joint(noise_std_qd, n, "noise_std_qd")
+    m = _steps(duration, dt, int(opt.max_steps))
+    loop = _loop(plant, controller, reference, (dt, m), (q0, qd0), tau_limit, opt)
+    loop = replace(loop, integrator=integrator)
+    return _result(loop, *run(loop))
+
+
+def _loop(
+    plant: Any,
+    controller: Controller,
+    reference: Any,
+    steps: tuple[float, int],
+    start: tuple[Any, Any],
+    tau_limit: Any,
+    opt: SimOptions,
+) -> Loop:
+    """Validate the options and sample the reference: the run's ingredients."""
+    n = int(plant.n)
+    (dt, m), (q0, qd0) = steps, start
+    rng = _rng(opt.seed)
+    fv = _friction(opt.friction_viscous, plant, "viscous", n, "friction_viscous")
+    fc = _friction(opt.friction_coulomb, plant, "coulomb", n, "friction_coulomb")
+    s_q = _per_joint(opt.noise_std, n, "noise_std")
+    s_qd = _per_joint(opt.noise_std_qd, n, "noise_std_qd")
     t = np.arange(m) * dt
     QR, QDR, QDDR = _sample_reference(reference, t, n)
     if isinstance(tau_limit, str) and tau_limit == "plant":
@@ -322,13 +363,33 @@ def simulate(
         lim=None if lim is None or np.isinf(lim).all() else lim,
         fv=fv,
         fc=fc,
-        dist=_disturbance(disturbance, t, n),
+        dist=_disturbance(opt.disturbance, t, n),
         noise_q=None if s_q is None else rng.standard_normal((m, n)) * s_q,
         noise_qd=None if s_qd is None else rng.standard_normal((m, n)) * s_qd,
-        integrator=integrator,
-        progress=progress,
+        integrator="semi-implicit",
+        progress=opt.progress,
     )
-    return _result(loop, *run(loop))
+    return loop
+
+
+def _check_flags(integrator: Any, opt: SimOptions) -> None:
+    if integrator not in _INTEGRATORS:
+        raise InvalidArgument(
+            f"integrator must be one of {', '.join(map(repr, _INTEGRATORS))}, got "
+            f"{integrator!r:.40}",
+            argument="integrator",
+        )
+    progress = opt.progress
+    if progress is not False and progress is not True and not callable(progress):
+        raise InvalidArgument(
+            "progress must be True, False or a callable(fraction)",
+            argument="progress",
+        )
+    ms = opt.max_steps
+    if isinstance(ms, bool) or not isinstance(ms, (int, np.integer)):
+        raise InvalidArgument(
+            f"max_steps must be an int >= 2, got {ms!r:.40}", argument="max_steps"
+        )
 
 
 def _result(lp: Loop, Q: Array, QD: Array, TAU: Array, CMD: Array) -> SimResult:

@@ -340,6 +340,8 @@ _STEP_CASES = [
     ("max_steps-small", dict(max_steps=10), "more than max_steps = 10"),
     ("integrator-implicitfast", dict(integrator="implicitfast"), "integrator"),
     ("integrator-none", dict(integrator=None), "integrator must be one of"),
+    ("unknown-keyword", dict(frction_viscous=0.5), "unknown keyword.*frction_viscous"),
+    ("options-dict", dict(options={"seed": 1}), "options must be a controllers"),
 ]
 for _name, _kw, _match in _STEP_CASES:
     case(f"simulate-bad-{_name}", lambda t, k=_kw: _sim(**k), InvalidArgument, _match)

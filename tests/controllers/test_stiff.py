@@ -113,3 +113,17 @@ def test_stable_dt_closed_form_limits():
     # damping only: 2 D / b; stiffness only: 2 / ω; neither: unbounded
     np.testing.assert_allclose(h[:2], [2.0 * 2.0 / 4.0, 2.0 / 3.0])
     assert h[2] == np.inf
+
+
+def test_sim_options_object_and_keywords_are_the_same_call():
+    from controllers import SimOptions
+
+    robot = models.planar_2r()
+    ref = ptp(robot, [0.0, 0.0], [0.6, -0.4])
+    ctrl = PD(50.0, 10.0)
+    opts = SimOptions(friction_viscous=0.2, noise_std=1e-3, seed=3)
+    a = simulate(robot, ctrl, ref, options=opts)
+    b = simulate(robot, ctrl, ref, friction_viscous=0.2, noise_std=1e-3, seed=3)
+    np.testing.assert_array_equal(a.q, b.q)
+    c = simulate(robot, ctrl, ref, options=opts, seed=4)  # keywords override
+    assert not np.array_equal(c.q, a.q)
