@@ -133,6 +133,25 @@ def _sample_traj(traj: Any, n_samples: int) -> tuple[Array, Array, Array, Array]
     return t, q, qd, qdd
 
 
+def _traj_limits(
+    robot: Any, limits: Any, n: int
+) -> tuple[Array | None, Array | None, Array | None]:
+    """(qlim (n, 2), |q̇| (n,), |q̈| (n,)) to draw: ``limits`` over the robot's."""
+    qlim = None if robot is None else np.asarray(robot.qlim, dtype=float)
+    vlim = None if robot is None else _sym_limit(robot.vlim, n, "robot.vlim")
+    alim = (
+        None if robot is None else _sym_limit(getattr(robot, "alim", None), n, "alim")
+    )
+    pos = _limit_field(limits, "position")
+    if pos is not None:
+        qlim = as_array(pos, (n, 2), "limits.position", finite=False)
+    vel = _sym_limit(_limit_field(limits, "velocity"), n, "limits.velocity")
+    acc = _sym_limit(_limit_field(limits, "acceleration"), n, "limits.acceleration")
+    vlim = vel if vel is not None else vlim
+    alim = acc if acc is not None else alim
+    return qlim, vlim, alim
+
+
 def plot_trajectory(
     traj: Any,
     path: str | os.PathLike[str],
@@ -182,18 +201,7 @@ def plot_trajectory(
         raise InvalidArgument(
             f"robot has {robot.n} joints but the trajectory has {n}", argument="robot"
         )
-    qlim = None if robot is None else np.asarray(robot.qlim, dtype=float)
-    vlim = None if robot is None else _sym_limit(robot.vlim, n, "robot.vlim")
-    alim = (
-        None if robot is None else _sym_limit(getattr(robot, "alim", None), n, "alim")
-    )
-    pos = _limit_field(limits, "position")
-    if pos is not None:
-        qlim = as_array(pos, (n, 2), "limits.position", finite=False)
-    vel = _sym_limit(_limit_field(limits, "velocity"), n, "limits.velocity")
-    acc = _sym_limit(_limit_field(limits, "acceleration"), n, "limits.acceleration")
-    vlim = vel if vel is not None else vlim
-    alim = acc if acc is not None else alim
+    qlim, vlim, alim = _traj_limits(robot, limits, n)
     units = _units(getattr(robot, "joint_types", None), n)
 
     fig, axes = _figure(3)
@@ -303,32 +311,8 @@ def _field(result: Any, name: str) -> Any:
     return getattr(result, name, None)
 
 
-def plot_tracking(
-    result: Any,
-    path: str | os.PathLike[str],
-    *,
-    title: str | None = None,
-    joint_types: Sequence[str] | None = None,
-) -> str:
-    """Plot a closed-loop simulation: reference vs actual, tracking error, torques.
-
-    Args:
-        result: a simulation result (e.g. ``controllers.SimResult``, or a dict)
-            with fields ``t`` (m,) [s], ``q`` (m, n), ``q_ref`` (m, n),
-            ``error`` (m, n) (``q_ref - q``; computed when absent) and ``tau``
-            (m, n) [N·m or N].
-        path: PNG file to write; its directory must exist.
-        title: figure title (default "Tracking").
-        joint_types: optional ``"revolute"``/``"prismatic"`` per joint, for units.
-
-    Returns:
-        The path written.
-
-    Raises:
-        InvalidArgument: a field is missing, not finite or has the wrong shape;
-            bad path.
-    """
-    path = _check_path(path)
+def _tracking_arrays(result: Any) -> tuple[Array, dict[str, Array], Array]:
+    """Validated ``t`` (m,), ``q``/``q_ref``/``tau`` (m, n) and the error (m, n)."""
     raw_t = _field(result, "t")
     if raw_t is None:
         raise InvalidArgument(
@@ -367,6 +351,37 @@ def plot_tracking(
     else:
         e = np.asarray(raw_e, dtype=float)
         err = as_array(e[:, None] if e.ndim == 1 else e, (m, n), "result.error")
+    return t, arrays, err
+
+
+def plot_tracking(
+    result: Any,
+    path: str | os.PathLike[str],
+    *,
+    title: str | None = None,
+    joint_types: Sequence[str] | None = None,
+) -> str:
+    """Plot a closed-loop simulation: reference vs actual, tracking error, torques.
+
+    Args:
+        result: a simulation result (e.g. ``controllers.SimResult``, or a dict)
+            with fields ``t`` (m,) [s], ``q`` (m, n), ``q_ref`` (m, n),
+            ``error`` (m, n) (``q_ref - q``; computed when absent) and ``tau``
+            (m, n) [N·m or N].
+        path: PNG file to write; its directory must exist.
+        title: figure title (default "Tracking").
+        joint_types: optional ``"revolute"``/``"prismatic"`` per joint, for units.
+
+    Returns:
+        The path written.
+
+    Raises:
+        InvalidArgument: a field is missing, not finite or has the wrong shape;
+            bad path.
+    """
+    path = _check_path(path)
+    t, arrays, err = _tracking_arrays(result)
+    n = err.shape[1]
     units = _units(joint_types, n)
     torque_unit = {"rad": "N·m", "m": "N"}.get(units[0], "N·m or N")
 

@@ -230,6 +230,13 @@ def sweep(
             for p in combos
         ]
         outs = [f.result() for f in futures]
+    return _ranked(combos, outs, metric)
+
+
+def _ranked(
+    combos: list[dict[str, Any]], outs: list[dict[str, Any]], metric: str
+) -> SweepResult:
+    """Sort the evaluated gain sets by ``metric`` into a :class:`SweepResult`."""
     for o in outs:
         if o[metric] is None:
             raise InvalidArgument(
