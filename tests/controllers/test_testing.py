@@ -63,3 +63,32 @@ def test_joints_and_after_select_what_is_checked():
 def test_bad_assertion_arguments_raise(kwargs, match):
     with pytest.raises(ArmtrackError, match=match):
         testing.assert_tracking(fake_result([1e-3, 1e-3]), **kwargs)
+
+
+def test_failure_hides_the_assertion_frame_and_numbers_joints_from_one():
+    # pytest drops frames whose locals set __tracebackhide__ (no source dump)
+    res = fake_result([1e-3, 5e-3])
+    with pytest.raises(AssertionError) as info:
+        testing.assert_tracking(res, max=2e-3)
+    frames = [tb.tb_frame for tb in _walk(info.value.__traceback__)]
+    own = [f for f in frames if f.f_code is testing.assert_tracking.__code__]
+    assert own and own[0].f_locals.get("__tracebackhide__") is True
+    assert (
+        str(info.value)
+        .splitlines()[0]
+        .startswith("tracking error out of bounds on joint 2 (index 1)")
+    )
+
+
+def test_tool_only_failure_names_the_tool_not_an_empty_joint_list():
+    res = fake_result([1e-3, 1e-3])
+    res.tool_rms_error = 0.02
+    with pytest.raises(AssertionError, match=r"^tool RMS error 2\.000e-02 m > bound"):
+        testing.assert_tracking(res, tool_rms=0.01)
+    testing.assert_tracking(res, tool_rms=0.03)
+
+
+def _walk(tb):
+    while tb is not None:
+        yield tb
+        tb = tb.tb_next
