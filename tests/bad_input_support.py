@@ -46,6 +46,28 @@ T_UR5 = UR5.fk(Q_UR5)
 TRAJ_R2 = ptp(R2, [0.0, 0.0], [0.4, -0.3])
 
 
+class _BytesPath:
+    """An os.PathLike whose path is bytes (must be decoded, not str()-ed)."""
+
+    def __fspath__(self) -> bytes:
+        return b"/nonexistent-dir/out"
+
+
+#: Output paths every writer must refuse with a named error: (id, path(tmp), match).
+BAD_OUTPUT_PATHS = [
+    ("dir-slash", lambda t: str(t / "newdir") + "/", "directory or empty path"),
+    ("existing-dir", lambda t: str(t), "directory or empty path"),
+    ("empty", lambda t: "", "directory or empty path"),
+    ("nul", lambda t: str(t / "a\0b.out"), "without NUL"),
+    ("long-name", lambda t: str(t / ("x" * 300)), "at most 255 bytes"),
+    ("missing-dir", lambda t: str(t / "no" / "x.out"), "does not exist"),
+    ("bytes-missing-dir", lambda t: b"/nonexistent-dir/x.out", "does not exist"),
+    ("bytes-pathlike-missing-dir", lambda t: _BytesPath(), "does not exist"),
+    ("int", lambda t: 5, "must be a file path"),
+    ("dev-full", lambda t: "/dev/full", "cannot write '/dev/full': No space"),
+]
+
+
 class Battery:
     """One package's table of bad-input cases."""
 
@@ -60,6 +82,23 @@ class Battery:
     def params(self) -> list:
         """The cases as ``pytest.param(call, expected, match, id=...)``."""
         return [pytest.param(c, e, m, id=i) for i, c, e, m in self.cases]
+
+    def writer_cases(
+        self,
+        writer: str,
+        write: Callable,
+        expected: type,
+        skip: tuple[str, ...] = (),
+    ) -> None:
+        """Add one case per :data:`BAD_OUTPUT_PATHS` entry for ``write(path)``."""
+        for name, path, match in BAD_OUTPUT_PATHS:
+            if name not in skip:
+                self.case(
+                    f"{writer}-path-{name}",
+                    lambda t, p=path: write(p(t)),
+                    expected,
+                    "path.*" + match,
+                )
 
     def tests(self, minimum: int) -> tuple[Callable, Callable]:
         """The two tests of a battery file; bind them to module-level names.

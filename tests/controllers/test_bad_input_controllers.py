@@ -10,6 +10,7 @@ from types import SimpleNamespace
 import numpy as np
 
 import controllers
+import controllers.tuning  # imported up front: cases time the rejection only
 from controllers import PD, ComputedTorque, PDGravity, simulate
 from robots.errors import (
     InvalidArgument,
@@ -465,28 +466,12 @@ def _tuning():
 
 
 # ---- issue 15: every writer of this package --------------------------------
-_WRITERS = {
-    "plot": lambda p: controllers.plot(RES_R2, p),
-    "plot_trajectory": lambda p: controllers.plot_trajectory(TRAJ_R2, p),
-}
-_BAD_PATHS = [
-    ("dir-slash", lambda t: str(t / "newdir") + "/", "directory or empty path"),
-    ("existing-dir", lambda t: str(t), "directory or empty path"),
-    ("nul", lambda t: str(t / "a\0b.png"), "without NUL"),
-    ("long-name", lambda t: str(t / ("x" * 300)), "at most 255 bytes"),
-    ("dev-full", lambda t: "/dev/full", "cannot write '/dev/full'"),
-    ("missing-dir", lambda t: str(t / "no" / "x.png"), "does not exist"),
-    ("bytes-missing-dir", lambda t: b"/nonexistent-dir/x.png", "does not exist"),
-]
-for _writer, _write in _WRITERS.items():
-    for _name, _path, _match in _BAD_PATHS:
-        case(
-            f"{_writer}-path-{_name}",
-            lambda t, w=_write, p=_path: w(p(t)),
-            InvalidArgument,
-            "path.*" + _match,
-        )
-
+BATTERY.writer_cases("plot", lambda p: controllers.plot(RES_R2, p), InvalidArgument)
+BATTERY.writer_cases(
+    "plot_trajectory",
+    lambda p: controllers.plot_trajectory(TRAJ_R2, p),
+    InvalidArgument,
+)
 
 (
     test_bad_input_is_rejected_with_a_named_armtrack_error,

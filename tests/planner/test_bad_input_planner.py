@@ -940,30 +940,7 @@ for _id, _call, _match in _FILE_CASES:
     case(f"traj-{_id}", _call, TrajectoryFileError, _match)
 
 
-class _BytesPath:
-    def __fspath__(self) -> bytes:
-        return b"/nonexistent-dir/out.npz"
-
-
-_WRITE_CASES = [
-    ("dir-slash", lambda t: str(t / "newdir") + "/", "directory or empty path"),
-    ("existing-dir", lambda t: str(t), "directory or empty path"),
-    ("nul", lambda t: str(t / "a\0b.npz"), "without NUL"),
-    ("long-name", lambda t: str(t / ("x" * 300)), "at most 255 bytes"),
-    ("missing-dir", lambda t: str(t / "no" / "x.npz"), "does not exist"),
-    ("bytes-pathlike-missing-dir", lambda t: _BytesPath(), "does not exist"),
-    ("int", lambda t: 5, "must be a file path"),
-    ("empty", lambda t: "", "directory or empty path"),
-    ("dev-full", lambda t: "/dev/full", "cannot write '/dev/full': No space"),
-]
-for _id, _path, _match in _WRITE_CASES:
-    case(
-        f"traj-save-{_id}",
-        lambda t, p=_path: TRAJ_R2.save(p(t)),
-        InvalidArgument,
-        "path.*" + _match,
-    )
-
+BATTERY.writer_cases("traj-save", TRAJ_R2.save, InvalidArgument)
 
 (
     test_bad_input_is_rejected_with_a_named_armtrack_error,

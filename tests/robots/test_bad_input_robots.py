@@ -727,23 +727,9 @@ case(
 
 
 # ---- issue 15: output paths of the robots writers (as_output_path) --------
-for _name, _path, _match in [
-    ("newdir-slash", lambda t: str(t / "newdir") + "/", "directory or empty path"),
-    ("nul", lambda t: str(t / "a\0b.yaml"), "without NUL"),
-    ("long-name", lambda t: str(t / ("x" * 300)), "at most 255 bytes"),
-]:
-    case(
-        f"to_file-path-{_name}",
-        lambda t, p=_path: to_file(R2, p(t)),
-        ArmtrackError,
-        "path.*" + _match,
-    )
-    case(
-        f"to_urdf-path-{_name}",
-        lambda t, p=_path: UR5.to_urdf(p(t)),
-        ArmtrackError,
-        "path.*" + _match,
-    )
+# (/dev/full is left out until to_file/to_urdf wrap their write in `writing`)
+BATTERY.writer_cases("to_file", lambda p: to_file(R2, p), ArmtrackError, ("dev-full",))
+BATTERY.writer_cases("to_urdf", UR5.to_urdf, ArmtrackError, ("dev-full",))
 
 
 (
