@@ -1,15 +1,16 @@
 """armtrack ``planner``: IK, joint and Cartesian paths, time-optimal trajectories."""
 
+from .cartesian import circ, lin
 from .errors import (
     IKFailure,
     InfeasibleTrajectory,
     PlanningError,
     SingularityWarning,
     SingularPath,
+    WorkLimitExceeded,
 )
 from .ik import IKResult, ik, ik_step
 from .limits import Limits
-from .path import circ, lin
 from .tasks import Task, pick_and_place
 from .timing import ptp, through
 from .trajectory import Trajectory

@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from robots.errors import ArmtrackError
+from robots.errors import ArmtrackError, InvalidArgument
 
 
 class PlanningError(ArmtrackError):
@@ -34,4 +34,13 @@ class SingularityWarning(UserWarning):
 
     Joint-space stages are not forced to avoid singular configurations (the
     joints can move through them), but armtrack never lets one pass unnoticed.
+    """
+
+
+class WorkLimitExceeded(InvalidArgument):
+    """A request would need more work than a documented bound allows.
+
+    Raised before the work starts (e.g. ``lin(step=1e-9)``: ``length / step``
+    IK samples beyond ``planner.cartesian.MAX_SAMPLES``); names the argument and
+    the bound.
     """

@@ -10,22 +10,35 @@ branches stay continuous with the previous pose. A failure names the stage.
 
 from __future__ import annotations
 
+import copy
+import dataclasses
 import warnings
 from typing import Any
 
 import numpy as np
 from numpy.typing import NDArray
 
+from robots.errors import InvalidArgument
+from robots.singularity import SINGULAR_THRESHOLD
 from robots.validation import as_scalar, as_transform, as_vector
 
+from .cartesian.motions import arc_motion, check_options, line_motion
 from .errors import IKFailure, PlanningError, SingularityWarning
+from .ik import ik
 from .limits import Limits
-from .path import circ as _circ
-from .path import lin as _lin
 from .timing import _check_q, ptp, through
 from .trajectory import Event, Segment, SigmaProfile, Trajectory
 
 Array = NDArray[np.float64]
+
+
+def _staged(err: PlanningError, label: str) -> PlanningError:
+    """Return a copy of ``err`` (same class and attributes) naming the stage."""
+    out = copy.copy(err)
+    out.args = (f"{label}: {err}",)
+    out.argument = label
+    out.stage = label  # type: ignore[attr-defined]
+    return out
 
 
 def offset_along_tool_z(T: Array, distance: float) -> Array:
@@ -60,11 +73,9 @@ class Task:
         *,
         limits: Limits | None = None,
         transfer: str = "ptp",
-        singular_threshold: float = 0.01,
+        singular_threshold: float = SINGULAR_THRESHOLD,
         on_singularity: str = "raise",
     ) -> None:
-        from robots.errors import InvalidArgument
-
         self.robot = robot
         q0 = robot.default_q if q_start is None else q_start
         self.q = as_vector(np.array(q0, dtype=float), robot.n, "q_start").copy()
@@ -76,7 +87,11 @@ class Task:
             )
         self.limits = limits
         self.transfer = transfer
-        self.singular_threshold = singular_threshold
+        # checked once here, used by every Cartesian stage
+        self._options, _ = check_options(
+            on_singularity, singular_threshold, 0.005, 0.1, 5e-3, None, "lin"
+        )
+        self.singular_threshold = self._options.singular_threshold
         self.on_singularity = on_singularity
         self.parts: list[Trajectory] = []
         self._pending_events: list[str] = []
@@ -87,11 +102,12 @@ class Task:
         """Return an IK solution of pose ``T`` continuous with the current q.
 
         Raises:
+            InvalidArgument: ``T`` is not a rigid 4x4 transform.
             IKFailure: the pose is unreachable (the message names the stage).
         """
-        from .ik import ik
+        return self._solve(as_transform(T, f"{stage} pose"), stage)
 
-        T = as_transform(T, f"{stage} pose")
+    def _solve(self, T: Array, stage: str) -> Array:
         res = ik(self.robot, T, self.q, restarts=0)
         if not res.success:
             # a farther branch is acceptable for a joint-space stage
@@ -117,7 +133,7 @@ class Task:
         m = max(50, int(np.ceil(traj.duration * 200)))
         t = np.linspace(0.0, traj.duration, m)
         Q, _, _ = traj.sample(t)
-        sig = np.array([self.robot.singularity(q).sigma_min for q in Q])
+        sig = _sigma_min(self.robot, Q)
         k = int(np.argmin(sig))
         if sig[k] < self.singular_threshold:
             rep = self.robot.singularity(Q[k])
@@ -145,12 +161,16 @@ class Task:
     # -------------------------------------------------------------- stages
     def move_to(self, T: Any, label: str = "move") -> Task:
         """Append a time-optimal joint motion to an IK solution of pose ``T``."""
-        q1 = self.solve(T, label)
-        return self.move_joints(q1, label)
+        return self._move_to(as_transform(T, f"{label} pose"), label)
+
+    def _move_to(self, T: Array, label: str) -> Task:
+        return self._move_joints(self._solve(T, label), label)
 
     def move_joints(self, q_goal: Any, label: str = "move") -> Task:
         """Append a time-optimal joint motion to ``q_goal`` (n,)."""
-        q1 = as_vector(q_goal, self.robot.n, "q_goal")
+        return self._move_joints(as_vector(q_goal, self.robot.n, "q_goal"), label)
+
+    def _move_joints(self, q1: Array, label: str) -> Task:
         if np.abs(q1 - self.q).max() < 1e-12:
             return self
         try:
@@ -159,52 +179,35 @@ class Task:
             else:
                 traj = through(self.robot, np.stack([self.q, q1]), self.limits)
         except PlanningError as err:
-            raise type(err)(f"{label}: {err}", argument=label, stage=label) from err
+            raise _staged(err, label) from err
         self._append(self._watch_joint_motion(traj, label), label)
         return self
 
     def lin(self, T: Any, label: str = "lin") -> Task:
         """Append a straight tool line to pose ``T``."""
+        return self._lin(as_transform(T, "target"), label)
+
+    def _lin(self, T: Array, label: str) -> Task:
+        o = dataclasses.replace(self._options, label=label)
         try:
-            traj = _lin(
-                self.robot,
-                self.q,
-                T,
-                self.limits,
-                on_singularity=self.on_singularity,
-                singular_threshold=self.singular_threshold,
-                label=label,
-            )
+            q0 = self.q
+            traj = line_motion(self.robot, q0, self.robot.fk(q0), T, self.limits, o)
         except PlanningError as err:
-            raise type(err)(
-                f"{label}: {err}",
-                argument=label,
-                stage=label,
-                **{k: v for k, v in vars(err).items() if k != "argument"},
-            ) from err
+            raise _staged(err, label) from err
         self._append(traj, label)
         return self
 
     def circ(self, via: Any, T: Any, label: str = "circ") -> Task:
         """Append a circular tool arc through ``via`` to pose ``T``."""
+        Tv = as_transform(via, "via")
+        T1 = as_transform(T, "target")
+        o = dataclasses.replace(self._options, label=label)
         try:
-            traj = _circ(
-                self.robot,
-                self.q,
-                via,
-                T,
-                self.limits,
-                on_singularity=self.on_singularity,
-                singular_threshold=self.singular_threshold,
-                label=label,
-            )
+            q0 = self.q
+            T0 = self.robot.fk(q0)
+            traj = arc_motion(self.robot, q0, T0, Tv, T1, self.limits, o)
         except PlanningError as err:
-            raise type(err)(
-                f"{label}: {err}",
-                argument=label,
-                stage=label,
-                **{k: v for k, v in vars(err).items() if k != "argument"},
-            ) from err
+            raise _staged(err, label) from err
         self._append(traj, label)
         return self
 
@@ -237,7 +240,7 @@ def pick_and_place(
     approach: float = 0.1,
     limits: Limits | None = None,
     transfer: str = "ptp",
-    singular_threshold: float = 0.01,
+    singular_threshold: float = SINGULAR_THRESHOLD,
 ) -> Trajectory:
     """Return a pick-and-place motion as one labelled Trajectory.
 
@@ -280,10 +283,24 @@ def pick_and_place(
         transfer=transfer,
         singular_threshold=singular_threshold,
     )
-    task.move_to(above_pick, "approach")
-    task.lin(T_pick, "descend").event("grasp")
-    task.lin(above_pick, "lift")
-    task.move_to(above_place, "transfer")
-    task.lin(T_place, "lower").event("release")
-    task.lin(above_place, "retreat")
+    # every input is checked above and in Task(); the stages get checked values
+    task._move_to(above_pick, "approach")
+    task._lin(T_pick, "descend").event("grasp")
+    task._lin(above_pick, "lift")
+    task._move_to(above_place, "transfer")
+    task._lin(T_place, "lower").event("release")
+    task._lin(above_place, "retreat")
     return task.build()
+
+
+def _sigma_min(robot: Any, Q: Array) -> Array:
+    """Return (m,) σ_min of the task Jacobian at each of the (m, n) configurations.
+
+    The same measure as ``robot.singularity(q).sigma_min`` (smallest singular
+    value of the rows ``robot.task_rows`` of the tool Jacobian), one batched SVD.
+    """
+    J = np.array([robot.jacobian(q) for q in Q])
+    rows = getattr(robot, "task_rows", None)
+    if rows is not None:
+        J = J[:, list(rows)]
+    return np.linalg.svd(J, compute_uv=False)[:, -1]

@@ -117,7 +117,7 @@ def test_slow_raises_where_the_continuous_branch_leaves_qlim(robot, t4, t6, join
     qa, _, T1 = _ends(robot, t4, t6)
     with pytest.raises(
         PlanningError,
-        match=rf"continuous IK branch leaves robot\.qlim \(joint {joint} would reach",
+        match=rf"continuous IK branch leaves robot\.qlim \(joint {joint + 1} \(index {joint}\) would reach",
     ) as err:
         lin(robot, qa, T1, on_singularity="slow")
     assert isinstance(err.value, SingularPath) and abs(err.value.s - 0.5) < 0.06
