@@ -28,12 +28,12 @@ from ..ik import ik
 from .samples import (
     CartesianSamples,
     SampleList,
+    Unwrap,
     follow_error,
     limit_reason,
     pose_error,
     revolute_mask,
     singular_error,
-    unwrap,
 )
 
 Array = NDArray[np.float64]
@@ -90,7 +90,7 @@ def _continuous_candidate(
                 singular_threshold=threshold,
             )
             if res.success:
-                cands.append(unwrap(res.q, q_prev, robot))
+                cands.append(Unwrap(robot)(res.q, q_prev))
             elif not why or why == "no closed-form solution":
                 why = res.message
         best, dist = nearest()

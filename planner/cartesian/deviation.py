@@ -22,6 +22,7 @@ from collections.abc import Callable
 from typing import Any
 
 import numpy as np
+import pinocchio as pin
 from numpy.typing import NDArray
 
 from ..spline import JointPath
@@ -63,6 +64,28 @@ def golden_min(f: Callable[[Array], Array], a: Array, b: Array, iters: int) -> A
     return 0.5 * (a + b)
 
 
+def tool_poses(robot: Any, Q: Array) -> tuple[Array, Array]:
+    """Return the tool positions (m, 3) and rotations (m, 3, 3) at (m, n) joints Q.
+
+    One pinocchio forward-kinematics pass per configuration on the calling
+    thread's ``robot.data`` (the configurations come from the joint spline
+    through checked samples).
+    """
+    model = getattr(robot, "model", None)
+    if model is None:  # a duck-typed robot: its own fk
+        F = np.array([robot.fk(x) for x in Q])
+        return F[:, :3, 3], F[:, :3, :3]
+    data, fid = robot.data, robot.tool_frame_id
+    p = np.empty((Q.shape[0], 3))
+    R = np.empty((Q.shape[0], 3, 3))
+    for k, x in enumerate(Q):
+        pin.forwardKinematics(model, data, x)
+        M = pin.updateFramePlacement(model, data, fid)
+        p[k] = M.translation
+        R[k] = M.rotation
+    return p, R
+
+
 class _Measure:
     """Tool deviation at spline parameters ``u`` (each tagged with its piece)."""
 
@@ -75,9 +98,7 @@ class _Measure:
     def __call__(self, u: Array, piece: Array) -> tuple[Array, Array]:
         K = self.path.knots.size
         q, _, _ = self.path.evaluate(u)
-        fk = self.robot.fk
-        F = np.array([fk(x) for x in q])
-        p, R = F[:, :3, 3], F[:, :3, :3]
+        p, R = tool_poses(self.robot, q)
         lo_s = self.s_knots[np.maximum(piece - 1, 0)]
         hi_s = self.s_knots[np.minimum(piece + 2, K - 1)]
         s_star = self.geom.nearest(p, R, lo_s, hi_s)

@@ -31,12 +31,12 @@ from .geometry import SampledPath, midpoint
 from .samples import (
     CartesianSamples,
     SampleList,
+    Unwrap,
     follow_error,
     limit_reason,
     pose_error,
     singular_error,
     task_rows,
-    unwrap,
 )
 
 Array = NDArray[np.float64]
@@ -81,7 +81,8 @@ class _Follower:
         self.tol = tol
         self.jump_factor = jump_factor
         self.max_bisect = max_bisect
-        self.lo, self.hi = robot.qlim[:, 0], robot.qlim[:, 1]
+        self.unwrap = Unwrap(robot)
+        self.lo, self.hi = self.unwrap.lo, self.unwrap.hi
         self.kin = _Kin(robot, q_start, self.rows)
         self.out = SampleList(q_start, s0, T0, self.kin.sigma)
         self.deviation = 0.0
@@ -102,14 +103,14 @@ class _Follower:
         """IK from the last sample; from the branch's extrapolation if that jumps."""
         q_prev = self.out.qs[-1]
         res = self.solve(T, q_prev)
-        q = unwrap(res.q, q_prev, self.robot)
+        q = self.unwrap(res.q, q_prev)
         jump = float(np.abs(q - q_prev).max())
         ext = self.out.extrapolate(sk)
         if jump > self.jump_factor * pred + 1e-3 and ext is not None:
             # the continuation of the current branch (helps right past a
             # singularity)
             res2 = self.solve(T, np.clip(ext, self.lo, self.hi))
-            q2 = unwrap(res2.q, q_prev, self.robot)
+            q2 = self.unwrap(res2.q, q_prev)
             jump2 = float(np.abs(q2 - q_prev).max())
             if res2.success and jump2 < jump:
                 res, q, jump = res2, q2, jump2

@@ -43,21 +43,19 @@ def quaternions(R: Array) -> Array:
     tr = d.sum(axis=1)
     cand = np.concatenate([1.0 + 2.0 * d - tr[:, None], (1.0 + tr)[:, None]], 1)
     k = cand.argmax(axis=1)
-    q = np.empty((R.shape[0], 4))
-    # column k of the symmetric outer product 4 q q^T, one formula per pivot
+    # column k of the symmetric matrix 4 q qᵀ (x, y, z, w order), for each pivot
     r01, r10 = R[:, 0, 1], R[:, 1, 0]
     r02, r20 = R[:, 0, 2], R[:, 2, 0]
     r12, r21 = R[:, 1, 2], R[:, 2, 1]
-    rows = {
-        0: (cand[:, 0], r01 + r10, r02 + r20, r21 - r12),
-        1: (r01 + r10, cand[:, 1], r12 + r21, r02 - r20),
-        2: (r02 + r20, r12 + r21, cand[:, 2], r10 - r01),
-        3: (r21 - r12, r02 - r20, r10 - r01, cand[:, 3]),
-    }
-    for pivot, cols in rows.items():
-        sel = k == pivot
-        if sel.any():
-            q[sel] = np.stack([c[sel] for c in cols], axis=1)
+    Q = np.empty((R.shape[0], 4, 4))
+    Q[:, [0, 1, 2, 3], [0, 1, 2, 3]] = cand
+    Q[:, 0, 1] = Q[:, 1, 0] = r01 + r10
+    Q[:, 0, 2] = Q[:, 2, 0] = r02 + r20
+    Q[:, 1, 2] = Q[:, 2, 1] = r12 + r21
+    Q[:, 0, 3] = Q[:, 3, 0] = r21 - r12
+    Q[:, 1, 3] = Q[:, 3, 1] = r02 - r20
+    Q[:, 2, 3] = Q[:, 3, 2] = r10 - r01
+    q = Q[np.arange(R.shape[0]), :, k]
     q /= np.linalg.norm(q, axis=1, keepdims=True)
     q[q[:, 3] < 0] *= -1.0
     return q
@@ -75,9 +73,17 @@ def rotvecs(R: Array) -> Array:
 
 
 def rot_angles(R: Array) -> Array:
-    """Return (m,) rotation angles ∈ [0, π] of (m, 3, 3) rotation matrices [rad]."""
-    q = quaternions(R)
-    return 2.0 * np.arctan2(np.linalg.norm(q[:, :3], axis=1), np.abs(q[:, 3]))
+    """Return (m,) rotation angles ∈ [0, π] of (m, 3, 3) rotation matrices [rad].
+
+    ``θ = atan2(½‖vee(R − Rᵀ)‖, ½(tr R − 1))``: sin θ and cos θ from the
+    antisymmetric and symmetric parts, accurate at every angle.
+    """
+    R = np.asarray(R, dtype=float).reshape(-1, 3, 3)
+    vx = R[:, 2, 1] - R[:, 1, 2]
+    vy = R[:, 0, 2] - R[:, 2, 0]
+    vz = R[:, 1, 0] - R[:, 0, 1]
+    tr = R[:, 0, 0] + R[:, 1, 1] + R[:, 2, 2]
+    return np.arctan2(0.5 * np.sqrt(vx * vx + vy * vy + vz * vz), 0.5 * (tr - 1.0))
 
 
 def rotvec(R: Array) -> Array:
@@ -173,8 +179,8 @@ class _SlerpPath:
         """Return (m,) ``s ∈ [lo, hi]`` of the path point nearest each tool pose.
 
         Nearest by position (closed form); where the path does not move the
-        position, nearest by orientation on the geodesic. The window end nearer
-        by position is taken when the unconstrained nearest point lies outside.
+        position, nearest by orientation on the geodesic; restricted to the
+        window by :meth:`clip_nearest`.
 
         Args:
             p: (m, 3) tool positions [m].
@@ -184,15 +190,18 @@ class _SlerpPath:
         """
         s = self.nearest_position(p)
         if s is None:
-            s = self.slerp.nearest(R)
-        s = np.clip(s, lo, hi)
-        if self.position_length() > 0.0:
-            # the distance along a window is unimodal on a line; on an arc the
-            # clipped angle may sit at the wrong end: compare with both ends
-            cand = np.stack([s, lo, hi])
-            d = np.stack([((self.positions(c) - p) ** 2).sum(axis=1) for c in cand])
-            s = cand[d.argmin(axis=0), np.arange(p.shape[0])]
-        return s
+            return np.clip(self.slerp.nearest(R), lo, hi)
+        return self.clip_nearest(s, p, lo, hi)
+
+    def clip_nearest(self, s: Array, p: Array, lo: Array, hi: Array) -> Array:
+        """Restrict the nearest parameters ``s`` of positions ``p`` to [lo, hi].
+
+        The clipped value or the window end nearer by position: on an arc the
+        clipped angle may sit at the wrong end of the window.
+        """
+        cand = np.stack([np.clip(s, lo, hi), lo, hi])
+        d = ((self.positions(cand.ravel()) - np.tile(p, (3, 1))) ** 2).sum(axis=1)
+        return cand[d.reshape(3, -1).argmin(axis=0), np.arange(p.shape[0])]
 
 
 class LinePath(_SlerpPath):
@@ -224,6 +233,10 @@ class LinePath(_SlerpPath):
         if dd < 1e-24:
             return None
         return (p - self.p0) @ self.dp / dd
+
+    def clip_nearest(self, s: Array, p: Array, lo: Array, hi: Array) -> Array:
+        """Clip ``s`` to [lo, hi] (the distance to a line is convex in s)."""
+        return np.clip(s, lo, hi)
 
 
 def arc_geometry(p0: Array, p1: Array, p2: Array) -> tuple[Array, float, Array, Array]:

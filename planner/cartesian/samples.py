@@ -110,17 +110,28 @@ def revolute_mask(robot: Any, n: int) -> Array:
     return np.array([t == "revolute" for t in types])
 
 
-def unwrap(q: Array, ref: Array, robot: Any) -> Array:
-    """Shift revolute joints by multiples of 2π toward ``ref`` when within qlim."""
-    out = q.copy()
-    ql = robot.qlim
-    two_pi = 2.0 * math.pi
-    k = np.round((ref - q) / two_pi)
-    cand = q + two_pi * k
-    ok = revolute_mask(robot, q.size) & (k != 0)
-    ok &= (ql[:, 0] <= cand) & (cand <= ql[:, 1])
-    out[ok] = cand[ok]
-    return out
+class Unwrap:
+    """Shift revolute joints by multiples of 2π toward a reference, within qlim.
+
+    Args:
+        robot: the robot (its joint types and ``qlim`` are read once).
+    """
+
+    def __init__(self, robot: Any) -> None:
+        ql = robot.qlim
+        self.lo, self.hi = ql[:, 0].copy(), ql[:, 1].copy()
+        self.rev = revolute_mask(robot, self.lo.size)
+
+    def __call__(self, q: Array, ref: Array) -> Array:
+        """Return ``q`` with each revolute joint moved by whole turns toward ``ref``."""
+        k = np.round((ref - q) * (0.5 / math.pi))
+        cand = q + (2.0 * math.pi) * k
+        ok = self.rev & (k != 0) & (self.lo <= cand) & (cand <= self.hi)
+        if not ok.any():
+            return q.copy()
+        out = q.copy()
+        out[ok] = cand[ok]
+        return out
 
 
 def limit_reason(x: Array, lo: Array, hi: Array) -> str:
