@@ -30,6 +30,11 @@ from .geometry import rot_angles
 
 Array = NDArray[np.float64]
 
+#: Golden-section iterations of the refinement: the bracket of width 2h (two
+#: sample spacings) shrinks to 2h·0.618²⁰ ≈ 1.3e-4 h, so the located maximum is
+#: low by ≈ ½|f″|δ² ≈ 1e-8 of the value for a bump of width h.
+GOLDEN_ITERATIONS = 20
+
 
 def golden_min(f: Callable[[Array], Array], a: Array, b: Array, iters: int) -> Array:
     """Vectorised golden-section minimisation of ``f`` (elementwise) on [a, b].
@@ -158,7 +163,7 @@ def spline_deviation(
         neg,
         np.maximum(u[top] - h[top], 0.0),
         np.minimum(u[top] + h[top], path.length),
-        30,
+        GOLDEN_ITERATIONS,
     )
     pp, rr = measure(uu, pc)
     piece = np.concatenate([piece, pc])

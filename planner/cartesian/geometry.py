@@ -7,7 +7,8 @@ geodesic (slerp) from the start rotation ``R₀`` to the end rotation ``R₁``:
           \omega = \log(R_0^\top R_1) \in \mathbb{R}^3,
 
 evaluated for all samples at once by Rodrigues' formula
-``exp([θa]×) = I + sin θ [a]× + (1 − cos θ) [a]×²`` (Shoemake 1985; this is
+``exp([θa]×) = I + sin θ [a]× + (1 − cos θ) [a]×²`` (``R₀[a]×`` and
+``R₀[a]×²`` computed once per path) (Shoemake 1985; this is
 scipy's ``Slerp`` between two key rotations, without one object per call).
 The position moves on the segment ``p₀ + s (p₁ − p₀)`` (:class:`LinePath`) or on
 the circle through three points ``c + r (cos φ e₀ + sin φ e₁)``, ``φ = s·sweep``
@@ -91,21 +92,6 @@ def rotvec(R: Array) -> Array:
     return rotvecs(R)[0]
 
 
-def _exp_batch(w: Array, s: Array) -> Array:
-    """Return (m, 3, 3) ``exp(s_k [w]×)`` by Rodrigues' formula."""
-    th = float(np.linalg.norm(w))
-    m = s.size
-    out = np.broadcast_to(np.eye(3), (m, 3, 3)).copy()
-    if th < 1e-300:
-        return out
-    a = w / th
-    K = np.array([[0.0, -a[2], a[1]], [a[2], 0.0, -a[0]], [-a[1], a[0], 0.0]])
-    ang = s * th
-    out += np.sin(ang)[:, None, None] * K
-    out += (1.0 - np.cos(ang))[:, None, None] * (K @ K)
-    return out
-
-
 class Slerp:
     """Geodesic interpolation ``R(s) = R₀ exp(s log(R₀ᵀ R₁))`` of two rotations.
 
@@ -122,10 +108,16 @@ class Slerp:
         self.R0 = np.array(R0, dtype=float)
         self.omega = rotvec(self.R0.T @ R1)
         self.angle = float(np.linalg.norm(self.omega))
+        # R(s) = R0 + sin(sθ) R0 K + (1 − cos(sθ)) R0 K², K = [ω/θ]×
+        a = self.omega / max(self.angle, 1e-300)
+        K = np.array([[0.0, -a[2], a[1]], [a[2], 0.0, -a[0]], [-a[1], a[0], 0.0]])
+        self._R0K = self.R0 @ K
+        self._R0K2 = self._R0K @ K
 
     def __call__(self, s: Array) -> Array:
         """Return (m, 3, 3) rotations at the (m,) parameters ``s``."""
-        return self.R0 @ _exp_batch(self.omega, np.asarray(s, dtype=float).ravel())
+        ang = np.asarray(s, dtype=float).reshape(-1, 1, 1) * self.angle
+        return self.R0 + np.sin(ang) * self._R0K + (1.0 - np.cos(ang)) * self._R0K2
 
     def nearest(self, R: Array) -> Array:
         """Return (m,) ``s`` of the geodesic point nearest each of (m, 3, 3) ``R``.
