@@ -32,9 +32,11 @@ from robots.errors import InvalidArgument
 from robots.singularity import SINGULAR_THRESHOLD
 from robots.validation import as_scalar, as_transform, as_vector
 
+from ..checks import check_within_qlim
 from ..errors import SingularPath, WorkLimitExceeded
+from ..limits import resolve
 from ..spline import JointPath, sample_path
-from ..timing import _check_q, path_trajectory, resolve, topp
+from ..topp import path_trajectory, topp
 from ..trajectory import SigmaProfile, Trajectory
 from .continuous import solve_continuous
 from .deviation import spline_deviation
@@ -217,7 +219,7 @@ def _retime(
     use_tau = bool(np.isfinite(lim.torque).any())
     res = topp(r.path, lim, robot=robot if use_tau else None, n_grid=grid)
     traj = path_trajectory(r.path, res, label=o.label)
-    t_knots = np.array(traj.metadata["waypoint_times"])
+    t_knots = traj.waypoint_times
     s_keep, sig_k = samples.s[keep], samples.sigma_min[keep]
     traj.sigma = SigmaProfile(t_knots, s_keep, sig_k)
     below = np.flatnonzero(sig_k < o.singular_threshold)
@@ -301,7 +303,7 @@ def arc_motion(
 
 def _start(robot: Any, q_start: Any) -> tuple[Array, Array]:
     q0 = as_vector(q_start, robot.n, "q_start")
-    _check_q(q0, robot, "q_start")
+    check_within_qlim(q0, robot, "q_start")
     return q0, robot.fk(q0)
 
 
