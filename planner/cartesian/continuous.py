@@ -22,9 +22,9 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from .._analytic import analytic_solutions
 from ..errors import PlanningError
 from ..ik import ik
+from ..ik.analytic import analytic_solutions
 from .samples import (
     CartesianSamples,
     SampleList,
@@ -50,7 +50,7 @@ def _continuous_candidate(
 ) -> tuple[Array | None, str]:
     """Return the exact IK solution of ``T`` nearest ``q_prev`` (max-norm), or None.
 
-    Closed-form structures (:func:`planner._analytic.analytic_solutions`): every
+    Closed-form structures (:func:`planner.ik.analytic.analytic_solutions`): every
     branch, each revolute joint shifted by whole turns toward ``q_prev`` (joint
     limits are *not* applied here, so that the caller can tell when the
     continuous branch leaves them). Where no branch is within

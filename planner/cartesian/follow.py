@@ -11,21 +11,20 @@ unwrapped by 2π toward the previous sample.
 What happens where σ_min falls below ``singular_threshold`` is a policy object:
 :class:`RaisePolicy` raises :class:`~planner.errors.SingularPath`;
 :class:`DampPolicy` takes damped least-squares steps there (the IK's
-:func:`~planner.ik.adaptive_damping` and :func:`~planner.ik.dls_step`: bounded
-joint motion, a bounded tool deviation ``≤ max_deviation``);
+:class:`~planner.ik.AdaptiveDamping` policy: bounded joint motion, a bounded
+tool deviation ``≤ max_deviation``);
 :class:`SlowPolicy` hands the whole path to the exact continuation
 (:func:`planner.cartesian.continuous.solve_continuous`).
 """
 
 from __future__ import annotations
 
-import math
 from typing import Any
 
 import numpy as np
 from numpy.typing import NDArray
 
-from ..ik import adaptive_damping, dls_step, ik
+from ..ik import AdaptiveDamping, ik
 from .continuous import solve_continuous
 from .geometry import SampledPath, midpoint
 from .samples import (
@@ -244,19 +243,20 @@ def damped_step(
 ) -> Array:
     """Return ``q`` after a few damped least-squares steps toward pose T.
 
-    The damping is the IK's :func:`~planner.ik.adaptive_damping` with onset and
-    maximum ``threshold`` (plus λ² = 1e-9 of regularisation); the step is
-    :func:`~planner.ik.dls_step`; joints are clipped to ``robot.qlim``.
+    The steps are the IK's σ_min-adaptive policy
+    (:class:`~planner.ik.AdaptiveDamping` with onset and maximum ``threshold``
+    and λ² floor 1e-9: ``λ² = threshold² (1 − (σ/threshold)²) + 1e-9``); joints
+    are clipped to ``robot.qlim``.
     """
+    policy = AdaptiveDamping(onset=threshold, lam_max=threshold, floor=1e-9)
     q = q.copy()
     ql = robot.qlim
     for _ in range(iters):
         Tc, J = robot.fk_and_jacobian(q)
         Jt = J[rows]
+        e = pose_error(Tc, T)[rows]
         smin = float(np.linalg.svd(Jt, compute_uv=False)[-1])
-        lam = adaptive_damping(smin, threshold, threshold) if threshold > 0 else 0.0
-        dq = dls_step(Jt, pose_error(Tc, T)[rows], math.sqrt(lam * lam + 1e-9))
-        q = np.clip(q + dq, ql[:, 0], ql[:, 1])
+        q = np.clip(q + policy.step(Jt, e, float(e @ e), smin), ql[:, 0], ql[:, 1])
     return q
 
 
