@@ -21,7 +21,9 @@ Cases (UR5 of the catalog):
   lines; its bound adds the two IK solves of the joint stages).
 
 Floors (issue 14): lin ≤ 25 ms, lin damp ≤ 100 ms, pick_and_place ≤ 100 ms
-(absolute medians on this machine); the ratio to the IK bound is reported.
+(wall-clock medians on this machine); the ratio to the IK bound is reported,
+and the CPU time of both (``time.process_time``: what the call itself costs
+when other processes share the cores).
 """
 
 from __future__ import annotations
@@ -125,13 +127,13 @@ def _pick_and_place(robot) -> tuple[Callable[[], object], Callable[[], object]]:
     return ours, bound
 
 
-def _median_ms(fn: Callable[[], object], repeat: int) -> float:
-    ts = []
-    for _ in range(repeat):
-        t0 = time.perf_counter()
+def _time_ms(fn: Callable[[], object], number: int) -> tuple[float, float]:
+    """Return the wall-clock and CPU time of one call [ms] (mean of ``number``)."""
+    w0, c0 = time.perf_counter(), time.process_time()
+    for _ in range(number):
         fn()
-        ts.append(time.perf_counter() - t0)
-    return float(np.median(ts)) * 1e3
+    w, c = time.perf_counter() - w0, time.process_time() - c0
+    return w / number * 1e3, c / number * 1e3
 
 
 def main() -> int:
@@ -139,23 +141,28 @@ def main() -> int:
     ap.add_argument("--repeat", type=int, default=7, help="timed calls per case")
     args = ap.parse_args()
     robot = models.ur5()
-    print(f"{'case':<18} {'ours ms':>9} {'IK bound ms':>12} {'ratio':>7} {'floor':>10}")
+    print(
+        f"{'case':<18} {'ours ms':>9} {'IK bound ms':>12} {'ratio':>7} "
+        f"{'ours cpu ms':>12} {'bound cpu ms':>13}  floor"
+    )
     for name, (ours, bound) in cases(robot).items():
         ours()
         bound()  # warm up
-        # interleaved batches: both see the same CPU load
+        # interleaved batches: both see the same CPU load (others share it)
         t_ours, t_bound = [], []
         for _ in range(args.repeat):
-            t_ours.append(_median_ms(ours, 1))
-            t_bound.append(_median_ms(bound, 3))
-        mo, mb = float(np.median(t_ours)), float(np.median(t_bound))
+            t_ours.append(_time_ms(ours, 1))
+            t_bound.append(_time_ms(bound, 3))
+        mo, co = np.median(t_ours, axis=0)
+        mb, cb = np.median(t_bound, axis=0)
         floor = FLOORS.get(name)
-        verdict = (
-            "report"
-            if floor is None
-            else f"<= {floor:g} ms " + ("ok" if mo <= floor else "MISSED")
+        verdict = "report"
+        if floor is not None:
+            verdict = f"<= {floor:g} ms " + ("ok" if mo <= floor else "MISSED")
+        print(
+            f"{name:<18} {mo:9.2f} {mb:12.3f} {mo / mb:7.1f} {co:12.2f} {cb:13.3f}"
+            f"  {verdict}"
         )
-        print(f"{name:<18} {mo:9.2f} {mb:12.3f} {mo / mb:7.1f} {verdict:>10}")
     return 0
 
 

@@ -1,7 +1,8 @@
 """Run every benchmark and print one table of ratios against the baselines.
 
 Each benchmark script times armtrack and its baseline in the same run (pinocchio
-raw calls, ruckig, TOPP-RA, Robotics Toolbox's ik_LM); this runner executes them
+raw calls, ruckig, TOPP-RA, Robotics Toolbox's ik_LM, warm-started IK
+chains for the Cartesian motions); this runner executes them
 one after another, keeps their full output in ``out/bench/*.txt`` and extracts
 the key figures with their floors.
 
@@ -140,12 +141,35 @@ def _control(text: str) -> list[Row]:
     ]
 
 
+def _cartesian(text: str) -> list[Row]:
+    rows = []
+    pat = (
+        r"^(lin 10 cm|circ|lin damp wrist|pick_and_place)"
+        r"\s+([\d.]+)\s+([\d.]+)\s+([\d.]+)"
+    )
+    floors = {"lin 10 cm": 25.0, "lin damp wrist": 100.0, "pick_and_place": 100.0}
+    for m in re.finditer(pat, text, re.M):
+        name, ms, ratio = m[1], float(m[2]), float(m[4])
+        floor = floors.get(name)
+        if floor is None:
+            rows.append(("cartesian", f"{name} median ms", ms, "report", True))
+        else:
+            rows.append(
+                ("cartesian", f"{name} median ms", ms, f"<= {floor:g} ms", ms <= floor)
+            )
+        rows.append(
+            ("cartesian", f"{name} / warm-started IK bound", ratio, "report", True)
+        )
+    return rows
+
+
 BENCHES: dict[str, tuple[str, Callable[[str], list[Row]]]] = {
     "dynamics": ("bench_dynamics.py", _dynamics),
     "lagrangian": ("bench_lagrangian.py", _lagrangian),
     "ik": ("bench_ik.py", _ik),
     "trajectories": ("bench_trajectories.py", _trajectories),
     "control": ("bench_control.py", _control),
+    "cartesian": ("bench_cartesian.py", _cartesian),
 }
 
 
