@@ -6,8 +6,17 @@ import numpy as np
 import pytest
 from scipy.spatial.transform import Rotation
 
-from planner import Limits, PlanningError, SingularPath, circ, lin
+from planner import (
+    Limits,
+    PlanningError,
+    SingularPath,
+    WorkLimitExceeded,
+    circ,
+    lin,
+)
+from planner.cartesian import MAX_GRID, MAX_SAMPLES
 from robots import ArmtrackError, models
+from robots.errors import InvalidArgument
 
 DT = 1e-3
 ON_PATH = 2e-5  # m: spline through 5 mm IK samples vs the exact line/arc
@@ -182,3 +191,77 @@ def test_bad_cartesian_input(ur5) -> None:
         circ(ur5, q0, Tv, T1)
     with pytest.raises(ArmtrackError, match="step must be > 0"):
         lin(ur5, q0, Tv, step=0.0)
+
+
+def _no_ik(monkeypatch):
+    """Make any IK call fail the test: the bound must be checked before work."""
+    import planner.cartesian.continuous as continuous
+    import planner.cartesian.follow as follow
+
+    def boom(*args, **kwargs):
+        raise AssertionError("IK was called before the work bound was checked")
+
+    monkeypatch.setattr(follow, "ik", boom)
+    monkeypatch.setattr(continuous, "ik", boom)
+
+
+def _arc_targets(ur5, q0):
+    T0 = ur5.fk(q0)
+    Tv, T1 = T0.copy(), T0.copy()
+    Tv[:3, 3] += [0.05, 0.05, 0.0]
+    T1[:3, 3] += [0.10, 0.0, 0.0]
+    return Tv, T1
+
+
+@pytest.mark.parametrize("motion", ["lin", "circ"])
+@pytest.mark.parametrize(
+    ("kwargs", "argument"),
+    [
+        ({"step": 1e-9}, "step"),
+        ({"step": 1e-7, "on_singularity": "slow"}, "step"),
+        ({"n_grid": 10**7}, "n_grid"),
+        ({"n_grid": MAX_GRID + 1}, "n_grid"),
+    ],
+)
+def test_work_above_the_documented_bound_is_refused_before_it_starts(
+    ur5, monkeypatch, motion, kwargs, argument
+) -> None:
+    q0 = _q_ur5()
+    Tv, T1 = _arc_targets(ur5, q0)
+    _no_ik(monkeypatch)
+    with pytest.raises(WorkLimitExceeded, match=rf"^{argument} ") as err:
+        if motion == "lin":
+            lin(ur5, q0, T1, **kwargs)
+        else:
+            circ(ur5, q0, Tv, T1, **kwargs)
+    assert err.value.argument == argument
+    assert isinstance(err.value, ArmtrackError)
+    if argument == "step":
+        # the estimate (length / step samples) against MAX_SAMPLES
+        assert str(MAX_SAMPLES) in str(err.value)
+        if motion == "lin":  # a 10 cm line without rotation
+            assert f"{0.1 / kwargs['step']:.3g} IK samples" in str(err.value)
+
+
+@pytest.mark.parametrize("motion", ["lin", "circ"])
+@pytest.mark.parametrize("n_grid", ["x", 2.5, 400.0, True, [400], 0, -3])
+def test_bad_n_grid_is_a_named_error(ur5, monkeypatch, motion, n_grid) -> None:
+    q0 = _q_ur5()
+    Tv, T1 = _arc_targets(ur5, q0)
+    _no_ik(monkeypatch)
+    with pytest.raises(InvalidArgument, match=r"^n_grid must be") as err:
+        if motion == "lin":
+            lin(ur5, q0, T1, n_grid=n_grid)
+        else:
+            circ(ur5, q0, Tv, T1, n_grid=n_grid)
+    assert err.value.argument == "n_grid"
+    assert not isinstance(err.value, WorkLimitExceeded)
+
+
+def test_n_grid_accepts_numpy_integers(ur5) -> None:
+    q0 = _q_ur5()
+    T1 = ur5.fk(q0)
+    T1[:3, 3] += [0.03, 0.0, 0.0]
+    a = lin(ur5, q0, T1, n_grid=np.int64(50))
+    b = lin(ur5, q0, T1, n_grid=50)
+    assert a.duration == b.duration
