@@ -115,6 +115,27 @@ def _fail(
     return follow_error(sk, T, why)
 
 
+def _stuck_reason(
+    q: Array | None,
+    why: str,
+    jump: float,
+    ds: float,
+    ext: Array | None,
+    lo: Array,
+    hi: Array,
+) -> str:
+    """Say why bisection down to ``min_ds`` did not make the step continuous."""
+    if q is None:
+        return why or "IK found no solution"
+    reason = (
+        f"joint jump {jump:.3g} rad does not shrink under bisection "
+        f"(down to Δs = {ds:.2g}): an IK branch flip or a discontinuous branch"
+    )
+    if ext is not None and ((ext < lo) | (ext > hi)).any():
+        reason += "; " + limit_reason(ext, lo, hi)
+    return reason
+
+
 def _finish(robot: Any, out: SampleList, threshold: float) -> CartesianSamples:
     """Fill σ_min and the pose errors of every sample and build the result."""
     for k, (x, T) in enumerate(zip(out.qs, out.Ts, strict=True)):
@@ -197,16 +218,7 @@ def solve_continuous(
                 continue
             ds = sk - out.ss[-1]
             if 0.5 * ds < min_ds:
-                if q is None:
-                    reason = why or "IK found no solution"
-                else:
-                    reason = (
-                        f"joint jump {jump:.3g} rad does not shrink under bisection "
-                        f"(down to Δs = {ds:.2g}): an IK branch flip or a "
-                        "discontinuous branch"
-                    )
-                    if ext is not None and ((ext < lo) | (ext > hi)).any():
-                        reason += "; " + limit_reason(ext, lo, hi)
+                reason = _stuck_reason(q, why, jump, ds, ext, lo, hi)
                 x = q_prev if q is None else q
                 raise _fail(robot, sk, T, x, reason, singular_threshold)
             pending.append(out.ss[-1] + 0.5 * ds)
