@@ -15,8 +15,9 @@ than ``path_tol`` beyond the error accepted at its ends, a sample is added in it
 and the path solved again (at most 8 rounds).
 
 The work is bounded before it starts: at most :data:`MAX_SAMPLES` initial
-samples (``length / step``) and :data:`MAX_GRID` TOPP grid intervals; above them
-:class:`~planner.errors.WorkLimitExceeded` names the argument.
+samples (``length / step``) and :data:`planner.topp.MAX_GRID` TOPP grid
+intervals; above them :class:`~planner.errors.WorkLimitExceeded` names the
+argument.
 """
 
 from __future__ import annotations
@@ -36,7 +37,7 @@ from ..checks import check_within_qlim
 from ..errors import SingularPath, WorkLimitExceeded
 from ..limits import resolve
 from ..spline import JointPath, sample_path
-from ..topp import path_trajectory, topp
+from ..topp import MAX_GRID, path_trajectory, topp
 from ..trajectory import SigmaProfile, Trajectory
 from .continuous import solve_continuous
 from .deviation import spline_deviation
@@ -48,8 +49,6 @@ Array = NDArray[np.float64]
 
 #: Largest number of initial path samples (``ceil(length / step) + 1``).
 MAX_SAMPLES = 20_000
-#: Largest number of TOPP grid intervals (``n_grid``).
-MAX_GRID = 100_000
 _MODES = ("raise", "slow", "damp")
 _IK_TOL = 1e-6  # default IK tolerance of the samples [m, rad]
 
