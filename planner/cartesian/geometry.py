@@ -31,6 +31,9 @@ from robots.errors import InvalidArgument
 
 Array = NDArray[np.float64]
 
+#: Metres per radian of the orientation term in the nearest point of a line.
+ROT_WEIGHT = 1e-6
+
 
 # ------------------------------------------------------------ rotation helpers
 def quaternions(R: Array) -> Array:
@@ -119,17 +122,6 @@ class Slerp:
         ang = np.asarray(s, dtype=float).reshape(-1, 1, 1) * self.angle
         return self.R0 + np.sin(ang) * self._R0K + (1.0 - np.cos(ang)) * self._R0K2
 
-    def nearest(self, R: Array) -> Array:
-        """Return (m,) ``s`` of the geodesic point nearest each of (m, 3, 3) ``R``.
-
-        The projection of ``log(R₀ᵀ R)`` on the geodesic's axis (exact for
-        rotations on the geodesic); 0 for a zero sweep.
-        """
-        if self.angle < 1e-300:
-            return np.zeros(R.shape[0])
-        v = rotvecs(np.einsum("ji,mjk->mik", self.R0, R))
-        return v @ self.omega / self.angle**2
-
 
 def _assemble(R: Array, p: Array) -> Array:
     out = np.zeros((R.shape[0], 4, 4))
@@ -152,7 +144,10 @@ class _SlerpPath:
     def position_length(self) -> float:  # pragma: no cover - abstract
         raise NotImplementedError
 
-    def nearest_position(self, p: Array) -> Array | None:  # pragma: no cover
+    def nearest(
+        self, p: Array, R: Array, lo: Array, hi: Array
+    ) -> Array:  # pragma: no cover - abstract
+        """Return (m,) ``s ∈ [lo, hi]`` of the path point nearest each tool pose."""
         raise NotImplementedError
 
     def poses(self, s: Any) -> Array:
@@ -166,34 +161,6 @@ class _SlerpPath:
     def length(self, rot_scale: float) -> float:
         """Return the step measure ``position length + rot_scale·angle`` [m]."""
         return self.position_length() + rot_scale * self.slerp.angle
-
-    def nearest(self, p: Array, R: Array, lo: Array, hi: Array) -> Array:
-        """Return (m,) ``s ∈ [lo, hi]`` of the path point nearest each tool pose.
-
-        Nearest by position (closed form); where the path does not move the
-        position, nearest by orientation on the geodesic; restricted to the
-        window by :meth:`clip_nearest`.
-
-        Args:
-            p: (m, 3) tool positions [m].
-            R: (m, 3, 3) tool rotations.
-            lo: (m,) lower ends of the windows.
-            hi: (m,) upper ends of the windows.
-        """
-        s = self.nearest_position(p)
-        if s is None:
-            return np.clip(self.slerp.nearest(R), lo, hi)
-        return self.clip_nearest(s, p, lo, hi)
-
-    def clip_nearest(self, s: Array, p: Array, lo: Array, hi: Array) -> Array:
-        """Restrict the nearest parameters ``s`` of positions ``p`` to [lo, hi].
-
-        The clipped value or the window end nearer by position: on an arc the
-        clipped angle may sit at the wrong end of the window.
-        """
-        cand = np.stack([np.clip(s, lo, hi), lo, hi])
-        d = ((self.positions(cand.ravel()) - np.tile(p, (3, 1))) ** 2).sum(axis=1)
-        return cand[d.reshape(3, -1).argmin(axis=0), np.arange(p.shape[0])]
 
 
 class LinePath(_SlerpPath):
@@ -219,16 +186,30 @@ class LinePath(_SlerpPath):
         """Return ``‖p₁ − p₀‖`` [m]."""
         return float(np.linalg.norm(self.dp))
 
-    def nearest_position(self, p: Array) -> Array | None:
-        """Return (m,) ``s`` of the projection on the line (None: no motion)."""
-        dd = float(self.dp @ self.dp)
-        if dd < 1e-24:
-            return None
-        return (p - self.p0) @ self.dp / dd
+    def nearest(self, p: Array, R: Array, lo: Array, hi: Array) -> Array:
+        r"""Return (m,) ``s ∈ [lo, hi]`` of the line point nearest each tool pose.
 
-    def clip_nearest(self, s: Array, p: Array, lo: Array, hi: Array) -> Array:
-        """Clip ``s`` to [lo, hi] (the distance to a line is convex in s)."""
-        return np.clip(s, lo, hi)
+        Minimises ``‖p(s) − p‖² + w² ‖s ω − log(R₀ᵀ R)‖²`` (w = :data:`ROT_WEIGHT`:
+        the orientation decides only where the line barely moves the position;
+        the rotation term is the geodesic distance to first order, exact on the
+        geodesic). Quadratic in s: the minimiser is closed form, and clipping it
+        to the window is exact (convex).
+
+        Args:
+            p: (m, 3) tool positions [m].
+            R: (m, 3, 3) tool rotations.
+            lo: (m,) lower ends of the windows.
+            hi: (m,) upper ends of the windows.
+        """
+        num = (p - self.p0) @ self.dp
+        den = float(self.dp @ self.dp)
+        sl = self.slerp
+        if sl.angle > 0.0:
+            v = rotvecs(np.einsum("ji,mjk->mik", sl.R0, R))
+            w2 = ROT_WEIGHT * ROT_WEIGHT
+            num = num + w2 * (v @ sl.omega)
+            den += w2 * sl.angle * sl.angle
+        return np.clip(num / den, lo, hi)
 
 
 def arc_geometry(p0: Array, p1: Array, p2: Array) -> tuple[Array, float, Array, Array]:
@@ -305,12 +286,26 @@ class ArcPath(_SlerpPath):
         """Return the arc length ``r · sweep`` [m]."""
         return self.radius * self.sweep
 
-    def nearest_position(self, p: Array) -> Array:
-        """Return (m,) ``s`` of the in-plane angle of each position (may exceed 1)."""
+    def nearest(self, p: Array, R: Array, lo: Array, hi: Array) -> Array:
+        """Return (m,) ``s ∈ [lo, hi]`` of the arc point nearest each tool position.
+
+        The in-plane angle of each position (closed form), clipped to the
+        window; on a circle the clipped angle may sit at the wrong end of the
+        window, so the window end nearer by position is taken where it is.
+
+        Args:
+            p: (m, 3) tool positions [m].
+            R: (m, 3, 3) tool rotations (unused: an arc always moves the
+                position).
+            lo: (m,) lower ends of the windows.
+            hi: (m,) upper ends of the windows.
+        """
         v = p - self.centre
         phi = np.arctan2(v @ self.E[1], v @ self.E[0])
         phi = np.where(phi < 0.0, phi + 2.0 * math.pi, phi)
-        return phi / self.sweep
+        cand = np.stack([np.clip(phi / self.sweep, lo, hi), lo, hi])
+        d = ((self.positions(cand.ravel()) - np.tile(p, (3, 1))) ** 2).sum(axis=1)
+        return cand[d.reshape(3, -1).argmin(axis=0), np.arange(p.shape[0])]
 
 
 class SampledPath:

@@ -48,7 +48,7 @@ def test_rotation_vectors_and_angles_match_scipy() -> None:
     np.testing.assert_allclose(got[small], rv[small], atol=1e-12)
 
 
-def test_slerp_matches_scipy_and_its_nearest_inverts_it() -> None:
+def test_slerp_matches_scipy() -> None:
     rng = np.random.default_rng(1)
     R, _ = _rotations(rng, 80)
     s = np.sort(rng.uniform(0.0, 1.0, 50))
@@ -58,8 +58,6 @@ def test_slerp_matches_scipy_and_its_nearest_inverts_it() -> None:
         ref = Slerp([0.0, 1.0], Rotation.from_matrix(np.stack([R0, R1])))(s)
         ours = OurSlerp(R0, R1)
         np.testing.assert_allclose(ours(s), ref.as_matrix(), atol=1e-12)
-        if ours.angle > 1e-3:
-            np.testing.assert_allclose(ours.nearest(ours(s)), s, atol=1e-9)
 
 
 def _pose(rng, p):
@@ -109,3 +107,15 @@ def test_arc_passes_its_three_points_at_constant_radius() -> None:
     # equal arc-length steps for equal s steps
     steps = np.linalg.norm(np.diff(P, axis=0), axis=1)
     np.testing.assert_allclose(steps, steps[0], rtol=1e-9)
+
+
+def test_nearest_point_of_a_pure_rotation_is_found_by_orientation() -> None:
+    rng = np.random.default_rng(4)
+    T0 = _pose(rng, [0.3, 0.1, 0.4])
+    T1 = T0.copy()
+    T1[:3, :3] = T0[:3, :3] @ Rotation.from_rotvec([0.2, -0.5, 0.3]).as_matrix()
+    line = LinePath(T0, T1)
+    s = rng.uniform(0.0, 1.0, 50)
+    P = line.poses(s)
+    got = line.nearest(P[:, :3, 3], P[:, :3, :3], np.zeros(50), np.ones(50))
+    np.testing.assert_allclose(got, s, atol=1e-9)

@@ -155,7 +155,9 @@ def test_bad_input() -> None:
 
 def test_overshooting_start_velocity_that_leaves_qlim_is_rejected() -> None:
     robot = models.planar_2r()  # qlim = ±pi
-    with pytest.raises(InfeasibleTrajectory, match=r"leaves robot.qlim on joint 1 \(index 0\)"):
+    with pytest.raises(
+        InfeasibleTrajectory, match=r"leaves robot.qlim on joint 1 \(index 0\)"
+    ):
         ptp(
             robot,
             np.array([3.0, 0.0]),

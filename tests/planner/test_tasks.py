@@ -67,6 +67,7 @@ def test_task_builder_with_two_picks(ur5) -> None:
     pick, place = _poses(ur5)
     pick2 = pick.copy()
     pick2[:3, 3] += [0.05, -0.05, 0.0]
+
     def back(T):
         return T @ np.array(
             [[1, 0, 0, 0], [0, 1, 0, 0], [0, 0, 1, -0.08], [0, 0, 0, 1.0]]
@@ -132,7 +133,9 @@ def test_joint_stage_near_a_singularity_warns_and_is_profiled():
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always")
         traj = pick_and_place(robot, pick, place, q_start=robot.default_q)
-    msgs = [str(w.message) for w in caught if issubclass(w.category, SingularityWarning)]
+    msgs = [
+        str(w.message) for w in caught if issubclass(w.category, SingularityWarning)
+    ]
     assert any(m.startswith("approach:") and "shoulder" in m for m in msgs), msgs
     # the profile covers the joint stages: compare with an independent dense sampling
     approach = traj.segment("approach")
