@@ -102,7 +102,13 @@ class _Measure:
 
     def __call__(self, u: Array, piece: Array) -> tuple[Array, Array]:
         K = self.path.knots.size
-        q, _, _ = self.path.evaluate(u)
+        # q(u) of the clamped cubic pieces (the derivatives are not needed)
+        path = self.path
+        u = np.clip(u, 0.0, path.length)
+        k = path.piece(u)
+        ds = (u - path.knots[k])[:, None]
+        c = path.coeffs[k]
+        q = c[:, 0] + ds * (c[:, 1] + ds * (c[:, 2] + ds * c[:, 3]))
         p, R = tool_poses(self.robot, q)
         lo_s = self.s_knots[np.maximum(piece - 1, 0)]
         hi_s = self.s_knots[np.minimum(piece + 2, K - 1)]

@@ -204,9 +204,10 @@ class LinePath(_SlerpPath):
         num = (p - self.p0) @ self.dp
         den = float(self.dp @ self.dp)
         sl = self.slerp
-        if sl.angle > 0.0:
+        w2 = ROT_WEIGHT * ROT_WEIGHT
+        # the orientation term, unless it cannot change s in double precision
+        if w2 * sl.angle * sl.angle > 1e-16 * den:
             v = rotvecs(np.einsum("ji,mjk->mik", sl.R0, R))
-            w2 = ROT_WEIGHT * ROT_WEIGHT
             num = num + w2 * (v @ sl.omega)
             den += w2 * sl.angle * sl.angle
         return np.clip(num / den, lo, hi)
