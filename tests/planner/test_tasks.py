@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from planner import SingularPath, Task, pick_and_place
+from planner import SingularPath, Task, lin, pick_and_place
 from planner.errors import IKFailure
 from robots import ArmtrackError, models
 
@@ -162,3 +162,47 @@ def test_regular_pick_and_place_does_not_warn():
         warnings.simplefilter("error", SingularityWarning)
         traj = pick_and_place(robot, pick, place, q_start=robot.default_q)
     assert traj.sigma.sigma_min.min() > 0.01
+
+
+def test_pick_and_place_checks_each_pose_once(ur5, monkeypatch) -> None:
+    """The poses are validated at the public boundary only, not per stage."""
+    import planner.cartesian.motions as motions
+    import planner.tasks as tasks
+    import robots.validation as validation
+
+    seen = []
+
+    def counting(T, name, **kw):
+        seen.append(name)
+        return validation.as_transform(T, name, **kw)
+
+    monkeypatch.setattr(tasks, "as_transform", counting)
+    monkeypatch.setattr(motions, "as_transform", counting)
+    pick, place = _poses(ur5)
+    traj = pick_and_place(ur5, pick, place)
+    assert sorted(seen) == ["pick", "place"]
+    # and the stages still reach the checked poses
+    ends = {s.label: s.end for s in traj.segments}
+    np.testing.assert_allclose(ur5.fk(traj.sample(ends["descend"])[0]), pick, atol=1e-6)
+    np.testing.assert_allclose(ur5.fk(traj.sample(ends["lower"])[0]), place, atol=1e-6)
+
+
+def test_a_stage_error_keeps_its_class_and_attributes() -> None:
+    robot = models.elbow_6dof()
+    qa = np.array([0.0, 0.6, -1.2, 0.2, 0.3, 0.1])
+    qb = qa.copy()
+    qb[4] = -0.3
+    with pytest.raises(SingularPath) as direct:
+        lin(robot, qa, robot.fk(qb))
+    with pytest.raises(SingularPath) as staged:
+        Task(robot, qa).lin(robot.fk(qb), "descend")
+    d, s = direct.value, staged.value
+    assert str(s) == f"descend: {d}"
+    assert s.stage == "descend" and s.argument == "descend"
+    assert (s.s, s.sigma_min, s.kind, s.threshold) == (
+        d.s,
+        d.sigma_min,
+        d.kind,
+        d.threshold,
+    )
+    np.testing.assert_array_equal(s.pose, d.pose)
