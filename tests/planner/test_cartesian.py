@@ -265,3 +265,29 @@ def test_n_grid_accepts_numpy_integers(ur5) -> None:
     a = lin(ur5, q0, T1, n_grid=np.int64(50))
     b = lin(ur5, q0, T1, n_grid=50)
     assert a.duration == b.duration
+
+
+@pytest.mark.parametrize("t5", [0.0, 0.004, 0.3])
+def test_damped_step_is_the_adaptive_dls_step(t5) -> None:
+    """One damped step = Jᵀ (J Jᵀ + λ² I)⁻¹ e, λ² = ε² (1 − (σ/ε)²)₊ + 1e-9."""
+    from planner.cartesian.follow import damped_step
+    from planner.cartesian.samples import pose_error
+
+    robot = models.elbow_6dof()
+    q = np.array([0.0, 0.6, -1.2, 0.2, t5, 0.1])
+    T = robot.fk(q + np.array([0.01, -0.02, 0.01, 0.05, 0.02, -0.03]))
+    eps = 0.01
+    T0, J = robot.fk_and_jacobian(q)
+    e = np.concatenate(
+        [
+            T[:3, 3] - T0[:3, 3],
+            Rotation.from_matrix(T[:3, :3] @ T0[:3, :3].T).as_rotvec(),
+        ]
+    )
+    np.testing.assert_allclose(pose_error(T0, T), e, atol=1e-12)
+    sigma = np.linalg.svd(J, compute_uv=False)[-1]
+    lam2 = eps**2 * max(0.0, 1.0 - (sigma / eps) ** 2) + 1e-9
+    dq = J.T @ np.linalg.solve(J @ J.T + lam2 * np.eye(6), e)
+    expect = np.clip(q + dq, robot.qlim[:, 0], robot.qlim[:, 1])
+    got = damped_step(robot, q, T, list(range(6)), eps, iters=1)
+    np.testing.assert_allclose(got, expect, atol=1e-9)
