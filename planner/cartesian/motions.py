@@ -91,9 +91,11 @@ def check_options(
             )
         if not 1 <= n_grid <= MAX_GRID:
             cls = WorkLimitExceeded if n_grid > MAX_GRID else InvalidArgument
+            digits = str(int(n_grid))
+            got = digits if len(digits) <= 24 else f"an integer of {len(digits)} digits"
             raise cls(
                 f"n_grid must be an integer in [1, {MAX_GRID}] (TOPP grid "
-                f"intervals), got {int(n_grid)}",
+                f"intervals), got {got}",
                 argument="n_grid",
             )
         n_grid = int(n_grid)

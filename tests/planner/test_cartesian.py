@@ -221,6 +221,7 @@ def _arc_targets(ur5, q0):
         ({"step": 1e-7, "on_singularity": "slow"}, "step"),
         ({"n_grid": 10**7}, "n_grid"),
         ({"n_grid": MAX_GRID + 1}, "n_grid"),
+        ({"n_grid": 10**400}, "n_grid"),
     ],
 )
 def test_work_above_the_documented_bound_is_refused_before_it_starts(
@@ -236,6 +237,7 @@ def test_work_above_the_documented_bound_is_refused_before_it_starts(
             circ(ur5, q0, Tv, T1, **kwargs)
     assert err.value.argument == argument
     assert isinstance(err.value, ArmtrackError)
+    assert len(str(err.value)) < 300  # a huge value is not echoed digit by digit
     if argument == "step":
         # the estimate (length / step samples) against MAX_SAMPLES
         assert str(MAX_SAMPLES) in str(err.value)
