@@ -6,12 +6,13 @@ singularity; the rank of J cannot (J keeps full rank arbitrarily close to one).
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
 from numpy.typing import NDArray
+
+from .structures import detect
 
 if TYPE_CHECKING:
     from .robot import Robot
@@ -97,7 +98,7 @@ def singularity_report(
     lost[list(robot.task_rows) if robot.task_rows is not None else slice(None)] = lost_t
     sp = float(np.linalg.svd(J[:3], compute_uv=False)[-1])
     so = float(np.linalg.svd(J[3:], compute_uv=False)[-1])
-    kind = _kind(robot, q, J, threshold) if robot.structure else None
+    kind = _kind(robot, q, J, threshold)
     return SingularityReport(
         sigma_min=smin,
         sigma_min_position=sp,
@@ -113,62 +114,32 @@ def singularity_report(
 
 
 def singular_factors(robot: Robot, q: Array) -> dict[str, float] | None:
-    r"""Return the normalized factors of det J whose zeros are the singularities.
+    r"""Return the signed normalized factors of det J whose zeros are the singularities.
 
-    For a 6-DOF arm, J is singular exactly where ``det J = 0``. Moving the
-    reference point of J multiplies it by a unit-determinant block matrix, so
-    det J may be taken at the wrist centre, where the structure factors it:
+    The structure is recognised from the robot's joint axes
+    (:func:`robots.structures.detect`: UR type, elbow arm with spherical wrist,
+    PUMA), not from its name, so DH and URDF arms are treated alike. See
+    :mod:`robots.structures` for the factorizations (each verified against
+    ``numpy.linalg.det`` of the Jacobian in the tests). The factors are
+    dimensionless, in [−1, 1], and signed: their signs name the aspect.
 
-    * ``"elbow_spherical_wrist"`` (Spong's elbow arm): J at the wrist centre is
-      block lower-triangular, ``det J = det J11 · det J22`` with
-      ``det J22 = det[z3 z4 z5] = s5`` and ``det J11 = a2 a3 s3 (a2 c2 + a3 c23)``:
-      ``det J = a2 a3 s3 s5 (a2 c2 + a3 c23)``.
-    * ``"puma"``: the wrist centre in frame 1 is
-      ``X x1 + Y y1 + d3 z1`` with ``X = a2 c2 + a3 c23 − d4 s23``; the d3 offset
-      drops out of ``det J11 = −X · a2 (a3 s3 + d4 c3)``, and ``det J22 = ±s5``.
-    * ``"ur"``: ``det J = a2 a3 s3 s5 (a2 c2 + a3 c23 + d5 s234)``.
-
-    (each verified against ``numpy.linalg.det`` of the Jacobian in the tests).
-    Factors, normalized to [0, 1] and dimensionless:
-
-    * ``wrist = |s5|`` (axes z3 and z5 aligned);
-    * ``elbow = |s3|`` (arm stretched or folded; PUMA:
-      ``|a3 s3 + d4 c3| / √(a3² + d4²)``);
-    * ``shoulder`` = distance of the wrist centre (UR: of the term
-      ``a2 c2 + a3 c23 + d5 s234``) from the first joint axis over the arm's
-      length — the wrist centre on z0 (PUMA: on the shoulder-offset cylinder).
+    * ``wrist``: sine of the angle between the wrist axes (zero: two aligned);
+    * ``elbow``: sine of the elbow angle (arm stretched or folded);
+    * ``shoulder``: signed distance of the wrist point from the plane of the
+      first two axes over the arm's reach (wrist point above the base axis).
 
     Args:
-        robot: a Robot whose ``structure`` is one of the above, with a DH table.
+        robot: any Robot.
         q: configuration (n,) [rad].
 
     Returns:
-        ``{"wrist": f, "elbow": f, "shoulder": f}`` or None for other structures.
+        ``{"shoulder": f, "elbow": f, "wrist": f}``, or None for arms without a
+        known structure.
     """
-    links = getattr(robot, "links", None)
-    structure = getattr(robot, "structure", None)
-    if links is None or len(links) != 6 or structure not in ("elbow_spherical_wrist",
-                                                              "puma", "ur"):
+    structure = detect(robot)
+    if structure is None:
         return None
-    t = [float(q[i]) + links[i].theta + links[i].offset for i in range(6)]
-    s3, c3 = math.sin(t[2]), math.cos(t[2])
-    c2, c23, s23 = math.cos(t[1]), math.cos(t[1] + t[2]), math.sin(t[1] + t[2])
-    a2, a3 = links[1].a, links[2].a
-    wrist = abs(math.sin(t[4]))
-    if structure == "elbow_spherical_wrist":
-        elbow = abs(s3)
-        shoulder = abs(a2 * c2 + a3 * c23) / (abs(a2) + abs(a3))
-    elif structure == "puma":
-        d4 = links[3].d
-        arm = math.hypot(a3, d4)
-        elbow = abs(a3 * s3 + d4 * c3) / arm
-        shoulder = abs(a2 * c2 + a3 * c23 - d4 * s23) / (abs(a2) + arm)
-    else:
-        d5 = links[4].d
-        s234 = math.sin(t[1] + t[2] + t[3])
-        elbow = abs(s3)
-        shoulder = abs(a2 * c2 + a3 * c23 + d5 * s234) / (abs(a2) + abs(a3) + abs(d5))
-    return {"wrist": wrist, "elbow": elbow, "shoulder": shoulder}
+    return structure.factors(robot, q)
 
 
 def _kind(robot: Robot, q: Array, J: Array, threshold: float) -> Any:
@@ -182,8 +153,8 @@ def _kind(robot: Robot, q: Array, J: Array, threshold: float) -> Any:
     factors = singular_factors(robot, q)
     if factors is None:
         return None
-    name = min(factors, key=factors.__getitem__)
+    name = min(factors, key=lambda k: abs(factors[k]))
     smin = float(np.linalg.svd(J, compute_uv=False)[-1])
-    if factors[name] < threshold or smin < threshold:
+    if abs(factors[name]) < threshold or smin < threshold:
         return name
     return None

@@ -51,7 +51,7 @@ def test_det_jacobian_factorization_matches_numpy_det(name):
         assert abs(abs(det) - abs(f)) <= 1e-10 * max(1.0, abs(f))
         fac = singular_factors(robot, q)
         # the normalized factors multiply to |det J| up to a constant per arm
-        assert fac["wrist"] * fac["elbow"] * fac["shoulder"] > 0
+        assert fac["wrist"] * fac["elbow"] * fac["shoulder"] != 0
 
 
 def _constructed(name, robot, kind):
@@ -93,7 +93,7 @@ def test_kind_is_none_on_regular_configurations(name):
     checked = 0
     while checked < 15:
         q = robot.random_q(rng)
-        if min(singular_factors(robot, q).values()) < 0.2:
+        if min(map(abs, singular_factors(robot, q).values())) < 0.2:
             continue
         rep = robot.singularity(q)
         assert rep.kind is None
