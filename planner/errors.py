@@ -35,3 +35,43 @@ class SingularityWarning(UserWarning):
     Joint-space stages are not forced to avoid singular configurations (the
     joints can move through them), but armtrack never lets one pass unnoticed.
     """
+
+
+class EndpointInCollision(PlanningError):
+    """The start or goal configuration of :func:`planner.plan` is in collision.
+
+    Attributes: ``which`` ("start" or "goal"), ``pairs`` (list of colliding body
+    name pairs), ``q`` (the configuration).
+    """
+
+
+class EndpointNearSingularity(PlanningError):
+    """The start or goal of :func:`planner.plan` has σ_min below the clearance.
+
+    Attributes: ``which``, ``sigma_min``, ``clearance``, ``kind`` (singularity
+    kind or None), ``q``.
+    """
+
+
+class AspectCrossingRefused(PlanningError):
+    """Start and goal lie in different aspects and ``cross="refuse"`` was given.
+
+    Attributes: ``kinds`` (the factors whose signs differ, e.g. ``["wrist"]``).
+    """
+
+
+class NoPathFound(PlanningError):
+    """No path was found within the time budget (says what was tried).
+
+    Attributes: ``tried`` (list of str: planner, legs, crossings attempted),
+    ``time_budget`` [s].
+    """
+
+
+class GoalUnreachable(PlanningError):
+    """A pose goal has no collision-free IK solution clear of singularities.
+
+    The message says how many solutions were rejected and why.
+
+    Attributes: ``rejected`` (dict reason -> count).
+    """

@@ -1,0 +1,391 @@
+"""``planner.plan``: collision-free, singularity-clear joint motion in a scene.
+
+Phases (each timed in ``metadata["plan"]["time"]``):
+
+1. **goal** — a pose goal becomes a configuration (:mod:`planner.plan.goal`:
+   admissible IK solution, the start's aspect first, nearest to the start);
+   both ends are checked (collision, clearance).
+2. **aspects** — where start and goal differ in the sign of a singular factor
+   (:mod:`planner.plan.aspects`), ``cross="refuse"`` raises; ``"allow"`` builds
+   one short crossing segment that crosses each differing singularity exactly
+   once, and the plan becomes two legs, each kept inside its aspect.
+3. **search** — each leg: the straight segment if it is valid, else an OMPL
+   search (:mod:`planner.plan.search`) with the certified checks.
+4. **smoothing** — the greedy certified shortcut of each leg.
+5. **timing** — :func:`planner.through` (time-optimal along the spline through
+   the waypoints; velocity, acceleration and torque limits, the torques of the
+   scene's payload robot when something is attached).
+6. **verification** — the timed trajectory is checked (:mod:`planner.plan.verify`)
+   and, where it fails, the waypoints are refined and the motion retimed.
+"""
+
+from __future__ import annotations
+
+import time
+import warnings
+from typing import Any
+
+import numpy as np
+from numpy.typing import NDArray
+
+from robots.errors import InvalidArgument
+from robots.validation import as_scalar, as_transform, as_vector
+
+from ..errors import (
+    AspectCrossingRefused,
+    EndpointInCollision,
+    EndpointNearSingularity,
+    NoPathFound,
+    PlanningError,
+    SingularityWarning,
+)
+from ..limits import Limits
+from ..timing import through
+from ..trajectory import Trajectory
+from .aspects import Aspects, Crossing
+from .goal import choose_goal
+from .search import check_planner, search, shortcut
+from .validity import Validity
+from .verify import Verdict, refine, verify
+
+Array = NDArray[np.float64]
+
+#: Refinement rounds of the verification before giving up.
+MAX_REFINE = 8
+
+
+def _check_inputs(
+    robot: Any, q_start: Any, goal: Any, scene: Any, opts: dict[str, Any]
+) -> tuple[Array, Array, bool]:
+    n = robot.n
+    if getattr(scene, "base_robot", None) is not robot:
+        raise InvalidArgument(
+            "scene: must be a robots.Scene built for this robot (Scene(robot))",
+            argument="scene",
+        )
+    for attr in ("in_collision", "check_motion", "distance", "collisions"):
+        if not callable(getattr(scene, attr, None)):
+            raise InvalidArgument(
+                f"scene must be a robots.Scene (no {attr}()), got "
+                f"{type(scene).__name__}",
+                argument="scene",
+            )
+    qs = as_vector(q_start, n, "q_start")
+    g = np.asarray(goal, dtype=float) if not isinstance(goal, str) else None
+    if g is not None and g.shape == (4, 4):
+        g, is_pose = as_transform(goal, "goal"), True
+    elif g is not None and g.shape == (n,):
+        g, is_pose = as_vector(goal, n, "goal"), False
+    else:
+        raise InvalidArgument(
+            f"goal must be a configuration of shape ({n},) or a 4x4 tool pose, got "
+            f"{goal!r:.60}",
+            argument="goal",
+        )
+    check_planner(opts["planner"])
+    as_scalar(opts["time_budget"], "time_budget", positive=True)
+    as_scalar(opts["clearance"], "clearance", nonnegative=True)
+    if opts["cross"] not in ("allow", "refuse"):
+        raise InvalidArgument(
+            f"cross must be 'allow' or 'refuse', got {opts['cross']!r}",
+            argument="cross",
+        )
+    seed = opts["seed"]
+    if seed is not None and (isinstance(seed, bool) or not isinstance(seed, int)):
+        raise InvalidArgument(
+            f"seed must be an integer or None, got {seed!r}", argument="seed"
+        )
+    if opts["limits"] is not None and not isinstance(opts["limits"], Limits):
+        raise InvalidArgument(
+            f"limits must be a planner.Limits or None, got {opts['limits']!r}",
+            argument="limits",
+        )
+    return qs, g, is_pose
+
+
+def _check_end(robot: Any, q: Array, which: str, validity: Validity) -> None:
+    if not robot.within_limits(q):
+        raise InvalidArgument(
+            f"{'q_start' if which == 'start' else 'goal'} is outside robot.qlim: {q}",
+            argument="q_start" if which == "start" else "goal",
+        )
+    pairs = validity.scene.collisions(q)
+    if pairs:
+        named = ", ".join(f"{a} - {b}" for a, b in pairs)
+        raise EndpointInCollision(
+            f"{which} configuration is in collision: {named}",
+            which=which,
+            pairs=list(pairs),
+            q=q,
+        )
+    sigma = validity.sigma(q)
+    if sigma < validity.clearance:
+        kind = robot.singularity(q, threshold=max(validity.clearance, 1e-12)).kind
+        raise EndpointNearSingularity(
+            f"{which} configuration has sigma_min {sigma:.3g} < clearance "
+            f"{validity.clearance:g} (kind: {kind or 'unknown'})",
+            which=which,
+            sigma_min=sigma,
+            clearance=validity.clearance,
+            kind=kind,
+            q=q,
+        )
+
+
+def _payload_robot(scene: Any, robot: Any) -> Any:
+    """The robot whose dynamics the timing uses (with attached payloads).
+
+    ``Scene.robot`` is the robot with the attached objects' masses appended
+    (the input robot itself when nothing with mass is attached).
+    """
+    return scene.robot
+
+
+class _Plan:
+    """The mutable state of one plan call (phase times, counters, legs)."""
+
+    def __init__(self, robot: Any, scene: Any, clearance: float, opts: dict[str, Any]):
+        self.robot = robot
+        self.scene = scene
+        self.opts = opts
+        self.t0 = time.perf_counter()
+        self.deadline = self.t0 + float(opts["time_budget"])
+        self.phase: dict[str, float] = {}
+        self.aspects = Aspects.of(robot)
+        self.base = Validity(robot, scene, clearance, self.aspects, None)
+        self.checkers: list[Validity] = [self.base]
+        self.tried: list[str] = []
+
+    def timed(self, name: str, t: float) -> None:
+        self.phase[name] = self.phase.get(name, 0.0) + time.perf_counter() - t
+
+    def leg_validity(self, q: Array) -> Validity:
+        signs = None if self.aspects is None else self.aspects.signs(q)
+        v = Validity(self.robot, self.scene, self.base.clearance, self.aspects, signs)
+        self.checkers.append(v)
+        return v
+
+    def leg(self, qa: Array, qb: Array, seed: int | None) -> Array:
+        t = time.perf_counter()
+        v = self.leg_validity(qa)
+        budget = self.deadline - time.perf_counter()
+        res = search(v, qa, qb, self.opts["planner"], budget, seed)
+        self.timed("search", t)
+        self.tried.append(
+            f"{'direct segment' if res.direct else self.opts['planner']} "
+            f"({res.status}, {res.time:.3f} s)"
+        )
+        if res.waypoints is None:
+            raise NoPathFound(
+                f"no path found within time_budget={self.opts['time_budget']:g} s; "
+                f"tried: {'; '.join(self.tried)}",
+                tried=list(self.tried),
+                time_budget=self.opts["time_budget"],
+            )
+        t = time.perf_counter()
+        W = shortcut(res.waypoints, v) if not res.direct else res.waypoints
+        self.timed("smoothing", t)
+        return W
+
+
+def _crossing(P: _Plan, qs: Array, qg: Array, rng: np.random.Generator) -> Crossing:
+    assert P.aspects is not None
+    base = P.base
+
+    def accept(qa: Array, qb: Array) -> bool:
+        ok = all(P.robot.within_limits(q) for q in (qa, qb))
+        return (
+            ok and not base.scene.in_collision(qa) and base.scene.check_motion(qa, qb)
+        )
+
+    c = P.aspects.find_crossing(qs, qg, base.sigma, accept, base.clearance, rng)
+    if c is None:
+        kinds = P.aspects.differing(qs, qg)
+        P.tried.append(f"crossing search for {', '.join(kinds)}")
+        raise NoPathFound(
+            f"no collision-free segment crossing the {', '.join(kinds)} "
+            f"singularity once was found; tried: {'; '.join(P.tried)}",
+            tried=list(P.tried),
+            time_budget=P.opts["time_budget"],
+        )
+    return c
+
+
+def _verify_and_time(
+    P: _Plan, W: Array, relax: Array, want: dict[str, int] | None
+) -> tuple[Trajectory, Verdict, int, Array]:
+    """Certify the spline through W (refining W where needed), then time it."""
+    rounds = 0
+    for rounds in range(MAX_REFINE + 1):  # noqa: B007 - reported after the loop
+        t = time.perf_counter()
+        verdict = verify(W, P.base, P.aspects, relax, want)
+        P.timed("verification", t)
+        if verdict.ok:
+            break
+        W, relax = refine(W, relax, verdict.segment or 0)
+    else:
+        raise PlanningError(
+            f"the spline through the waypoints failed verification ({verdict.reason} "
+            f"near waypoint segment {verdict.segment}) after {MAX_REFINE} "
+            "refinements",
+            reason=verdict.reason,
+        )
+    t = time.perf_counter()
+    traj = through(_payload_robot(P.scene, P.robot), W, P.opts["limits"], label="plan")
+    P.timed("timing", t)
+    return traj, verdict, rounds, W
+
+
+def _crossing_report(P: _Plan, traj: Trajectory, kinds: list[str]) -> list[Any]:
+    """Where (time, configuration, σ_min) the timed trajectory crosses ``kinds``."""
+    if not kinds or P.aspects is None:
+        return []
+    t = np.linspace(0.0, traj.duration, 4001)
+    Q = traj.sample(t)[0]
+    F = np.sign(np.array([P.aspects.factors(q) for q in Q]))
+    out = []
+    for i, j in zip(*np.nonzero(F[1:] != F[:-1]), strict=True):
+        q = Q[i + 1]
+        out.append(
+            {
+                "kind": P.aspects.kinds[j],
+                "time": float(t[i + 1]),
+                "q": q.tolist(),
+                "sigma_min": min(P.base.sigma(Q[i]), P.base.sigma(q)),
+            }
+        )
+    return out
+
+
+def _path_length(W: Array) -> float:
+    return float(np.sum(np.linalg.norm(np.diff(W, axis=0), axis=1)))
+
+
+def plan(
+    robot: Any,
+    q_start: Any,
+    goal: Any,
+    scene: Any,
+    *,
+    planner: str = "RRTConnect",
+    time_budget: float = 5.0,
+    clearance: float = 0.01,
+    cross: str = "allow",
+    seed: int | None = None,
+    limits: Limits | None = None,
+) -> Trajectory:
+    """Plan a collision-free, singularity-clear, time-optimal motion in a scene.
+
+    Args:
+        robot: the :class:`robots.Robot` (the one the scene was built for).
+        q_start: (n,) start configuration [rad or m], at rest.
+        goal: (n,) goal configuration, or a 4x4 tool pose ``T_world_tool``
+            (then IK picks the configuration, see :mod:`planner.plan.goal`).
+        scene: a :class:`robots.Scene` of ``robot``.
+        planner: OMPL geometric planner name (``"RRTConnect"``, ``"RRTstar"``,
+            ``"PRM"``, ... see ``planner.plan.search.PLANNERS``).
+        time_budget: wall-time budget of the search [s] (> 0).
+        clearance: σ_min of the tool Jacobian every configuration must keep
+            (≥ 0; default ``robots.singularity.SINGULAR_THRESHOLD``).
+        cross: where start and goal lie in different aspects: ``"allow"`` crosses
+            each separating singularity exactly once (σ_min may fall below the
+            clearance only on that short segment; a :class:`SingularityWarning`
+            and ``metadata["plan"]["crossings"]`` report it); ``"refuse"``
+            raises :class:`AspectCrossingRefused`.
+        seed: seed of OMPL and of the IK restarts (same seed, same result).
+        limits: velocity/acceleration/torque limits (None: the robot's).
+
+    Returns:
+        The timed :class:`Trajectory`; ``metadata["plan"]`` holds ``planner``,
+        ``time`` (seconds per phase and ``total``), ``states_checked``,
+        ``motions_checked``, ``path_length`` [rad], ``waypoints``,
+        ``min_distance`` [m], ``min_sigma``, ``crossings`` (list of dicts:
+        ``kind``, ``time`` [s], ``q``, ``sigma_min``), ``goal`` (IK report for a
+        pose goal) and ``refinements``.
+
+    Raises:
+        InvalidArgument: bad input (names the argument).
+        EndpointInCollision: start or goal in collision (names the pairs).
+        EndpointNearSingularity: start or goal with σ_min below the clearance
+            (names σ_min and the kind).
+        GoalUnreachable: a pose goal without an admissible IK solution.
+        AspectCrossingRefused: ``cross="refuse"`` and the aspects differ
+            (names the kinds).
+        NoPathFound: nothing found within the budget (says what was tried).
+    """
+    opts = dict(
+        planner=planner,
+        time_budget=time_budget,
+        clearance=clearance,
+        cross=cross,
+        seed=seed,
+        limits=limits,
+    )
+    qs, g, is_pose = _check_inputs(robot, q_start, goal, scene, opts)
+    P = _Plan(robot, scene, float(clearance), opts)
+    rng = np.random.default_rng(seed)
+    t = time.perf_counter()
+    _check_end(robot, qs, "start", P.base)
+    goal_report = None
+    if is_pose:
+        qg, goal_report = choose_goal(robot, g, qs, P.base, P.aspects, rng)
+    else:
+        qg = g
+    _check_end(robot, qg, "goal", P.base)
+    P.timed("goal", t)
+    kinds = [] if P.aspects is None else P.aspects.differing(qs, qg)
+    if kinds and cross == "refuse":
+        raise AspectCrossingRefused(
+            f"start and goal lie in different aspects: the {', '.join(kinds)} "
+            "singularity separates them (cross='refuse')",
+            kinds=kinds,
+        )
+    crossing = None
+    if kinds:
+        t = time.perf_counter()
+        crossing = _crossing(P, qs, qg, rng)
+        P.timed("aspects", t)
+        legs = [(qs, crossing.q_a), (crossing.q_b, qg)]
+    else:
+        legs = [(qs, qg)]
+    parts = [
+        P.leg(a, b, seed if seed is None else seed + i) for i, (a, b) in enumerate(legs)
+    ]
+    W = np.vstack(parts)
+    relax = np.zeros(W.shape[0] - 1, dtype=bool)
+    if crossing is not None:
+        relax[parts[0].shape[0] - 1] = True
+    want = None if P.aspects is None else {k: int(k in kinds) for k in P.aspects.kinds}
+    traj, verdict, rounds, W = _verify_and_time(P, W, relax, want)
+    crossings = _crossing_report(P, traj, kinds)
+    P.phase["total"] = time.perf_counter() - P.t0
+    meta = {
+        "planner": planner,
+        "time": dict(P.phase),
+        "states_checked": sum(v.states_checked for v in P.checkers),
+        "motions_checked": sum(v.motions_checked for v in P.checkers),
+        "path_length": _path_length(W),
+        "waypoints": int(W.shape[0]),
+        "min_distance": verdict.min_distance,
+        "min_sigma": verdict.min_sigma,
+        "clearance": float(clearance),
+        "crossings": crossings,
+        "sign_changes": verdict.crossings,
+        "goal": goal_report,
+        "refinements": rounds,
+        "verified_samples": verdict.samples,
+        "chord_bound": verdict.chord_bound,
+    }
+    if meta["crossings"]:
+        where = ", ".join(
+            f"{c['kind']} at t={c['time']:.3f} s" for c in meta["crossings"]
+        )
+        warnings.warn(
+            f"plan crosses a singularity once per differing aspect factor ({where}; "
+            f"smallest sigma_min {verdict.min_sigma:.3g})",
+            SingularityWarning,
+            stacklevel=2,
+        )
+    md = dict(traj.metadata)
+    md["plan"] = meta
+    return traj.with_labels(metadata=md)
