@@ -119,7 +119,14 @@ def joint_axes(robot: Robot, q: Array) -> tuple[Array, Array]:
     """
     J = pin.computeJointJacobians(robot.model, robot.data, q)
     v, w = J[:3].T, J[3:].T
-    return w, np.cross(w, v)
+    return w, _cross(w, v)
+
+
+def _cross(a: Array, b: Array) -> Array:
+    """Cross product over the last axis (cheaper than ``numpy.cross`` for 3-vectors)."""
+    a0, a1, a2 = a[..., 0], a[..., 1], a[..., 2]
+    b0, b1, b2 = b[..., 0], b[..., 1], b[..., 2]
+    return np.stack([a1 * b2 - a2 * b1, a2 * b0 - a0 * b2, a0 * b1 - a1 * b0], axis=-1)
 
 
 def _perp(x: Array, axis: Array) -> Array:
@@ -139,27 +146,54 @@ def _wrist_centre(w: Array, p: Array, idx: tuple[int, ...]) -> tuple[Array, floa
     return c, res
 
 
+V3 = list[float]
+
+
+def _c(a: V3, b: V3) -> V3:
+    return [
+        a[1] * b[2] - a[2] * b[1],
+        a[2] * b[0] - a[0] * b[2],
+        a[0] * b[1] - a[1] * b[0],
+    ]
+
+
+def _d(a: V3, b: V3) -> float:
+    return a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
+
+
+def _s(a: V3, b: V3) -> V3:
+    return [a[0] - b[0], a[1] - b[1], a[2] - b[2]]
+
+
+def _meet(w: list[V3], p: list[V3], i: int, j: int) -> V3:
+    """Return the point of line i nearest line j (their meeting point if they meet)."""
+    a, b, r = w[i], w[j], _s(p[j], p[i])
+    ab = _d(a, b)
+    t = (_d(a, r) - ab * _d(b, r)) / (1.0 - ab * ab)
+    return [p[i][0] + t * a[0], p[i][1] + t * a[1], p[i][2] + t * a[2]]
+
+
 def _arm(
-    s: Structure, w: Array, p: Array, c: Array, elbow_point: Array
+    s: Structure, w: list[V3], p: list[V3], c: V3, elbow_point: V3
 ) -> tuple[float, float]:
-    shoulder = float((c - p[0]) @ np.cross(w[1], w[0])) / s.reach
-    e = float(w[1] @ np.cross(p[2] - p[1], elbow_point - p[2]))
+    shoulder = _d(_s(c, p[0]), _c(w[1], w[0])) / s.reach
+    e = _d(w[1], _c(_s(p[2], p[1]), _s(elbow_point, p[2])))
     return shoulder, e / (s.upper * s.fore)
 
 
-def _elbow_factors(s: Structure, w: Array, p: Array) -> dict[str, float]:
-    c, _ = _wrist_centre(w, p, (3, 4, 5))
+def _elbow_factors(s: Structure, W: Array, P: Array) -> dict[str, float]:
+    w, p = W.tolist(), P.tolist()
+    c = _meet(w, p, 3, 4)
     shoulder, elbow = _arm(s, w, p, c, c)
-    wrist = float(np.linalg.det(np.stack([w[3], w[4], w[5]])))
-    return {"shoulder": shoulder, "elbow": elbow, "wrist": wrist}
+    return {"shoulder": shoulder, "elbow": elbow, "wrist": _d(_c(w[3], w[4]), w[5])}
 
 
-def _ur_factors(s: Structure, w: Array, p: Array) -> dict[str, float]:
-    c, _ = _wrist_centre(w, p, (4, 5))
+def _ur_factors(s: Structure, W: Array, P: Array) -> dict[str, float]:
+    w, p = W.tolist(), P.tolist()
+    c = _meet(w, p, 4, 5)
     # a point of axis 3 in the plane of the arm (axes 1, 2, 3 are parallel)
     shoulder, elbow = _arm(s, w, p, c, p[3])
-    wrist = float(np.cross(w[3], w[5]) @ w[4])
-    return {"shoulder": shoulder, "elbow": elbow, "wrist": wrist}
+    return {"shoulder": shoulder, "elbow": elbow, "wrist": _d(_c(w[3], w[5]), w[4])}
 
 
 _FACTORS: dict[str, FactorFn] = {
@@ -170,7 +204,7 @@ _FACTORS: dict[str, FactorFn] = {
 
 
 def _parallel(a: Array, b: Array) -> bool:
-    return float(np.linalg.norm(np.cross(a, b))) < AXIS_TOL
+    return float(np.linalg.norm(_cross(a, b))) < AXIS_TOL
 
 
 def _perpendicular(a: Array, b: Array) -> bool:

@@ -44,8 +44,9 @@ from ..timing import through
 from ..trajectory import Trajectory
 from .aspects import Aspects, Crossing
 from .goal import choose_goal
-from .search import check_planner, search, shortcut
-from .validity import Validity
+from .search import check_planner, search
+from .smoothing import greedy, random_shortcuts
+from .validity import SEARCH_RATE_FACTOR, Validity
 from .verify import Verdict, refine, verify
 
 Array = NDArray[np.float64]
@@ -152,22 +153,18 @@ class _Plan:
         self.deadline = self.t0 + float(opts["time_budget"])
         self.phase: dict[str, float] = {}
         self.aspects = Aspects.of(robot)
-        self.base = Validity(robot, scene, clearance, self.aspects, None)
+        self.base = Validity(robot, scene, clearance)
         self.checkers: list[Validity] = [self.base]
         self.tried: list[str] = []
 
     def timed(self, name: str, t: float) -> None:
         self.phase[name] = self.phase.get(name, 0.0) + time.perf_counter() - t
 
-    def leg_validity(self, q: Array) -> Validity:
-        signs = None if self.aspects is None else self.aspects.signs(q)
-        v = Validity(self.robot, self.scene, self.base.clearance, self.aspects, signs)
-        self.checkers.append(v)
-        return v
-
     def leg(self, qa: Array, qb: Array, seed: int | None) -> Array:
+        """Search one leg (direct segment or OMPL), then shorten it."""
         t = time.perf_counter()
-        v = self.leg_validity(qa)
+        v = Validity(self.robot, self.scene, self.base.clearance, SEARCH_RATE_FACTOR)
+        self.checkers.append(v)
         budget = self.deadline - time.perf_counter()
         res = search(v, qa, qb, self.opts["planner"], budget, seed)
         self.timed("search", t)
@@ -183,7 +180,11 @@ class _Plan:
                 time_budget=self.opts["time_budget"],
             )
         t = time.perf_counter()
-        W = shortcut(res.waypoints, v) if not res.direct else res.waypoints
+        W = res.waypoints
+        if not res.direct:
+            W = greedy(W, v)
+            rng = np.random.default_rng(seed)
+            W = greedy(random_shortcuts(W, v, rng, deadline=self.deadline), v)
         self.timed("smoothing", t)
         return W
 

@@ -107,6 +107,20 @@ class _Motion(ob.MotionValidator):
         return self.validity.motion(qa, qb)
 
 
+def search_bounds(robot: Any, q_a: Array, q_b: Array) -> tuple[Array, Array]:
+    """Return the search box: the ends' bounding box widened by π, within limits.
+
+    Wide joint ranges (the UR5's ±2π) let a sampling planner wander a full turn
+    away; no useful path needs a joint more than half a turn beyond both ends.
+    """
+    lo, hi = robot.sampling_bounds()
+    widen = np.where(np.array(robot.joint_types) == "revolute", np.pi, 0.5)
+    return (
+        np.maximum(lo, np.minimum(q_a, q_b) - widen),
+        np.minimum(hi, np.maximum(q_a, q_b) + widen),
+    )
+
+
 def _vec(state: Any, n: int) -> Array:
     return np.fromiter((state[i] for i in range(n)), float, n)
 
@@ -142,7 +156,7 @@ def search(
     if seed is not None:
         seed_ompl(seed)
     space = ob.RealVectorStateSpace(n)
-    lo, hi = robot.sampling_bounds()
+    lo, hi = search_bounds(robot, q_a, q_b)
     bounds = ob.RealVectorBounds(n)
     for i in range(n):
         bounds.setLow(i, float(lo[i]))
@@ -169,27 +183,3 @@ def search(
     W = np.array([_vec(path.getState(i), n) for i in range(path.getStateCount())])
     W[0], W[-1] = q_a, q_b
     return SearchResult(W, False, time.perf_counter() - t0, text)
-
-
-def shortcut(W: Array, validity: Validity) -> Array:
-    """Return the greedy certified shortcut of the path ``W``.
-
-    From each kept waypoint it jumps to the farthest later one joined to it by
-    a valid straight segment.
-
-    Args:
-        W: (m, n) valid path (consecutive segments valid).
-        validity: the leg's checks.
-
-    Returns:
-        (k, n) path, k ≤ m, same ends, every segment valid.
-    """
-    out = [W[0]]
-    i, m = 0, W.shape[0]
-    while i < m - 1:
-        j = m - 1
-        while j > i + 1 and not validity.motion(W[i], W[j]):
-            j -= 1
-        out.append(W[j])
-        i = j
-    return np.array(out)

@@ -20,8 +20,12 @@ segments near corners. :func:`verify` certifies the curve itself:
 * σ_min ≥ clearance on the chords is certified with the Lipschitz walk of
   :mod:`planner.plan.validity`, raised by ``Σ L_i δ_i`` for the same reason —
   except on the crossing segments (``relax``), where only collisions count.
-* The signs of the singular factors are counted at the samples: each must
-  change exactly as often as the plan says (once per crossed kind, else never).
+* The signs of the singular factors are counted at the samples of the crossing
+  segments (elsewhere σ_min > 0 is certified, so no factor changes sign): each
+  must change exactly as often as the plan says (once per crossed kind, else
+  never). Between two samples of a crossing segment a factor could in principle
+  change sign twice unseen; the samples there are ≤ ``STEP`` apart on a segment
+  that the crossing search checked at 200 points.
 
 Where something fails, :func:`refine` inserts the midpoints of the waypoint
 segment that contains it (and of its neighbours, whose curvature shapes the
@@ -32,7 +36,6 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from typing import Any
 
 import numpy as np
 from numpy.typing import NDArray
@@ -126,31 +129,36 @@ def verify(
     bad: tuple[int, str] | None = None
     if not rep.free:
         bad = (int(piece[rep.segment or 0]), "collision")
-    sig = np.array([validity.sigma(q) for q in Q])
+    sig = validity.sigmas(Q)
     validity.states_checked += s.size
     clear = validity.clearance + sig_pad
-    for k in range(s.size - 1):
+    relaxed = relax[path.waypoint_index[piece]]  # per chord
+    # a chord is clear at once when the margin at its start covers its σ change
+    rate = np.abs(np.diff(Q, axis=0)) @ validity.L
+    easy = sig[:-1] - clear >= rate + 1e-12
+    for k in np.flatnonzero(~easy & ~relaxed):
         if bad is not None:
             break
-        if not relax[path.waypoint_index[piece[k]]] and not validity.sigma_clear(
-            Q[k], Q[k + 1], clear
-        ):
+        if not validity.sigma_clear(Q[k], Q[k + 1], clear):
             bad = (int(piece[k]), "clearance")
     crossings: dict[str, int] = {}
     where: list[tuple[float, str, float]] = []
     if aspects is not None:
-        F = np.sign(np.array([aspects.factors(q) for q in Q]))
+        # σ_min > 0 is certified on the other chords: factors can change sign
+        # only on the relaxed ones, so only their samples (and the ends) count
+        on = np.flatnonzero(relaxed)
+        idx = np.unique(np.concatenate([[0, s.size - 1], on, on + 1]))
+        F = np.sign(np.array([aspects.factors(Q[i]) for i in idx]))
         change = F[1:] != F[:-1]
         crossings = {
             kind: int(c) for kind, c in zip(aspects.kinds, change.sum(0), strict=True)
         }
         for i, j in zip(*np.nonzero(change), strict=True):
-            where.append(
-                (float(s[i + 1]), aspects.kinds[j], float(sig[i : i + 2].min()))
-            )
+            a, b = idx[i], idx[i + 1]
+            where.append((float(s[b]), aspects.kinds[j], float(min(sig[a], sig[b]))))
         if bad is None and want is not None and crossings != want:
-            first = int(np.nonzero(change.any(1))[0][0]) if change.any() else 0
-            bad = (int(piece[first]), "crossings")
+            first = int(idx[np.nonzero(change.any(1))[0][0]]) if change.any() else 0
+            bad = (int(piece[min(first, piece.size - 1)]), "crossings")
     segment = None if bad is None else int(path.waypoint_index[bad[0]])
     return Verdict(
         ok=bad is None,

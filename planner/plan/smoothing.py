@@ -1,0 +1,84 @@
+"""Certified path shortening: a greedy vertex shortcut, then random shortcuts.
+
+Both only ever replace a piece of the path by a straight joint segment that
+the leg's motion check (:meth:`planner.plan.validity.Validity.motion`:
+certified collision and σ_min checks) accepts, so the result is as valid as
+the input. The random shortcuts (Geraerts & Overmars 2007's "partial"
+shortcuts without the per-joint variant) join two random points of the path
+when the segment between them is valid; their generator is seeded from the
+plan's seed, so a plan stays deterministic.
+"""
+
+from __future__ import annotations
+
+import time
+
+import numpy as np
+from numpy.typing import NDArray
+
+from .validity import Validity
+
+Array = NDArray[np.float64]
+
+#: Random shortcut attempts per leg (after the greedy pass).
+SHORTCUT_TRIES = 40
+
+
+def greedy(W: Array, validity: Validity) -> Array:
+    """Return the greedy certified shortcut of the path ``W`` (m, n).
+
+    From each kept waypoint it jumps to the farthest later one joined to it by
+    a valid straight segment; the ends stay, every segment stays valid.
+    """
+    out = [W[0]]
+    i, m = 0, W.shape[0]
+    while i < m - 1:
+        j = m - 1
+        while j > i + 1 and not validity.motion(W[i], W[j]):
+            j -= 1
+        out.append(W[j])
+        i = j
+    return np.array(out)
+
+
+def _point(W: Array, cum: Array, x: float) -> tuple[int, Array]:
+    k = int(np.clip(np.searchsorted(cum, x, side="right") - 1, 0, W.shape[0] - 2))
+    seg = cum[k + 1] - cum[k]
+    u = 0.0 if seg == 0 else (x - cum[k]) / seg
+    return k, W[k] + u * (W[k + 1] - W[k])
+
+
+def random_shortcuts(
+    W: Array,
+    validity: Validity,
+    rng: np.random.Generator,
+    tries: int = SHORTCUT_TRIES,
+    deadline: float = np.inf,
+) -> Array:
+    """Return ``W`` shortened by up to ``tries`` random certified shortcuts.
+
+    Args:
+        W: (m, n) valid path.
+        validity: the leg's checks.
+        rng: seeded generator of the shortcut points.
+        tries: number of attempts.
+        deadline: ``time.perf_counter()`` value after which it stops.
+    """
+    for _ in range(tries):
+        if W.shape[0] < 3 or time.perf_counter() > deadline:
+            break
+        cum = np.concatenate(
+            [[0.0], np.cumsum(np.linalg.norm(np.diff(W, axis=0), axis=1))]
+        )
+        x, y = np.sort(rng.uniform(0.0, cum[-1], 2))
+        i, a = _point(W, cum, x)
+        j, b = _point(W, cum, y)
+        if j <= i:
+            continue
+        if validity.motion(a, b):
+            W = np.vstack([W[: i + 1], a[None], b[None], W[j + 1 :]])
+            keep = np.concatenate(
+                [[True], np.linalg.norm(np.diff(W, axis=0), axis=1) > 1e-9]
+            )
+            W = W[keep]
+    return W
