@@ -337,8 +337,9 @@ def plan(
     kinds = [] if P.aspects is None else P.aspects.differing(qs, qg)
     if kinds and cross == "refuse":
         raise AspectCrossingRefused(
-            f"start and goal lie in different aspects: the {', '.join(kinds)} "
-            "singularity separates them (cross='refuse')",
+            "start and goal lie in different aspects: the sign of the "
+            f"{', '.join(kinds)} factor of det J differs, so every path between "
+            "them crosses that singularity (cross='refuse')",
             kinds=kinds,
         )
     crossing = None

@@ -15,7 +15,7 @@ from one aspect to another: a point ``x`` where all differing factors vanish
 together (Newton's method on those factors, least-norm steps, from seeds on the
 start–goal line and then seeded random ones), and the segment
 ``x ± ε v`` along the least-norm direction ``v`` that moves every differing factor
-toward its goal sign. ε grows until both ends clear the σ_min clearance. The
+toward its goal sign. ε grows until both ends clear twice the σ_min clearance. The
 segment is accepted when, sampled densely, each differing factor changes sign
 exactly once and no other factor changes sign.
 """
@@ -35,6 +35,9 @@ Array = NDArray[np.float64]
 
 #: Samples of the crossing segment when counting sign changes.
 CROSSING_SAMPLES = 200
+#: The crossing segment's ends clear ``END_MARGIN × clearance`` (not just the
+#: clearance), so the spline rounding the corners at its ends keeps the clearance.
+END_MARGIN = 2.0
 
 
 @dataclass(frozen=True)
@@ -186,8 +189,8 @@ class Aspects:
             if (
                 np.array_equal(np.array(self.signs(qa)), s_start)
                 and np.array_equal(np.array(self.signs(qb)), s_goal)
-                and sigma(qa) >= clearance
-                and sigma(qb) >= clearance
+                and sigma(qa) >= END_MARGIN * clearance
+                and sigma(qb) >= END_MARGIN * clearance
             ):
                 Q = qa + np.linspace(0, 1, CROSSING_SAMPLES)[:, None] * (qb - qa)
                 changes = self.sign_changes(Q)
