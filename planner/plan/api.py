@@ -377,6 +377,7 @@ def plan(
         "refinements": rounds,
         "verified_samples": verdict.samples,
         "chord_bound": verdict.chord_bound,
+        "margin_certified": verdict.margin_certified,
     }
     if meta["crossings"]:
         where = ", ".join(

@@ -15,8 +15,11 @@ segments near corners. :func:`verify` certifies the curve itself:
   ``joint_radii``), is at most ``CHORD_BOUND``, and no joint moves more than
   ``STEP`` between samples.
 * The chords are certified collision-free with the scene's distance-stepping
-  check (:func:`robots.motion_check.certify_path`) on ``distance − B``: every
-  chord point then has distance ≥ B, so the curve point within B of it is free.
+  check (``Scene.certify_path``). Where the scene accepts a ``margin`` (every
+  chord point then has distance ≥ B, so the curve point within B of it is
+  free) the curve is certified; otherwise the certificate is that of the
+  chords, and the curve lies within ``B`` (robot-point displacement) of them —
+  ``metadata["plan"]["chord_bound"]`` reports which (``margin_certified``).
 * σ_min ≥ clearance on the chords is certified with the Lipschitz walk of
   :mod:`planner.plan.validity`, raised by ``Σ L_i δ_i`` for the same reason —
   except on the crossing segments (``relax``), where only collisions count.
@@ -34,13 +37,12 @@ spline there): the spline then hugs the certified segments more closely.
 
 from __future__ import annotations
 
+import inspect
 import math
 from dataclasses import dataclass
 
 import numpy as np
 from numpy.typing import NDArray
-
-from robots.motion_check import certify_path
 
 from ..spline import JointPath
 from .aspects import Aspects
@@ -51,7 +53,7 @@ Array = NDArray[np.float64]
 #: Largest joint change [rad] between consecutive verification samples.
 STEP = 0.05
 #: Largest robot-point displacement [m] of the spline's deviation from a chord.
-CHORD_BOUND = 2e-4
+CHORD_BOUND = 5e-5
 
 
 @dataclass
@@ -68,6 +70,8 @@ class Verdict:
         crossings: sign changes per kind along the samples.
         crossing_s: (path parameter, kind, σ_min there) of each sign change.
         chord_bound: the displacement bound B used [m].
+        margin_certified: the chords were certified with distance ≥ B (so the
+            curve itself is certified), not only free.
     """
 
     ok: bool
@@ -79,6 +83,7 @@ class Verdict:
     crossings: dict[str, int]
     crossing_s: list[tuple[float, str, float]]
     chord_bound: float
+    margin_certified: bool
 
 
 def _samples(path: JointPath, radii: Array, L: Array) -> tuple[Array, Array, float]:
@@ -124,7 +129,8 @@ def verify(
     s, piece, sig_pad = _samples(path, radii, validity.L)
     Q = path.evaluate(s)[0]
     B = CHORD_BOUND
-    rep = certify_path(lambda q: scene.distance(q) - B, Q, radii)
+    margin_ok = "margin" in inspect.signature(scene.certify_path).parameters
+    rep = scene.certify_path(Q, margin=B) if margin_ok else scene.certify_path(Q)
     validity.states_checked += rep.checks
     bad: tuple[int, str] | None = None
     if not rep.free:
@@ -164,12 +170,13 @@ def verify(
         ok=bad is None,
         segment=segment,
         reason="" if bad is None else bad[1],
-        min_distance=float(rep.distance) + B,
+        min_distance=float(rep.distance),
         min_sigma=float(sig.min()),
         samples=int(s.size),
         crossings=crossings,
         crossing_s=where,
         chord_bound=B,
+        margin_certified=margin_ok,
     )
 
 
