@@ -21,6 +21,7 @@ Phases (each timed in ``metadata["plan"]["time"]``):
 
 from __future__ import annotations
 
+import itertools
 import time
 import warnings
 from typing import Any
@@ -42,7 +43,7 @@ from ..errors import (
 from ..limits import Limits
 from ..timing import through
 from ..trajectory import Trajectory
-from .aspects import Aspects, Crossing
+from .aspects import Aspects, Crossing, sign_rows
 from .goal import choose_goal
 from .search import check_planner, search
 from .smoothing import greedy, random_shortcuts
@@ -189,9 +190,17 @@ class _Plan:
         return W
 
 
-def _crossing(P: _Plan, qs: Array, qg: Array, rng: np.random.Generator) -> Crossing:
+def _crossings(
+    P: _Plan, qs: Array, qg: Array, rng: np.random.Generator
+) -> list[Crossing]:
+    """Crossing segments from the start's aspect to the goal's.
+
+    First one segment crossing every differing singularity together; where
+    that finds nothing, one factor at a time (each order of the factors), the
+    segments then joined by legs planned in the intermediate aspects.
+    """
     assert P.aspects is not None
-    base = P.base
+    base, A = P.base, P.aspects
 
     def accept(qa: Array, qb: Array) -> bool:
         ok = all(P.robot.within_limits(q) for q in (qa, qb))
@@ -199,17 +208,28 @@ def _crossing(P: _Plan, qs: Array, qg: Array, rng: np.random.Generator) -> Cross
             ok and not base.scene.in_collision(qa) and base.scene.check_motion(qa, qb)
         )
 
-    c = P.aspects.find_crossing(qs, qg, base.sigma, accept, base.clearance, rng)
-    if c is None:
-        kinds = P.aspects.differing(qs, qg)
-        P.tried.append(f"crossing search for {', '.join(kinds)}")
-        raise NoPathFound(
-            f"no collision-free segment crossing the {', '.join(kinds)} "
-            f"singularity once was found; tried: {'; '.join(P.tried)}",
-            tried=list(P.tried),
-            time_budget=P.opts["time_budget"],
-        )
-    return c
+    kinds = A.differing(qs, qg)
+    c = A.find_crossing(qs, qg, base.sigma, accept, base.clearance, rng)
+    if c is not None:
+        return [c]
+    P.tried.append(f"one segment crossing {', '.join(kinds)}")
+    for order in itertools.permutations(kinds) if len(kinds) > 1 else []:
+        chain, q = [], qs
+        for k in order:
+            c = A.find_crossing(q, qg, base.sigma, accept, base.clearance, rng, 15, [k])
+            if c is None:
+                break
+            chain.append(c)
+            q = c.q_b
+        else:
+            return chain
+        P.tried.append(f"crossings one at a time in the order {', '.join(order)}")
+    raise NoPathFound(
+        f"no collision-free segment crossing the {', '.join(kinds)} "
+        f"singularity once was found; tried: {'; '.join(P.tried)}",
+        tried=list(P.tried),
+        time_budget=P.opts["time_budget"],
+    )
 
 
 def _verify_and_time(
@@ -243,7 +263,7 @@ def _crossing_report(P: _Plan, traj: Trajectory, kinds: list[str]) -> list[Any]:
         return []
     t = np.linspace(0.0, traj.duration, 4001)
     Q = traj.sample(t)[0]
-    F = np.sign(np.array([P.aspects.factors(q) for q in Q]))
+    F = sign_rows(np.array([P.aspects.factors(q) for q in Q]))
     out = []
     for i, j in zip(*np.nonzero(F[1:] != F[:-1]), strict=True):
         q = Q[i + 1]
@@ -342,21 +362,20 @@ def plan(
             "them crosses that singularity (cross='refuse')",
             kinds=kinds,
         )
-    crossing = None
+    chain: list[Crossing] = []
     if kinds:
         t = time.perf_counter()
-        crossing = _crossing(P, qs, qg, rng)
+        chain = _crossings(P, qs, qg, rng)
         P.timed("aspects", t)
-        legs = [(qs, crossing.q_a), (crossing.q_b, qg)]
-    else:
-        legs = [(qs, qg)]
+    ends = [qs] + [x for c in chain for x in (c.q_a, c.q_b)] + [qg]
+    legs = list(zip(ends[::2], ends[1::2], strict=True))
     parts = [
         P.leg(a, b, seed if seed is None else seed + i) for i, (a, b) in enumerate(legs)
     ]
     W = np.vstack(parts)
     relax = np.zeros(W.shape[0] - 1, dtype=bool)
-    if crossing is not None:
-        relax[parts[0].shape[0] - 1] = True
+    for i in np.cumsum([p.shape[0] for p in parts[:-1]]):
+        relax[i - 1] = True  # the segment from one leg's end to the next's start
     want = None if P.aspects is None else {k: int(k in kinds) for k in P.aspects.kinds}
     traj, verdict, rounds, W = _verify_and_time(P, W, relax, want)
     crossings = _crossing_report(P, traj, kinds)

@@ -40,6 +40,19 @@ CROSSING_SAMPLES = 200
 END_MARGIN = 2.0
 
 
+def sign_rows(values: Array) -> Array:
+    """Return the signs of factor samples (m, k), a zero taking the sign before it.
+
+    A sample exactly on a singularity (factor 0) is not a sign of its own: a
+    factor that goes +, 0, − changes sign once, and +, 0, + not at all.
+    """
+    F = np.sign(values)
+    for i in range(1, F.shape[0]):
+        zero = F[i] == 0
+        F[i, zero] = F[i - 1, zero]
+    return F
+
+
 @dataclass(frozen=True)
 class Crossing:
     """A straight segment ``q_a → q_b`` that crosses singularities once each.
@@ -101,7 +114,7 @@ class Aspects:
 
     def sign_changes(self, Q: Array) -> dict[str, int]:
         """Count the sign changes of each factor along samples Q (m, n)."""
-        F = np.sign(np.array([self.factors(q) for q in Q]))
+        F = sign_rows(np.array([self.factors(q) for q in Q]))
         changes = np.sum(F[1:] != F[:-1], axis=0)
         return {k: int(c) for k, c in zip(self.kinds, changes, strict=True)}
 
@@ -135,22 +148,33 @@ class Aspects:
         clearance: float,
         rng: np.random.Generator,
         tries: int = 40,
+        kinds: list[str] | None = None,
     ) -> Crossing | None:
-        """Return a crossing segment from the start's aspect to the goal's, or None.
+        """Return a crossing segment out of the start's aspect, or None.
 
         Args:
             q_start: (n,) configuration in the start's aspect.
-            q_goal: (n,) configuration in another aspect.
+            q_goal: (n,) configuration in another aspect (the seeds lie on the
+                line toward it).
             sigma: σ_min of a configuration.
             accept: collision (and limits) test of a candidate segment
                 ``(q_a, q_b)``; True when it is free.
             clearance: σ_min both ends must clear.
             rng: seeded generator of the extra Newton seeds.
             tries: Newton seeds to try (line points first, then random).
+            kinds: the factors to flip (default: all that differ from the
+                goal's); the segment ends in the start's aspect with these
+                signs flipped.
         """
         s_start = np.array(self.signs(q_start))
         s_goal = np.array(self.signs(q_goal))
-        idx = [i for i in range(len(self.kinds)) if s_start[i] != s_goal[i]]
+        if kinds is None:
+            kinds = [
+                k for k, a, b in zip(self.kinds, s_start, s_goal, strict=True) if a != b
+            ]
+        idx = [self.kinds.index(k) for k in kinds]
+        s_goal = s_start.copy()
+        s_goal[idx] *= -1
         keep = [i for i in range(len(self.kinds)) if i not in idx]
         lo, hi = self.robot.sampling_bounds()
         lams = [0.5, 0.3, 0.7, 0.15, 0.85]

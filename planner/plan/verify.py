@@ -45,7 +45,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from ..spline import JointPath
-from .aspects import Aspects
+from .aspects import Aspects, sign_rows
 from .validity import Validity
 
 Array = NDArray[np.float64]
@@ -154,7 +154,7 @@ def verify(
         # only on the relaxed ones, so only their samples (and the ends) count
         on = np.flatnonzero(relaxed)
         idx = np.unique(np.concatenate([[0, s.size - 1], on, on + 1]))
-        F = np.sign(np.array([aspects.factors(Q[i]) for i in idx]))
+        F = sign_rows(np.array([aspects.factors(Q[i]) for i in idx]))
         change = F[1:] != F[:-1]
         crossings = {
             kind: int(c) for kind, c in zip(aspects.kinds, change.sum(0), strict=True)
