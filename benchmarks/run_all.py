@@ -140,12 +140,75 @@ def _control(text: str) -> list[Row]:
     ]
 
 
+def _planning(text: str) -> list[Row]:
+    rows: list[Row] = []
+    pat = (
+        r"^overall (\w+)\s+success ([\d.]+)% \(\d+/\d+\), in collision on the 1 mm "
+        r"re-check (\d+), clearance/crossing violations (\d+)"
+    )
+    for m in re.finditer(pat, text, re.M):
+        who, succ, col, bad = m[1], float(m[2]), int(m[3]), int(m[4])
+        if who == "ours":
+            rows.append(
+                ("planning", "plan success % (5 s)", succ, "== 100", succ == 100)
+            )
+            rows.append(
+                (
+                    "planning",
+                    "plan trajectories in collision (1 mm)",
+                    col,
+                    "== 0",
+                    col == 0,
+                )
+            )
+            rows.append(
+                (
+                    "planning",
+                    "plan clearance/crossing violations",
+                    bad,
+                    "== 0",
+                    bad == 0,
+                )
+            )
+        else:
+            rows.append(
+                ("planning", f"{who} paths in collision (1 mm)", col, "report", True)
+            )
+            rows.append(
+                (
+                    "planning",
+                    f"{who} clearance/crossing violations",
+                    bad,
+                    "report",
+                    True,
+                )
+            )
+    for m in re.finditer(r"^median total time ours / (\w+): ([\d.]+)", text, re.M):
+        v = float(m[2])
+        if m[1] == "ompl":
+            rows.append(
+                (
+                    "planning",
+                    "plan total / OMPL search+simplify",
+                    v,
+                    "<= 0.5x",
+                    v <= 0.5,
+                )
+            )
+        else:
+            rows.append(
+                ("planning", f"plan total / {m[1]} search+shortcut", v, "report", True)
+            )
+    return rows
+
+
 BENCHES: dict[str, tuple[str, Callable[[str], list[Row]]]] = {
     "dynamics": ("bench_dynamics.py", _dynamics),
     "lagrangian": ("bench_lagrangian.py", _lagrangian),
     "ik": ("bench_ik.py", _ik),
     "trajectories": ("bench_trajectories.py", _trajectories),
     "control": ("bench_control.py", _control),
+    "planning": ("bench_planning.py", _planning),
 }
 
 
