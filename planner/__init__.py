@@ -2,8 +2,13 @@
 
 from .cartesian import circ, lin
 from .errors import (
+    AspectCrossingRefused,
+    EndpointInCollision,
+    EndpointNearSingularity,
+    GoalUnreachable,
     IKFailure,
     InfeasibleTrajectory,
+    NoPathFound,
     PlanningError,
     SingularityWarning,
     SingularPath,
@@ -11,6 +16,7 @@ from .errors import (
 )
 from .ik import IKResult, ik, ik_step
 from .limits import Limits
+from .plan import plan
 from .ptp import ptp
 from .tasks import Task, pick_and_place
 from .through import through

@@ -1,0 +1,231 @@
+r"""State and motion validity for planning: scene collisions plus a σ_min clearance.
+
+A configuration is *valid* for a leg of a plan when it is inside the joint
+limits, collision-free in the scene and its tool-Jacobian σ_min is at least the
+clearance. A leg whose motions all keep σ_min ≥ clearance > 0 stays in the
+aspect of its start (:mod:`planner.plan.aspects`): no factor of det J can change
+sign without det J, hence σ_min, passing through zero.
+
+A straight joint segment is valid when the scene's certified
+``check_motion`` says it is collision-free and σ_min stays ≥ the clearance all
+along it, which is certified the same way, by a Lipschitz bound:
+
+.. math::
+    |\sigma_{min}(J(q')) - \sigma_{min}(J(q))| \le \|J(q') - J(q)\|_2
+    \le \sum_i L_i |q'_i - q_i|
+
+(Weyl's inequality, then the path integral of ``∂J/∂q_i``). Turning joint i by
+δ rotates the columns ``j ≥ i`` of J rigidly (each changes by at most
+``|δ| √(ρ_j² + 1)``) and moves the tool point of the columns ``j < i`` by at most
+``|δ| ρ_i``, where ``ρ_j`` bounds the distance of the tool point from axis j
+(the sum of the fixed distances between consecutive joint frames beyond j), so
+``L_i = √(ρ_i² + Σ_{j>i} (ρ_j² + 1) + i ρ_i²)`` (i counted from 0; column i's
+own axis does not turn). The first joint turns (or shifts) the whole arm and
+its tool point rigidly, ``J' = diag(R, R) J``, which leaves the singular values
+unchanged: ``L_0 = 0``. A prismatic joint
+translates the distal axes and the tool point together (their columns do not
+change) and moves the tool point of the ``j < i`` columns by ``|δ|``:
+``L_i = √i``; its stroke (``qlim``) adds to the distances ρ. The walk
+along a segment steps by ``(σ(q) − clearance) / Σ L_i |u_i|`` and fails where
+the margin falls below ``MIN_MARGIN``.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Any
+
+import numpy as np
+import pinocchio as pin
+from numpy.typing import NDArray
+from scipy.linalg import lapack
+
+Array = NDArray[np.float64]
+
+#: σ_min margin below which the certified σ walk declares a segment invalid
+#: (rather than taking ever smaller steps toward the clearance).
+MIN_MARGIN = 1e-4
+#: Scale of the σ Lipschitz bound in the search's motion checks. On 300 random
+#: UR5 segments the largest |dσ/dt| seen was 0.27 of the bound (median 0.03).
+SEARCH_RATE_FACTOR = 0.35
+
+#: Joint step [rad] of the sampled collision pre-check of a motion (rejection
+#: only: a segment is accepted by the certified check alone).
+PRECHECK_STEP = 0.1
+
+_dsyev = lapack.dsyev
+
+
+def _bisection_order(m: int) -> list[float]:
+    """Interior parameters k/m (0 < k < m) ordered coarse to fine (midpoint first)."""
+    out: list[float] = []
+    seen = {0, m}
+    step = m
+    while step > 1:
+        step = max(step // 2, 1)
+        for k in range(step, m, step):
+            if k not in seen:
+                seen.add(k)
+                out.append(k / m)
+    return out
+
+
+def jacobian_lipschitz(robot: Any) -> Array:
+    """Return ``L`` (n,): ``‖J(q') − J(q)‖₂ ≤ Σ L_i |q'_i − q_i|`` for every q.
+
+    Args:
+        robot: a :class:`robots.Robot`.
+
+    Returns:
+        (n,) bounds [m/rad, 1/rad mixed like J's entries].
+    """
+    n = robot.n
+    model = robot.model
+    data = model.createData()
+    q0 = np.asarray(robot.default_q, dtype=float)
+    pin.forwardKinematics(model, data, q0)
+    pin.updateFramePlacements(model, data)
+    # consecutive joint origins and the tool point: rigid, q-independent gaps
+    ids = list(range(1, model.njoints))
+    pts = [data.oMi[i].translation.copy() for i in ids]
+    pts.append(data.oMf[robot.tool_frame_id].translation.copy())
+    gaps = [float(np.linalg.norm(pts[k + 1] - pts[k])) for k in range(len(ids))]
+    lim = np.abs(robot.qlim)
+    for k, kind in enumerate(robot.joint_types):
+        if kind != "revolute":
+            gaps[k] += float(np.max(np.where(np.isfinite(lim[k]), lim[k], 1.0)))
+    rho = np.array([sum(gaps[j:]) for j in range(n)])
+    L = np.empty(n)
+    for i in range(n):
+        if i == 0:
+            L[i] = 0.0  # J' = diag(R, R) J: the singular values do not change
+        elif robot.joint_types[i] == "revolute":
+            distal = float(np.sum(rho[i + 1 :] ** 2 + 1.0))
+            L[i] = math.sqrt(rho[i] ** 2 + distal + i * rho[i] ** 2)
+        else:
+            L[i] = math.sqrt(i)
+    return L
+
+
+class Validity:
+    """Validity checks of one planning leg (collision and clearance).
+
+    Args:
+        robot: the robot.
+        scene: a :class:`robots.Scene` of that robot.
+        clearance: the σ_min below which a configuration is invalid.
+        rate_factor: scale of the σ bound in :meth:`motion` (1: certified;
+            the search uses :data:`SEARCH_RATE_FACTOR`).
+
+    Attributes:
+        states_checked: configurations tested (states and σ-walk points).
+        motions_checked: segments tested.
+    """
+
+    def __init__(
+        self,
+        robot: Any,
+        scene: Any,
+        clearance: float,
+        rate_factor: float = 1.0,
+    ) -> None:
+        self.robot = robot
+        self.scene = scene
+        self.clearance = float(clearance)
+        self.rate_factor = float(rate_factor)
+        lo, hi = robot.qlim[:, 0], robot.qlim[:, 1]
+        self.lo, self.hi = lo, hi
+        self.L = jacobian_lipschitz(robot)
+        self.rows = None if robot.task_rows is None else list(robot.task_rows)
+        self.states_checked = 0
+        self.motions_checked = 0
+
+    def sigma(self, q: Array) -> float:
+        """Return σ_min of the task Jacobian at ``q``.
+
+        The square root of the smallest eigenvalue of the Gram matrix (``J Jᵀ``,
+        or ``Jᵀ J`` when J has fewer columns than rows), accurate to about
+        1e-8 (ample for clearances ≥ 1e-4).
+        """
+        J = self.robot.jacobian(q)
+        if self.rows is not None:
+            J = J[self.rows]
+        G = J @ J.T if J.shape[0] <= J.shape[1] else J.T @ J
+        return math.sqrt(max(float(_dsyev(G, compute_v=0)[0][0]), 0.0))
+
+    def sigmas(self, Q: Array) -> Array:
+        """Return σ_min at each row of ``Q`` (m, n), by one batched SVD."""
+        jac = self.robot.jacobian
+        Js = np.array([jac(q) for q in Q])
+        if self.rows is not None:
+            Js = Js[:, self.rows]
+        return np.linalg.svd(Js, compute_uv=False)[:, -1]
+
+    def state(self, q: Array) -> bool:
+        """Return True when ``q`` is valid (limits, clearance, collision-free).
+
+        The aspect is not tested here: a leg's motions are certified to keep
+        σ_min ≥ clearance > 0, so no state reached from the leg's start can lie
+        in another aspect.
+        """
+        self.states_checked += 1
+        if np.any(q < self.lo) or np.any(q > self.hi):
+            return False
+        if self.sigma(q) < self.clearance:
+            return False
+        return not self.scene.in_collision(q)
+
+    def sigma_clear(
+        self,
+        qa: Array,
+        qb: Array,
+        clearance: float | None = None,
+        rate_factor: float = 1.0,
+    ) -> bool:
+        """Return True when σ_min ≥ clearance along the segment.
+
+        Certified with the default ``rate_factor = 1`` (the Lipschitz walk of the
+        module docstring). The search uses :data:`SEARCH_RATE_FACTOR` (< 1:
+        longer steps, the bound scaled down toward the rates actually seen);
+        the final path is then verified with the certified walk.
+
+        Args:
+            qa: (n,) start of the segment.
+            qb: (n,) end of the segment.
+            clearance: the bound to check (default: this leg's clearance).
+            rate_factor: scale of the Lipschitz bound (1: certified).
+        """
+        c = self.clearance if clearance is None else clearance
+        dq = qb - qa
+        rate = rate_factor * float(self.L @ np.abs(dq))
+        if rate == 0.0:
+            return self.sigma(qa) >= c
+        t = 0.0
+        while True:
+            self.states_checked += 1
+            margin = self.sigma(qa + t * dq) - c
+            if margin < MIN_MARGIN:
+                return False
+            t += margin / rate
+            if t >= 1.0:
+                self.states_checked += 1
+                return self.sigma(qb) >= c
+
+    def motion(self, qa: Array, qb: Array) -> bool:
+        """Return True when the straight segment qa→qb is valid for this leg.
+
+        Collision: the scene's certified ``check_motion``; clearance: the σ
+        walk (certified when ``rate_factor`` is 1); aspect: implied by the
+        clearance (σ_min > 0 all along, so no factor of det J changes sign).
+        """
+        self.motions_checked += 1
+        # cheap rejection first: a sampled configuration in collision refutes
+        # the segment at once (the certified check would creep up to it)
+        m = int(np.max(np.abs(qb - qa)) / PRECHECK_STEP)
+        for u in _bisection_order(m):
+            self.states_checked += 1
+            if self.scene.in_collision(qa + u * (qb - qa)):
+                return False
+        if not self.scene.check_motion(qa, qb):
+            return False
+        return self.sigma_clear(qa, qb, rate_factor=self.rate_factor)
