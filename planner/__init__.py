@@ -9,6 +9,7 @@ from .errors import (
     IKFailure,
     InfeasibleTrajectory,
     NoPathFound,
+    PathInCollision,
     PlanningError,
     SingularityWarning,
     SingularPath,

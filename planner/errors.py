@@ -84,3 +84,13 @@ class GoalUnreachable(PlanningError):
 
     Attributes: ``rejected`` (dict reason -> count).
     """
+
+
+class PathInCollision(PlanningError):
+    """A planned motion (a lin/circ path, a task stage) is not collision-free.
+
+    Attributes: ``s`` (Cartesian path parameter in [0, 1] of the first blocking
+    configuration), ``time`` [s] of the motion there, ``pairs`` (list of the
+    colliding body-name pairs there), ``q`` (the configuration), ``distance``
+    (signed scene distance there [m]), ``stage`` (the motion's label).
+    """

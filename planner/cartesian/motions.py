@@ -22,6 +22,7 @@ argument.
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from dataclasses import dataclass
 from typing import Any
@@ -44,6 +45,7 @@ from .deviation import spline_deviation
 from .follow import solve_cartesian
 from .geometry import ArcPath, LinePath
 from .samples import CartesianSamples
+from .scene_check import check_cartesian, check_scene_argument
 
 Array = NDArray[np.float64]
 
@@ -64,6 +66,7 @@ class Options:
     n_grid: int | None
     label: str
     path_tol: float = 1e-5
+    scene: Any = None  # a robots.Scene (checked), or None: no collision check
 
 
 def check_options(
@@ -213,8 +216,12 @@ def _damp_deviation(robot: Any, r: _Solved, geom: Any, o: Options) -> float:
 
 def _retime(
     robot: Any, r: _Solved, lim: Any, o: Options, deviation: float, m: int
-) -> Trajectory:
-    """Time-parameterise the spline and attach σ_min and the metadata."""
+) -> tuple[Trajectory, tuple[Array, Array]]:
+    """Time-parameterise the spline and attach σ_min and the metadata.
+
+    Returns the trajectory and the TOPP grid ``(u, t)`` (spline parameters and
+    their times).
+    """
     samples, keep = r.samples, r.path.waypoint_index
     grid = o.n_grid if o.n_grid is not None else max(400, 3 * keep.size)
     use_tau = bool(np.isfinite(lim.torque).any())
@@ -252,7 +259,7 @@ def _retime(
             "refined_samples": int(samples.q.shape[0] - m),
             "bisected_samples": int(r.n_bisected),
         }
-    return traj
+    return traj, (res.s, res.t)
 
 
 def plan_cartesian(
@@ -265,7 +272,13 @@ def plan_cartesian(
     deviation = (
         _damp_deviation(robot, r, geom, o) if o.on_singularity == "damp" else 0.0
     )
-    return _retime(robot, r, lim, o, deviation, s.size)
+    traj, grid = _retime(robot, r, lim, o, deviation, s.size)
+    if o.scene is not None:
+        keep = r.path.waypoint_index
+        traj.metadata["scene"] = check_cartesian(
+            o.scene, r.path, geom, r.samples.s[keep], grid, o.label
+        )
+    return traj
 
 
 def line_motion(
@@ -321,6 +334,7 @@ def lin(
     max_deviation: float = 5e-3,
     n_grid: int | None = None,
     label: str = "lin",
+    scene: Any = None,
 ) -> Trajectory:
     r"""Return a time-optimal straight-line tool motion from ``fk(q_start)``.
 
@@ -354,6 +368,10 @@ def lin(
         n_grid: TOPP grid intervals, an integer in [1, :data:`MAX_GRID`]
             (default max(400, 3 × samples)).
         label: segment label.
+        scene: a :class:`robots.Scene` of ``robot`` (obstacles, attached
+            objects) or None. The joint spline the trajectory follows is
+            certified collision-free (:mod:`planner.cartesian.scene_check`);
+            ``metadata["scene"]`` reports the smallest distance [m].
 
     Returns:
         The trajectory, with ``sigma`` (σ_min at the samples) and metadata.
@@ -363,6 +381,9 @@ def lin(
             ``q_start`` outside ``robot.qlim``.
         WorkLimitExceeded: ``step`` too small for the path, ``n_grid`` too large.
         SingularPath: see above.
+        PathInCollision: with a ``scene``, the motion is not collision-free
+            (``s``, ``time``, ``pairs``, ``q`` of the first blocking
+            configuration).
         PlanningError: IK cannot follow the line (unreachable, branch flip).
     """
     T1 = as_transform(target, "target")
@@ -376,6 +397,7 @@ def lin(
         n_grid,
         label,
     )
+    o = dataclasses.replace(o, scene=check_scene_argument(robot, scene))
     return line_motion(robot, q0, T0, T1, limits, o, rot_scale)
 
 
@@ -393,6 +415,7 @@ def circ(
     max_deviation: float = 5e-3,
     n_grid: int | None = None,
     label: str = "circ",
+    scene: Any = None,
 ) -> Trajectory:
     r"""Return a time-optimal circular-arc tool motion through ``via`` to ``target``.
 
@@ -415,6 +438,7 @@ def circ(
         max_deviation: bound of the ``"damp"`` deviation [m and rad].
         n_grid: TOPP grid intervals.
         label: segment label.
+        scene: a :class:`robots.Scene` or None (see :func:`lin`).
 
     Returns:
         The trajectory (see :func:`lin`).
@@ -423,6 +447,7 @@ def circ(
         InvalidArgument: bad input, or start, via and target collinear.
         WorkLimitExceeded: ``step`` too small for the arc, ``n_grid`` too large.
         SingularPath: near a singularity with ``"raise"``.
+        PathInCollision: with a ``scene``, the arc is not collision-free.
         PlanningError: IK cannot follow the arc.
     """
     Tv = as_transform(via, "via")
@@ -437,4 +462,5 @@ def circ(
         n_grid,
         label,
     )
+    o = dataclasses.replace(o, scene=check_scene_argument(robot, scene))
     return arc_motion(robot, q0, T0, Tv, T1, limits, o, rot_scale)
