@@ -17,13 +17,20 @@ the chords; the curve lies within ``B`` of them (reported as
 ``metadata["scene"]["chord_bound"]``).
 
 **Failure.** The scene's check stops at the first chord point where the
-distance falls below its floor (:data:`robots.motion_check.DISTANCE_FLOOR`):
-there :func:`check_cartesian` raises :class:`~planner.errors.PathInCollision`
-with that configuration ``q``, its colliding pairs (``scene.collisions(q)``; the
-witness pair of the smallest distance when q is closer than the floor without
-touching), the Cartesian path parameter ``s`` of the tool pose there (nearest
-path point, :meth:`~planner.cartesian.geometry.LinePath.nearest`) and the time
-of the trajectory.
+distance falls below its floor (:data:`robots.motion_check.DISTANCE_FLOOR`).
+When that point is a chord's end (the check samples both ends of a chord
+first), contact begins somewhere inside the chord: the chord is split into
+:data:`SPLIT` and the path certified again, until the blocking point lies
+inside a chord (the stepping approached the contact from the free side) or the
+chord lasts less than :data:`T_RES`. The first configuration in collision is
+then looked for just after that point (:func:`_first_contact`, to 2⁻³⁰ of the
+first blocked chord). :func:`check_cartesian` raises
+:class:`~planner.errors.PathInCollision` with that configuration ``q``, its
+colliding pairs (``scene.collisions(q)``; the witness pair of the smallest
+distance when the path only comes closer than the floor without touching), the
+Cartesian path parameter ``s`` of the tool pose there (nearest path point,
+:meth:`~planner.cartesian.geometry.LinePath.nearest`) and the time of the
+trajectory.
 """
 
 from __future__ import annotations
@@ -44,6 +51,11 @@ Array = NDArray[np.float64]
 CHORD_BOUND = 5e-5
 #: Largest joint change [rad or m] between consecutive check samples.
 JOINT_STEP = 0.02
+#: Where a chord's end is blocked, it is split in SPLIT and certified again, at
+#: most REFINE_ROUNDS times or until the chord lasts less than T_RES [s].
+SPLIT = 32
+REFINE_ROUNDS = 6
+T_RES = 1e-5
 
 
 def check_scene_argument(robot: Any, scene: Any) -> Any:
@@ -126,20 +138,55 @@ def check_cartesian(
     """
     radii = np.asarray(scene.joint_radii, dtype=float)
     u = dense_parameters(path, radii)
-    Q = path.evaluate(u)[0]
-    rep = scene.certify_path(Q)
-    if not rep.free:
+    n_samples, checks = u.size, 0
+    u_stop: float | None = None
+    for _ in range(REFINE_ROUNDS):
+        Q = path.evaluate(u)[0]
+        rep = scene.certify_path(Q)
+        checks += rep.checks
+        if rep.free:
+            return {
+                "min_distance": float(rep.distance),
+                "samples": int(n_samples),
+                "checks": int(checks),
+                "chord_bound": CHORD_BOUND,
+            }
         k, a = int(rep.segment or 0), float(rep.s or 0.0)
-        k1 = min(k + 1, len(u) - 1)
-        q = Q[k] + a * (Q[k1] - Q[k])
-        u_hit = float(u[k] + a * (u[k1] - u[k]))
-        raise _collision(scene, q, u_hit, path, geom, knot_s, grid, label)
-    return {
-        "min_distance": float(rep.distance),
-        "samples": int(u.size),
-        "checks": int(rep.checks),
-        "chord_bound": CHORD_BOUND,
-    }
+        k1 = min(k + 1, u.size - 1)
+        if u_stop is None:
+            u_stop = float(u[k1])  # the end of the first blocked chord
+        blocked_inside = 0.0 < a < 1.0 or k1 == k
+        if blocked_inside or np.interp(u[k1], *grid) - np.interp(u[k], *grid) < T_RES:
+            break
+        # the chord's end sample is blocked: contact begins somewhere in the
+        # chord; split it finely and certify again (the chords before it are
+        # certified, so the first blocking point is found again, closer)
+        u = np.concatenate(
+            [u[: k + 1], np.linspace(u[k], u[k1], SPLIT + 1)[1:], u[k1 + 1 :]]
+        )
+    u_hit = _first_contact(
+        scene, path, float(u[k] + a * (u[k1] - u[k])), float(u_stop or u[k1])
+    )
+    q = path.evaluate(np.array([u_hit]))[0][0]
+    raise _collision(scene, q, u_hit, path, geom, knot_s, grid, label)
+
+
+def _first_contact(scene: Any, path: JointPath, u_block: float, u_end: float) -> float:
+    """Return the first spline parameter at or after ``u_block`` found in collision.
+
+    ``u_block`` is where the check stopped (distance below its floor, maybe not
+    yet touching), ``u_end`` the end of the first chord the check found
+    blocked; the points ``u_block + 2^-j (u_end - u_block)``, j = 30..0, are
+    tried in that order. When none of them collides (the path only grazes
+    an obstacle), ``u_block`` is returned.
+    """
+    span = u_end - u_block
+    candidates = [u_block] + [u_block + span * 2.0**-j for j in range(30, -1, -1)]
+    Q = path.evaluate(np.array(candidates))[0]
+    for u_c, q in zip(candidates, Q, strict=True):
+        if scene.in_collision(q):
+            return float(u_c)
+    return float(u_block)
 
 
 def _collision(
