@@ -83,7 +83,7 @@ def held_object(
     Raises:
         InvalidArgument: a field of the wrong form (named with ``prefix``).
     """
-    s = check_shape(shape, f"{prefix}shape" if prefix else "shape")
+    s = check_shape(shape, prefix.rstrip("_") or "shape")
     T = np.eye(4)
     if pose_in_tool is not None:
         T = as_transform(pose_in_tool, f"{prefix}pose_in_tool")
