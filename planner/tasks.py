@@ -31,7 +31,6 @@ from __future__ import annotations
 
 import copy
 import dataclasses
-import warnings
 from typing import Any
 
 import numpy as np
@@ -45,14 +44,15 @@ from robots.validation import as_scalar, as_transform, as_vector
 from .cartesian.motions import arc_motion, check_options, line_motion
 from .cartesian.scene_check import check_scene_argument
 from .checks import check_within_qlim
-from .errors import IKFailure, PlanningError, SingularityWarning
+from .errors import IKFailure, PlanningError
 from .ik import ik
+from .joint_watch import watch_joint_motion
 from .limits import Limits
 from .plan import plan
 from .ptp import ptp
 from .task_objects import HeldObject, check_held, held_object
 from .through import through
-from .trajectory import Event, Segment, SigmaProfile, Trajectory
+from .trajectory import Event, Segment, Trajectory
 
 Array = NDArray[np.float64]
 
@@ -179,33 +179,7 @@ class Task:
         return res.q
 
     def _watch_joint_motion(self, traj: Trajectory, label: str) -> Trajectory:
-        """Attach σ_min along a joint-space stage; warn if it nears a singularity.
-
-        A joint-space motion may pass a singular configuration without harm to
-        the joints, but the tool loses a direction there; armtrack never lets
-        that go unnoticed: the σ_min profile joins the trajectory's and a
-        :class:`~planner.errors.SingularityWarning` names the stage, time, σ_min
-        and kind.
-        """
-        m = max(50, int(np.ceil(traj.duration * 200)))
-        t = np.linspace(0.0, traj.duration, m)
-        Q, _, _ = traj.sample(t)
-        sig = _sigma_min(self.robot, Q)
-        k = int(np.argmin(sig))
-        if sig[k] < self.singular_threshold:
-            rep = self.robot.singularity(Q[k])
-            kind = f" ({rep.kind} singularity)" if rep.kind else ""
-            warnings.warn(
-                f"{label}: the joint motion passes near a singularity{kind}: "
-                f"sigma_min = {sig[k]:.2e} < {self.singular_threshold:g} at "
-                f"t = {t[k]:.3f} s of the stage, q = {np.round(Q[k], 4).tolist()}; "
-                "choose another IK branch or a via pose to avoid it",
-                SingularityWarning,
-                stacklevel=4,
-            )
-        out = traj.with_labels()
-        out.sigma = SigmaProfile(t, t / max(traj.duration, 1e-300), sig)
-        return out
+        return watch_joint_motion(self.robot, traj, label, self.singular_threshold)
 
     def _append(self, traj: Trajectory, label: str) -> None:
         traj = traj.with_labels(segments=[Segment(label, 0.0, traj.duration)])
@@ -504,16 +478,3 @@ def pick_and_place(
     task._lin(T_place, "lower").release()
     task._lin(above_place, "retreat")
     return task.build()
-
-
-def _sigma_min(robot: Any, Q: Array) -> Array:
-    """Return (m,) σ_min of the task Jacobian at each of the (m, n) configurations.
-
-    The same measure as ``robot.singularity(q).sigma_min`` (smallest singular
-    value of the rows ``robot.task_rows`` of the tool Jacobian), one batched SVD.
-    """
-    J = np.array([robot.jacobian(q) for q in Q])
-    rows = getattr(robot, "task_rows", None)
-    if rows is not None:
-        J = J[:, list(rows)]
-    return np.linalg.svd(J, compute_uv=False)[:, -1]
