@@ -6,6 +6,9 @@
     armtrack ik ROBOT --xyz X Y Z [--rpy R P Y] [--deg] [--q0 ...] [URDF OPTIONS]
     armtrack plan ROBOT --waypoints FILE.csv --out TRAJ.{npz,csv,json} [--jerk-limited]
                   [URDF OPTIONS]
+    armtrack plan ROBOT --scene SCENE.yaml --goal V [V ...] [--pose] [--deg]
+                  [--q0 ...] [--seed N] [--time-budget S] [--planner NAME]
+                  --out TRAJ.{npz,csv,json} [URDF OPTIONS]
     armtrack --version
 
 ``ROBOT`` is a catalog name (``armtrack info --list``) or a robot description file
@@ -22,6 +25,14 @@ prints a traceback.
 samples at ``--rate`` Hz (columns ``t, q1..qn, qd1..qdn, qdd1..qddn``; SI units,
 radians); any other extension is refused. The waypoints CSV may start with a
 header row (a first line that is not numbers), ``#`` starts a comment.
+
+``plan --scene`` plans around the obstacles of a scene file
+(:meth:`robots.Scene.from_file`, YAML) with :func:`planner.plan` (OMPL search,
+certified collision check, σ_min clearance) from ``--q0`` (default the robot's
+``default_q``) to ``--goal``: n joint values (a configuration), or with
+``--pose`` a tool pose ``x y z [roll pitch yaw]`` [m, rad; ``--deg``: degrees]
+(then IK chooses the configuration). It prints the duration, the smallest
+clearance (scene distance) and σ_min along the motion.
 """
 
 from __future__ import annotations
@@ -316,7 +327,7 @@ def _write_samples(traj: Any, out: str, rate: float) -> None:
 
 
 def cmd_plan(args: argparse.Namespace) -> int:
-    """Plan a time-optimal trajectory through CSV waypoints and save it."""
+    """Plan a time-optimal trajectory (CSV waypoints, or a goal in a scene)."""
     from planner import through
     from robots.validation import as_output_path
 
@@ -334,18 +345,29 @@ def cmd_plan(args: argparse.Namespace) -> int:
             f"got {args.rate:g}",
             argument="rate",
         )
+    if args.scene is None and (args.goal is not None or args.waypoints is None):
+        raise ArmtrackError(
+            "plan: give --waypoints FILE, or --scene FILE with --goal ...",
+            argument="goal" if args.goal is not None else "waypoints",
+        )
     robot = _load(args)
-    wp = _read_waypoints(Path(args.waypoints), robot.n)
-    kwargs = {"jerk_limited": True} if args.jerk_limited else {}
-    traj = through(robot, wp, **kwargs)
+    if args.scene is not None:
+        from .scene_plan import plan_in_scene
+
+        traj, summary = plan_in_scene(args, robot)
+    else:
+        wp = _read_waypoints(Path(args.waypoints), robot.n)
+        kwargs = {"jerk_limited": True} if args.jerk_limited else {}
+        traj = through(robot, wp, **kwargs)
+        summary = (
+            f"planned {wp.shape[0]} waypoints on {robot.name}: duration "
+            f"{traj.duration:.4f} s"
+        )
     if ext == ".npz":
         traj.save(out)
     else:
         _write_samples(traj, out, args.rate)
-    print(
-        f"planned {wp.shape[0]} waypoints on {robot.name}: duration "
-        f"{traj.duration:.4f} s -> {out}"
-    )
+    print(f"{summary} -> {out}")
     return 0
 
 
@@ -436,11 +458,25 @@ def build_parser() -> argparse.ArgumentParser:
     _urdf_options(p)
     p.set_defaults(func=cmd_ik)
 
-    p = sub.add_parser("plan", help="time-optimal trajectory through CSV waypoints")
-    p.add_argument("robot", help="catalog name, .yaml description or .urdf file")
-    p.add_argument(
-        "--waypoints", required=True, help="CSV file, one joint vector per row"
+    p = sub.add_parser(
+        "plan", help="time-optimal trajectory: CSV waypoints, or a goal in a scene"
     )
+    p.add_argument("robot", help="catalog name, .yaml description or .urdf file")
+    p.add_argument("--waypoints", help="CSV file, one joint vector per row")
+    p.add_argument("--scene", metavar="FILE", help="scene YAML: plan around it")
+    p.add_argument(
+        "--goal",
+        nargs="+",
+        type=float,
+        metavar="V",
+        help="with --scene: n joint values, or with --pose x y z [roll pitch yaw]",
+    )
+    p.add_argument("--pose", action="store_true", help="--goal is a tool pose")
+    p.add_argument("--deg", action="store_true", help="--goal angles in degrees")
+    p.add_argument("--q0", nargs="+", type=float, help="start (default: default_q)")
+    p.add_argument("--seed", type=int, default=0, help="seed of the search")
+    p.add_argument("--time-budget", type=float, default=5.0, help="search budget [s]")
+    p.add_argument("--planner", default="RRTConnect", help="OMPL planner name")
     p.add_argument(
         "--out",
         required=True,
