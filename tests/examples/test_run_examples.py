@@ -54,11 +54,21 @@ CHECKS = {
     "06_ci_tracking_test.py": [
         (r"(\d+) passed", lambda m: int(m[1]) >= 1),
     ],
+    "07_obstacles.py": [
+        (r"plan to the opening: \S+ s, .* smallest sigma_min (\S+)",
+         lambda m: float(m[1]) >= 0.01),
+        (r"lin into the shelf: \S+ s, certified, smallest distance (\S+) mm",
+         lambda m: float(m[1]) > 0),
+        (r"lin into board2: PathInCollision at s = (\S+), t = \S+ s, (.*)",
+         lambda m: 0 < float(m[1]) < 1 and "board2" in m[2]),
+        (r"smallest clearance to the shelf (\S+) mm .* smallest sigma_min (\S+)",
+         lambda m: float(m[1]) > 0 and float(m[2]) >= 0.01),
+    ],
 }
 
 
 def test_there_are_examples():
-    assert len(EXAMPLES) >= 6, [p.name for p in EXAMPLES]
+    assert len(EXAMPLES) >= 7, [p.name for p in EXAMPLES]
 
 
 @pytest.mark.parametrize("path", EXAMPLES, ids=[p.name for p in EXAMPLES])
