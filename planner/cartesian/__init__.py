@@ -6,7 +6,8 @@ Modules: :mod:`~planner.cartesian.geometry` (one :class:`LinePath`, one
 :mod:`~planner.cartesian.continuous` (the exact continuation of ``"slow"``),
 :mod:`~planner.cartesian.deviation` (how far the joint spline leaves the path),
 :mod:`~planner.cartesian.motions` (``lin``/``circ``: validate, solve, refine,
-retime).
+retime), :mod:`~planner.cartesian.scene_check` (the certified collision check of
+the result in a ``robots.Scene``).
 """
 
 from .follow import solve_cartesian

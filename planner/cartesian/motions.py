@@ -14,6 +14,12 @@ Between samples the spline may leave the path: its deviation is measured
 than ``path_tol`` beyond the error accepted at its ends, a sample is added in it
 and the path solved again (at most 8 rounds).
 
+With ``scene=`` (a :class:`robots.Scene`) the joint spline the timed
+trajectory follows is certified collision-free after timing
+(:mod:`planner.cartesian.scene_check`); a collision raises
+:class:`~planner.errors.PathInCollision` with the path parameter, the time and
+the pair.
+
 The work is bounded before it starts: at most :data:`MAX_SAMPLES` initial
 samples (``length / step``) and :data:`planner.topp.MAX_GRID` TOPP grid
 intervals; above them :class:`~planner.errors.WorkLimitExceeded` names the

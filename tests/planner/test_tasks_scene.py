@@ -86,23 +86,21 @@ def _snapshot(scene: Scene):
     )
 
 
+def _pick_and_place(ur5, world, **kwargs):
+    """Bin a to bin b from the default pose, holding OBJ (kwargs: the rest)."""
+    kwargs = {"obj": OBJ, "obj_pose_in_tool": OBJ_IN_TOOL, "seed": 0, **kwargs}
+    pick, place = _pose((*PICK_XY, Z_GRASP)), _pose((*PLACE_XY, Z_GRASP))
+    return pick_and_place(
+        ur5, pick, place, q_start=ur5.default_q, scene=world, **kwargs
+    )
+
+
 @pytest.fixture(scope="module")
 def carried(ur5, world):
     """The pick-and-place with a 4 kg box, torque limits at 60 % (they bind)."""
     before = _snapshot(world)
     limits = Limits(torque=0.6 * ur5.tau_lim)
-    traj = pick_and_place(
-        ur5,
-        _pose((*PICK_XY, Z_GRASP)),
-        _pose((*PLACE_XY, Z_GRASP)),
-        q_start=ur5.default_q,
-        scene=world,
-        obj=OBJ,
-        obj_pose_in_tool=OBJ_IN_TOOL,
-        obj_mass=MASS,
-        limits=limits,
-        seed=0,
-    )
+    traj = _pick_and_place(ur5, world, obj_mass=MASS, limits=limits)
     return traj, limits, before
 
 
@@ -176,18 +174,7 @@ def test_timing_without_the_payload_would_break_the_limits(ur5, world, carried):
     """The oracle above is not vacuous: timed as if empty, the 4 kg box would
     need more torque than the limit allows."""
     _, limits, _ = carried
-    light = pick_and_place(
-        ur5,
-        _pose((*PICK_XY, Z_GRASP)),
-        _pose((*PLACE_XY, Z_GRASP)),
-        q_start=ur5.default_q,
-        scene=world,
-        obj=OBJ,
-        obj_pose_in_tool=OBJ_IN_TOOL,
-        obj_mass=0.0,
-        limits=limits,
-        seed=0,
-    )
+    light = _pick_and_place(ur5, world, obj_mass=0.0, limits=limits)
     t_g, t_r = _window(light)
     payload_robot = _held_scene(ur5, world).robot
     t = np.arange(t_g, t_r, 1.0 / RATE)
@@ -211,16 +198,7 @@ def test_held_object_checked_from_the_grasp_on(ur5, world):
     tall = np.eye(4)
     tall[2, 3] = 0.03 + 0.0045  # bottom 1.5 mm inside the floor at the grasp
     with pytest.raises(PathInCollision) as info:
-        pick_and_place(
-            ur5,
-            _pose((*PICK_XY, Z_GRASP)),
-            _pose((*PLACE_XY, Z_GRASP)),
-            q_start=ur5.default_q,
-            scene=world,
-            obj=OBJ,
-            obj_pose_in_tool=tall,
-            seed=0,
-        )
+        _pick_and_place(ur5, world, obj_pose_in_tool=tall)
     e = info.value
     assert e.stage == "lift" and ("object", "bin_a_floor") in [
         tuple(sorted(p, key=lambda n: n != "object")) for p in e.pairs
