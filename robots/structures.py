@@ -69,7 +69,9 @@ Array = NDArray[np.float64]
 #: distances [m] relative to the arm's reach of "the axes meet".
 AXIS_TOL = 1e-6
 
-FactorFn = Callable[["Structure", Array, Array], dict[str, float]]
+FactorFn = Callable[
+    ["Structure", list[list[float]], list[list[float]]], dict[str, float]
+]
 
 
 @dataclass(frozen=True)
@@ -103,7 +105,9 @@ class Structure:
         Returns:
             ``{"shoulder": f, "elbow": f, "wrist": f}``, each in [−1, 1].
         """
-        w, p = joint_axes(robot, q)
+        J = pin.computeJointJacobians(robot.model, robot.data, q).T.tolist()
+        w = [c[3:] for c in J]
+        p = [_c(c[3:], c[:3]) for c in J]
         return _FACTORS[self.name](self, w, p)
 
 
@@ -181,15 +185,13 @@ def _arm(
     return shoulder, e / (s.upper * s.fore)
 
 
-def _elbow_factors(s: Structure, W: Array, P: Array) -> dict[str, float]:
-    w, p = W.tolist(), P.tolist()
+def _elbow_factors(s: Structure, w: list[V3], p: list[V3]) -> dict[str, float]:
     c = _meet(w, p, 3, 4)
     shoulder, elbow = _arm(s, w, p, c, c)
     return {"shoulder": shoulder, "elbow": elbow, "wrist": _d(_c(w[3], w[4]), w[5])}
 
 
-def _ur_factors(s: Structure, W: Array, P: Array) -> dict[str, float]:
-    w, p = W.tolist(), P.tolist()
+def _ur_factors(s: Structure, w: list[V3], p: list[V3]) -> dict[str, float]:
     c = _meet(w, p, 4, 5)
     # a point of axis 3 in the plane of the arm (axes 1, 2, 3 are parallel)
     shoulder, elbow = _arm(s, w, p, c, p[3])

@@ -54,6 +54,8 @@ Array = NDArray[np.float64]
 
 #: Refinement rounds of the verification before giving up.
 MAX_REFINE = 8
+#: TOPP grid intervals of the timing (``planner.through``'s ``n_grid``).
+N_GRID = 200
 
 
 def _check_inputs(
@@ -162,12 +164,26 @@ class _Plan:
         self.phase[name] = self.phase.get(name, 0.0) + time.perf_counter() - t
 
     def leg(self, qa: Array, qb: Array, seed: int | None) -> Array:
-        """Search one leg (direct segment or OMPL), then shorten it."""
+        """Search one leg (direct segment or OMPL), then shorten it.
+
+        Lazy first: the search accepts motions on the sampled pre-check, then
+        each segment of its path is certified; if one fails, the search runs
+        again with every motion certified (the remaining budget).
+        """
         t = time.perf_counter()
-        v = Validity(self.robot, self.scene, self.base.clearance, SEARCH_RATE_FACTOR)
-        self.checkers.append(v)
+        clear = self.base.clearance
+        v = Validity(self.robot, self.scene, clear, SEARCH_RATE_FACTOR)
+        lazy = Validity(self.robot, self.scene, clear, SEARCH_RATE_FACTOR, lazy=True)
+        self.checkers += [v, lazy]
         budget = self.deadline - time.perf_counter()
-        res = search(v, qa, qb, self.opts["planner"], budget, seed)
+        res = search(lazy, qa, qb, self.opts["planner"], budget, seed)
+        W = res.waypoints
+        if W is not None and not all(
+            self.scene.check_motion(a, b) for a, b in zip(W[:-1], W[1:], strict=True)
+        ):
+            self.tried.append(f"lazy {self.opts['planner']} (a segment not certified)")
+            budget = self.deadline - time.perf_counter()
+            res = search(v, qa, qb, self.opts["planner"], budget, seed)
         self.timed("search", t)
         self.tried.append(
             f"{'direct segment' if res.direct else self.opts['planner']} "
@@ -203,10 +219,11 @@ def _crossings(
     base, A = P.base, P.aspects
 
     def accept(qa: Array, qb: Array) -> bool:
-        ok = all(P.robot.within_limits(q) for q in (qa, qb))
-        return (
-            ok and not base.scene.in_collision(qa) and base.scene.check_motion(qa, qb)
-        )
+        if not all(P.robot.within_limits(q) for q in (qa, qb)):
+            return False
+        if base.scene.in_collision(qa) or base.scene.in_collision(qb):
+            return False
+        return bool(base.scene.check_motion(qa, qb))
 
     kinds = A.differing(qs, qg)
     c = A.find_crossing(qs, qg, base.sigma, accept, base.clearance, rng)
@@ -234,7 +251,7 @@ def _crossings(
 
 def _verify_and_time(
     P: _Plan, W: Array, relax: Array, want: dict[str, int] | None
-) -> tuple[Trajectory, Verdict, int, Array]:
+) -> tuple[Trajectory, Verdict, int, Array, Array]:
     """Certify the spline through W (refining W where needed), then time it."""
     rounds = 0
     for rounds in range(MAX_REFINE + 1):  # noqa: B007 - reported after the loop
@@ -252,29 +269,40 @@ def _verify_and_time(
             reason=verdict.reason,
         )
     t = time.perf_counter()
-    traj = through(_payload_robot(P.scene, P.robot), W, P.opts["limits"], label="plan")
+    traj = through(
+        _payload_robot(P.scene, P.robot),
+        W,
+        P.opts["limits"],
+        n_grid=N_GRID,
+        label="plan",
+    )
     P.timed("timing", t)
-    return traj, verdict, rounds, W
+    return traj, verdict, rounds, W, relax
 
 
-def _crossing_report(P: _Plan, traj: Trajectory, kinds: list[str]) -> list[Any]:
-    """Where (time, configuration, σ_min) the timed trajectory crosses ``kinds``."""
-    if not kinds or P.aspects is None:
+def _crossing_report(P: _Plan, traj: Trajectory, relax: Array) -> list[dict[str, Any]]:
+    """Where (time, configuration, σ_min) the timed trajectory crosses singularities.
+
+    Only the crossing segments are scanned (elsewhere σ_min ≥ clearance is
+    certified, so no factor changes sign), each at 100 times.
+    """
+    if P.aspects is None or not relax.any():
         return []
-    t = np.linspace(0.0, traj.duration, 4001)
-    Q = traj.sample(t)[0]
-    F = sign_rows(np.array([P.aspects.factors(q) for q in Q]))
+    wt = np.asarray(traj.metadata["waypoint_times"])
     out = []
-    for i, j in zip(*np.nonzero(F[1:] != F[:-1]), strict=True):
-        q = Q[i + 1]
-        out.append(
-            {
-                "kind": P.aspects.kinds[j],
-                "time": float(t[i + 1]),
-                "q": q.tolist(),
-                "sigma_min": min(P.base.sigma(Q[i]), P.base.sigma(q)),
-            }
-        )
+    for k in np.flatnonzero(relax):
+        t = np.linspace(wt[k], wt[k + 1], 100)
+        Q = traj.sample(t)[0]
+        F = sign_rows(np.array([P.aspects.factors(q) for q in Q]))
+        for i, j in zip(*np.nonzero(F[1:] != F[:-1]), strict=True):
+            out.append(
+                {
+                    "kind": P.aspects.kinds[j],
+                    "time": float(t[i + 1]),
+                    "q": Q[i + 1].tolist(),
+                    "sigma_min": min(P.base.sigma(Q[i]), P.base.sigma(Q[i + 1])),
+                }
+            )
     return out
 
 
@@ -377,8 +405,8 @@ def plan(
     for i in np.cumsum([p.shape[0] for p in parts[:-1]]):
         relax[i - 1] = True  # the segment from one leg's end to the next's start
     want = None if P.aspects is None else {k: int(k in kinds) for k in P.aspects.kinds}
-    traj, verdict, rounds, W = _verify_and_time(P, W, relax, want)
-    crossings = _crossing_report(P, traj, kinds)
+    traj, verdict, rounds, W, relax = _verify_and_time(P, W, relax, want)
+    crossings = _crossing_report(P, traj, relax)
     P.phase["total"] = time.perf_counter() - P.t0
     meta = {
         "planner": planner,

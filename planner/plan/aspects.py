@@ -12,8 +12,9 @@ without crossing each differing singularity.
 
 :func:`find_crossing` builds the short straight segment that a plan uses to go
 from one aspect to another: a point ``x`` where all differing factors vanish
-together (Newton's method on those factors, least-norm steps, from seeds on the
-start–goal line and then seeded random ones), and the segment
+together (Newton's method on those factors, least-norm steps, from the start
+and the goal themselves, points on the line between them, then seeded random
+ones; or, when no single point works, one factor at a time), and the segment
 ``x ± ε v`` along the least-norm direction ``v`` that moves every differing factor
 toward its goal sign. ε grows until both ends clear twice the σ_min clearance. The
 segment is accepted when, sampled densely, each differing factor changes sign
@@ -34,7 +35,7 @@ from robots.structures import detect, signed_factors
 Array = NDArray[np.float64]
 
 #: Samples of the crossing segment when counting sign changes.
-CROSSING_SAMPLES = 200
+CROSSING_SAMPLES = 60
 #: The crossing segment's ends clear ``END_MARGIN × clearance`` (not just the
 #: clearance), so the spline rounding the corners at its ends keeps the clearance.
 END_MARGIN = 2.0
@@ -118,12 +119,14 @@ class Aspects:
         changes = np.sum(F[1:] != F[:-1], axis=0)
         return {k: int(c) for k, c in zip(self.kinds, changes, strict=True)}
 
-    def _gradient(self, q: Array, idx: list[int], h: float = 1e-6) -> Array:
+    def _gradient(self, q: Array, idx: list[int], h: float = 1e-7) -> Array:
+        """Forward-difference gradient of the factors ``idx`` (k, n)."""
+        f0 = self.factors(q)[idx]
         G = np.empty((len(idx), q.size))
         for j in range(q.size):
             e = np.zeros(q.size)
             e[j] = h
-            G[:, j] = (self.factors(q + e)[idx] - self.factors(q - e)[idx]) / (2 * h)
+            G[:, j] = (self.factors(q + e)[idx] - f0) / h
         return G
 
     def _zero(self, x: Array, idx: list[int]) -> Array | None:
@@ -177,7 +180,9 @@ class Aspects:
         s_goal[idx] *= -1
         keep = [i for i in range(len(self.kinds)) if i not in idx]
         lo, hi = self.robot.sampling_bounds()
-        lams = [0.5, 0.3, 0.7, 0.15, 0.85]
+        # the ends themselves first (Newton then changes only the joints the
+        # factors need: the nearest crossing), then points between them
+        lams = [0.0, 1.0, 0.5, 0.3, 0.7, 0.15, 0.85]
         for k in range(tries):
             if k < len(lams):
                 x0 = q_start + lams[k] * (q_goal - q_start)

@@ -51,7 +51,7 @@ SEARCH_RATE_FACTOR = 0.35
 
 #: Joint step [rad] of the sampled collision pre-check of a motion (rejection
 #: only: a segment is accepted by the certified check alone).
-PRECHECK_STEP = 0.1
+PRECHECK_STEP = 0.05
 
 _dsyev = lapack.dsyev
 
@@ -116,6 +116,9 @@ class Validity:
         clearance: the σ_min below which a configuration is invalid.
         rate_factor: scale of the σ bound in :meth:`motion` (1: certified;
             the search uses :data:`SEARCH_RATE_FACTOR`).
+        lazy: accept motions on the sampled collision pre-check alone (the
+            search's first pass; its path is then certified segment by
+            segment, see :func:`planner.plan.api`).
 
     Attributes:
         states_checked: configurations tested (states and σ-walk points).
@@ -128,11 +131,13 @@ class Validity:
         scene: Any,
         clearance: float,
         rate_factor: float = 1.0,
+        lazy: bool = False,
     ) -> None:
         self.robot = robot
         self.scene = scene
         self.clearance = float(clearance)
         self.rate_factor = float(rate_factor)
+        self.lazy = bool(lazy)
         lo, hi = robot.qlim[:, 0], robot.qlim[:, 1]
         self.lo, self.hi = lo, hi
         self.L = jacobian_lipschitz(robot)
@@ -214,9 +219,10 @@ class Validity:
     def motion(self, qa: Array, qb: Array) -> bool:
         """Return True when the straight segment qa→qb is valid for this leg.
 
-        Collision: the scene's certified ``check_motion``; clearance: the σ
-        walk (certified when ``rate_factor`` is 1); aspect: implied by the
-        clearance (σ_min > 0 all along, so no factor of det J changes sign).
+        Collision: the scene's certified ``check_motion`` (skipped when
+        ``lazy``: then only the sampled pre-check); clearance: the σ walk
+        (certified when ``rate_factor`` is 1); aspect: implied by the clearance
+        (σ_min > 0 all along, so no factor of det J changes sign).
         """
         self.motions_checked += 1
         # cheap rejection first: a sampled configuration in collision refutes
@@ -226,6 +232,6 @@ class Validity:
             self.states_checked += 1
             if self.scene.in_collision(qa + u * (qb - qa)):
                 return False
-        if not self.scene.check_motion(qa, qb):
+        if not self.sigma_clear(qa, qb, rate_factor=self.rate_factor):
             return False
-        return self.sigma_clear(qa, qb, rate_factor=self.rate_factor)
+        return self.lazy or bool(self.scene.check_motion(qa, qb))

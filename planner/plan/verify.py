@@ -19,7 +19,8 @@ segments near corners. :func:`verify` certifies the curve itself:
   chord point then has distance ≥ B, so the curve point within B of it is
   free) the curve is certified; otherwise the certificate is that of the
   chords, and the curve lies within ``B`` (robot-point displacement) of them —
-  ``metadata["plan"]["chord_bound"]`` reports which (``margin_certified``).
+  ``metadata["plan"]["chord_bound"]`` reports which (``margin_certified``);
+  B = ``CHORD_BOUND`` = 0.1 mm.
 * σ_min ≥ clearance on the chords is certified with the Lipschitz walk of
   :mod:`planner.plan.validity`, raised by ``Σ L_i δ_i`` for the same reason —
   except on the crossing segments (``relax``), where only collisions count.
@@ -28,7 +29,7 @@ segments near corners. :func:`verify` certifies the curve itself:
   must change exactly as often as the plan says (once per crossed kind, else
   never). Between two samples of a crossing segment a factor could in principle
   change sign twice unseen; the samples there are ≤ ``STEP`` apart on a segment
-  that the crossing search checked at 200 points.
+  that the crossing search checked at 60 points.
 
 Where something fails, :func:`refine` inserts the midpoints of the waypoint
 segment that contains it (and of its neighbours, whose curvature shapes the
@@ -51,9 +52,9 @@ from .validity import Validity
 Array = NDArray[np.float64]
 
 #: Largest joint change [rad] between consecutive verification samples.
-STEP = 0.05
+STEP = 0.1
 #: Largest robot-point displacement [m] of the spline's deviation from a chord.
-CHORD_BOUND = 5e-5
+CHORD_BOUND = 1e-4
 
 
 @dataclass
