@@ -54,6 +54,8 @@ Array = NDArray[np.float64]
 
 #: Refinement rounds of the verification before giving up.
 MAX_REFINE = 8
+#: Time budget [s] of the certified search that repairs one lazy segment.
+REPAIR_BUDGET = 0.5
 #: TOPP grid intervals of the timing (``planner.through``'s ``n_grid``).
 N_GRID = 200
 
@@ -167,8 +169,9 @@ class _Plan:
         """Search one leg (direct segment or OMPL), then shorten it.
 
         Lazy first: the search accepts motions on the sampled pre-check, then
-        each segment of its path is certified; if one fails, the search runs
-        again with every motion certified (the remaining budget).
+        each segment of its path is certified; one that fails is replaced by a
+        search between its ends with every motion certified (the remaining
+        budget).
         """
         t = time.perf_counter()
         clear = self.base.clearance
@@ -177,13 +180,14 @@ class _Plan:
         self.checkers += [v, lazy]
         budget = self.deadline - time.perf_counter()
         res = search(lazy, qa, qb, self.opts["planner"], budget, seed)
-        W = res.waypoints
-        if W is not None and not all(
-            self.scene.check_motion(a, b) for a, b in zip(W[:-1], W[1:], strict=True)
-        ):
-            self.tried.append(f"lazy {self.opts['planner']} (a segment not certified)")
-            budget = self.deadline - time.perf_counter()
-            res = search(v, qa, qb, self.opts["planner"], budget, seed)
+        if res.waypoints is not None:
+            repaired = self._repair(res.waypoints, v, seed)
+            if repaired is None:  # a segment end too close to certify from
+                self.tried.append(f"certified {self.opts['planner']} from the start")
+                budget = self.deadline - time.perf_counter()
+                res = search(v, qa, qb, self.opts["planner"], budget, seed)
+            else:
+                res.waypoints = repaired
         self.timed("search", t)
         self.tried.append(
             f"{'direct segment' if res.direct else self.opts['planner']} "
@@ -204,6 +208,21 @@ class _Plan:
             W = greedy(random_shortcuts(W, v, rng, deadline=self.deadline), v)
         self.timed("smoothing", t)
         return W
+
+    def _repair(self, W: Array, v: Validity, seed: int | None) -> Array | None:
+        """Replace the segments of W the certified check refutes by certified paths."""
+        out = [W[:1]]
+        for a, b in zip(W[:-1], W[1:], strict=True):
+            if self.scene.check_motion(a, b):
+                out.append(b[None])
+                continue
+            self.tried.append(f"repair of a lazy {self.opts['planner']} segment")
+            budget = min(REPAIR_BUDGET, self.deadline - time.perf_counter())
+            sub = search(v, a, b, self.opts["planner"], budget, seed)
+            if sub.waypoints is None:
+                return None
+            out.append(sub.waypoints[1:])
+        return np.vstack(out)
 
 
 def _crossings(

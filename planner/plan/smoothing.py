@@ -21,7 +21,7 @@ from .validity import Validity
 Array = NDArray[np.float64]
 
 #: Random shortcut attempts per leg (after the greedy pass).
-SHORTCUT_TRIES = 20
+SHORTCUT_TRIES = 12
 
 
 def greedy(W: Array, validity: Validity) -> Array:
