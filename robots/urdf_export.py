@@ -23,6 +23,28 @@ def _origin(parent: ET.Element, M: pin.SE3) -> None:
     )
 
 
+def _inertial(link: ET.Element, Y: pin.Inertia) -> None:
+    """Write ``<inertial>``: COM origin, mass and the inertia about the COM."""
+    inertial = ET.SubElement(link, "inertial")
+    xyz = " ".join(repr(float(c)) for c in Y.lever)
+    ET.SubElement(inertial, "origin", xyz=xyz, rpy="0 0 0")
+    ET.SubElement(inertial, "mass", value=repr(float(Y.mass)))
+    I = Y.inertia
+    keys = {"ixx": (0, 0), "ixy": (0, 1), "ixz": (0, 2), "iyy": (1, 1)}
+    keys.update({"iyz": (1, 2), "izz": (2, 2)})
+    ET.SubElement(
+        inertial, "inertia", **{k: repr(float(I[ij])) for k, ij in keys.items()}
+    )
+
+
+def _axis(joint: pin.JointModel) -> str:
+    """The joint axis in its frame: RX/RY/RZ (PX/...) or an unaligned joint's."""
+    short = joint.shortname()
+    if "Unaligned" in short:
+        return " ".join(repr(float(c)) for c in joint.extract().axis)
+    return {"X": "1 0 0", "Y": "0 1 0"}.get(short[-1], "0 0 1")
+
+
 def _fmt(x: float) -> str:
     return repr(float(x)) if math.isfinite(x) else "0"
 
@@ -30,11 +52,12 @@ def _fmt(x: float) -> str:
 def to_urdf(robot: Robot, path: str | None = None) -> str:
     """Return a URDF describing ``robot`` (joints, inertias, limits, simple visuals).
 
-    Joint origins are pinocchio's joint placements, so ``from_urdf(to_urdf(r))``
-    has the same FK, Jacobian and dynamics as ``r``; the tool becomes a fixed
-    child link named ``tool``. Visuals are cylinders along each link's a and d.
-    Reflected motor inertia is not representable in URDF and is dropped (a note is
-    written as an XML comment).
+    Joint origins and axes are pinocchio's joint placements and axes, so
+    ``from_urdf(to_urdf(r))`` has the same FK, Jacobian and dynamics as ``r``
+    (joint friction ``robot.viscous``/``robot.coulomb`` as ``<dynamics>``); the
+    tool becomes a fixed child link named ``tool``. Visuals (DH robots) are
+    cylinders along each link's a and d. Reflected motor inertia is not
+    representable in URDF and is dropped (a note is written as an XML comment).
 
     Args:
         robot: the robot.
@@ -47,26 +70,7 @@ def to_urdf(robot: Robot, path: str | None = None) -> str:
     for j in range(1, model.njoints):
         link_name = f"link{j}"
         link = ET.SubElement(root, "link", name=link_name)
-        Y = model.inertias[j]
-        inertial = ET.SubElement(link, "inertial")
-        ET.SubElement(
-            inertial,
-            "origin",
-            xyz=" ".join(repr(float(c)) for c in Y.lever),
-            rpy="0 0 0",
-        )
-        ET.SubElement(inertial, "mass", value=repr(float(Y.mass)))
-        I = Y.inertia
-        ET.SubElement(
-            inertial,
-            "inertia",
-            ixx=repr(float(I[0, 0])),
-            ixy=repr(float(I[0, 1])),
-            ixz=repr(float(I[0, 2])),
-            iyy=repr(float(I[1, 1])),
-            iyz=repr(float(I[1, 2])),
-            izz=repr(float(I[2, 2])),
-        )
+        _inertial(link, model.inertias[j])
         if robot.links is not None:
             _dh_visuals(link, robot, j - 1)
         jtype = "prismatic" if robot.joint_types[j - 1] == "prismatic" else "revolute"
@@ -74,7 +78,11 @@ def to_urdf(robot: Robot, path: str | None = None) -> str:
         _origin(joint, model.jointPlacements[j])
         ET.SubElement(joint, "parent", link=parent_link)
         ET.SubElement(joint, "child", link=link_name)
-        ET.SubElement(joint, "axis", xyz="0 0 1")
+        ET.SubElement(joint, "axis", xyz=_axis(model.joints[j]))
+        b = float(getattr(robot, "viscous", np.zeros(robot.n))[j - 1])
+        c = float(getattr(robot, "coulomb", np.zeros(robot.n))[j - 1])
+        if b or c:
+            ET.SubElement(joint, "dynamics", damping=repr(b), friction=repr(c))
         lo = model.lowerPositionLimit[j - 1]
         hi = model.upperPositionLimit[j - 1]
         if not (math.isfinite(lo) and math.isfinite(hi)):

@@ -127,14 +127,10 @@ def test_tip_frame_locked_joints_and_default_q(loaded):
     assert robot.n == n
     assert set(robot.locked_joints) == locked
     assert robot.within_limits(robot.default_q)
+    full = pin.buildModelFromUrdf(robot.urdf_path)
     for name, value in robot.locked_joints.items():
-        full = pin.buildModelFromUrdf(robot.urdf_path)
-        j = full.getJointId(name)
-        lo, hi = (
-            full.lowerPositionLimit[full.idx_qs[j]],
-            full.upperPositionLimit[full.idx_qs[j]],
-        )
-        assert lo <= value <= hi
+        i = full.idx_qs[full.getJointId(name)]
+        assert full.lowerPositionLimit[i] <= value <= full.upperPositionLimit[i]
     assert np.isfinite(robot.alim).all() and (robot.alim > 0).all()
     assert np.isfinite(robot.jlim).all() and (robot.jlim > 0).all()
     assert robot.limits_source["acceleration"].startswith("derived")
@@ -309,3 +305,23 @@ def test_package_meshes_resolve_from_the_urdfs_own_folders():
     assert alone.collision_model.ngeoms == robot.collision_model.ngeoms
     assert alone.package_dirs is None  # the viewer's confinement stays the user's
     assert robot.package_dirs == [share_dir()]
+
+
+def test_to_urdf_round_trip_of_a_loaded_robot(loaded):
+    # axes other than z (UR: RY joints) and friction survive the round trip
+    _key, robot, _raw = loaded
+    with pytest.warns(UserWarning, match="derived"):
+        back = from_urdf(robot.to_urdf(), collision=False)
+    assert back.n == robot.n
+    np.testing.assert_array_equal(back.viscous, robot.viscous)
+    np.testing.assert_array_equal(back.coulomb, robot.coulomb)
+    rng = np.random.default_rng(4)
+    for _ in range(3):
+        q, v = robot.random_q(rng), rng.normal(size=robot.n)
+        np.testing.assert_allclose(back.fk(q), robot.fk(q), atol=1e-12)
+        np.testing.assert_allclose(
+            back.mass_matrix(q), robot.mass_matrix(q), atol=1e-12
+        )
+        np.testing.assert_allclose(
+            back.coriolis(q, v) @ v, robot.coriolis(q, v) @ v, atol=1e-12
+        )
