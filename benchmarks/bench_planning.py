@@ -303,7 +303,10 @@ def run_roboplan(rp_scene, qa, qb, seed):
     start, goal = JointConfiguration(), JointConfiguration()
     start.positions, goal.positions = qa, qb
     t0 = time.perf_counter()
-    path = rrt.plan(start, goal)
+    try:
+        path = rrt.plan(start, goal)
+    except RuntimeError as err:  # roboplan raises on a timeout
+        return Result(False, note=str(err))
     t1 = time.perf_counter()
     if path is None or len(path.positions) < 2:
         return Result(False, note="no path")
@@ -492,7 +495,8 @@ def main() -> None:
     print()
     for k, st in stats.items():
         print(
-            f"overall {k:9} success {100 * st['ok'] / st['n']:.1f}% ({st['ok']}/{st['n']}), "
+            f"overall {k:9} success {100 * st['ok'] / st['n']:.1f}% "
+            f"({st['ok']}/{st['n']}), "
             f"in collision on the 1 mm re-check {st['collide']}, "
             f"clearance/crossing violations {st['bad_sigma']}, "
             f"worst sigma_min {st['worst']:.2e}"

@@ -177,12 +177,13 @@ def test_other_aspect_crosses_each_differing_singularity_exactly_once(
         assert 0.0 < c["time"] < traj.duration
         assert c["sigma_min"] < CLEARANCE  # it really passes the singularity
     assert not any(open_scene.in_collision(q) for q in Q)
-    # the clearance is relaxed only near the crossing: σ_min < clearance on a
-    # short stretch of the motion
-    low = sigma_min(robot, Q) < CLEARANCE
-    tool = np.array([robot.fk(q)[:3, 3] for q in Q])
-    travel = np.linalg.norm(np.diff(tool, axis=0), axis=1)
-    assert travel[low[1:]].sum() < 0.1 * travel.sum()
+    # the clearance is relaxed only near the crossings: every configuration
+    # below it lies within half a radian (the crossing segments' half-length
+    # is at most 0.5 rad) of a reported crossing point
+    low = Q[sigma_min(robot, Q) < CLEARANCE]
+    points = np.array([c["q"] for c in m["crossings"]])
+    near = np.min(np.linalg.norm(low[:, None, :] - points[None], axis=2), axis=1)
+    assert low.shape[0] > 0 and near.max() <= 0.55
 
 
 def test_refuse_names_the_kinds_that_differ(robot, open_scene):
