@@ -30,6 +30,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from robots.errors import InvalidArgument
+from robots.singularity import SINGULAR_THRESHOLD
 from robots.validation import as_scalar, as_transform, as_vector
 
 from ..errors import (
@@ -337,7 +338,7 @@ def plan(
     *,
     planner: str = "RRTConnect",
     time_budget: float = 5.0,
-    clearance: float = 0.01,
+    clearance: float = SINGULAR_THRESHOLD,
     cross: str = "allow",
     seed: int | None = None,
     limits: Limits | None = None,

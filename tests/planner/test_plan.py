@@ -16,6 +16,7 @@ from planner import (
     AspectCrossingRefused,
     EndpointInCollision,
     EndpointNearSingularity,
+    Limits,
     NoPathFound,
     SingularityWarning,
     plan,
@@ -277,3 +278,29 @@ def test_scene_of_another_robot_is_refused(robot):
     other = Scene(models.ur5())
     with pytest.raises(ArmtrackError, match="scene"):
         plan(robot, Q_START, Q_GOAL, other)
+
+
+def test_attached_payload_is_timed_with_its_torques(robot):
+    goal = np.array([-0.2, -1.3, 1.4, -1.7, -1.5, 0.3])
+    empty = Scene(robot)
+    held = Scene(robot)
+    T = np.eye(4)
+    T[2, 3] = 0.06
+    held.attach(Box((0.04, 0.04, 0.04)), T, name="load", mass=6.0)
+    lim = Limits(torque=[150.0, 80.0, 50.0, 28.0, 28.0, 28.0])
+    a = plan(robot, Q_START, goal, empty, seed=1, limits=lim)
+    b = plan(robot, Q_START, goal, held, seed=1, limits=lim)
+    payload = held.robot
+    assert payload is not robot
+    t = np.linspace(0.0, b.duration, 1500)
+    q, qd, qdd = b.sample(t)
+    tau = np.array([payload.inverse_dynamics(*x) for x in zip(q, qd, qdd, strict=True)])
+    # the payload's torques respect the limits (TOPP tolerance) ...
+    assert np.all(np.abs(tau) <= np.array(lim.torque) * (1 + 1e-3) + 1e-9)
+    # ... and they bind: the same motion timed for the empty arm would exceed them
+    qa, qda, qdda = a.sample(np.linspace(0.0, a.duration, 1500))
+    tau_a = np.array(
+        [payload.inverse_dynamics(*x) for x in zip(qa, qda, qdda, strict=True)]
+    )
+    assert np.any(np.abs(tau_a) > np.array(lim.torque) * 1.01)
+    assert b.duration > a.duration
