@@ -304,3 +304,18 @@ def test_attached_payload_is_timed_with_its_torques(robot):
     )
     assert np.any(np.abs(tau_a) > np.array(lim.torque) * 1.01)
     assert b.duration > a.duration
+
+
+def test_seven_joint_arm_has_no_aspects_and_keeps_the_clearance():
+    panda = models.panda()
+    scene = Scene(panda)
+    scene.add(Box((0.1, 0.6, 0.6)), _pose([0.45, 0.0, 0.45]), name="panel")
+    qa = np.array([0.8, 0.3, 0.0, -1.8, 0.0, 2.0, 0.8])
+    qb = np.array([-0.8, 0.3, 0.0, -1.8, 0.0, 2.0, 0.8])
+    assert not scene.check_motion(qa, qb)  # the panel is in the way
+    traj = plan(panda, qa, qb, scene, seed=3)
+    m = traj.metadata["plan"]
+    assert m["crossings"] == [] and m["sign_changes"] == {}
+    _, Q = dense(traj, scene)
+    assert not any(scene.in_collision(q) for q in Q)
+    assert sigma_min(panda, Q).min() >= CLEARANCE
