@@ -60,7 +60,7 @@ class SingularityReport:
 
 def singular_values(J: Array) -> Array:
     """Return the singular values of J, descending."""
-    return np.linalg.svd(J, compute_uv=False)
+    return np.asarray(np.linalg.svd(J, compute_uv=False), dtype=np.float64)
 
 
 def sigma_min(J: Array) -> float:

@@ -145,7 +145,7 @@ def _wrist_centre(w: Array, p: Array, idx: tuple[int, ...]) -> tuple[Array, floa
         P = np.eye(3) - np.outer(w[i], w[i])
         A += P
         b += P @ p[i]
-    c = np.linalg.lstsq(A, b, rcond=None)[0]
+    c = np.asarray(np.linalg.lstsq(A, b, rcond=None)[0], dtype=np.float64)
     res = max(float(np.linalg.norm(_perp(c - p[i], w[i]))) for i in idx)
     return c, res
 

@@ -446,10 +446,8 @@ def plan(
         "chord_bound": verdict.chord_bound,
         "margin_certified": verdict.margin_certified,
     }
-    if meta["crossings"]:
-        where = ", ".join(
-            f"{c['kind']} at t={c['time']:.3f} s" for c in meta["crossings"]
-        )
+    if crossings:
+        where = ", ".join(f"{c['kind']} at t={c['time']:.3f} s" for c in crossings)
         warnings.warn(
             f"plan crosses a singularity once per differing aspect factor ({where}; "
             f"smallest sigma_min {verdict.min_sigma:.3g})",
