@@ -30,6 +30,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from robots.errors import InvalidArgument
+from robots.singularity import SINGULAR_THRESHOLD
 from robots.validation import as_scalar, as_transform, as_vector
 
 from ..errors import (
@@ -54,6 +55,10 @@ Array = NDArray[np.float64]
 
 #: Refinement rounds of the verification before giving up.
 MAX_REFINE = 8
+#: Time budget [s] of the certified search that repairs one lazy segment.
+REPAIR_BUDGET = 0.5
+#: TOPP grid intervals of the timing (``planner.through``'s ``n_grid``).
+N_GRID = 200
 
 
 def _check_inputs(
@@ -162,12 +167,28 @@ class _Plan:
         self.phase[name] = self.phase.get(name, 0.0) + time.perf_counter() - t
 
     def leg(self, qa: Array, qb: Array, seed: int | None) -> Array:
-        """Search one leg (direct segment or OMPL), then shorten it."""
+        """Search one leg (direct segment or OMPL), then shorten it.
+
+        Lazy first: the search accepts motions on the sampled pre-check, then
+        each segment of its path is certified; one that fails is replaced by a
+        search between its ends with every motion certified (the remaining
+        budget).
+        """
         t = time.perf_counter()
-        v = Validity(self.robot, self.scene, self.base.clearance, SEARCH_RATE_FACTOR)
-        self.checkers.append(v)
+        clear = self.base.clearance
+        v = Validity(self.robot, self.scene, clear, SEARCH_RATE_FACTOR)
+        lazy = Validity(self.robot, self.scene, clear, SEARCH_RATE_FACTOR, lazy=True)
+        self.checkers += [v, lazy]
         budget = self.deadline - time.perf_counter()
-        res = search(v, qa, qb, self.opts["planner"], budget, seed)
+        res = search(lazy, qa, qb, self.opts["planner"], budget, seed)
+        if res.waypoints is not None:
+            repaired = self._repair(res.waypoints, v, seed)
+            if repaired is None:  # a segment end too close to certify from
+                self.tried.append(f"certified {self.opts['planner']} from the start")
+                budget = self.deadline - time.perf_counter()
+                res = search(v, qa, qb, self.opts["planner"], budget, seed)
+            else:
+                res.waypoints = repaired
         self.timed("search", t)
         self.tried.append(
             f"{'direct segment' if res.direct else self.opts['planner']} "
@@ -189,6 +210,21 @@ class _Plan:
         self.timed("smoothing", t)
         return W
 
+    def _repair(self, W: Array, v: Validity, seed: int | None) -> Array | None:
+        """Replace the segments of W the certified check refutes by certified paths."""
+        out = [W[:1]]
+        for a, b in zip(W[:-1], W[1:], strict=True):
+            if self.scene.check_motion(a, b):
+                out.append(b[None])
+                continue
+            self.tried.append(f"repair of a lazy {self.opts['planner']} segment")
+            budget = min(REPAIR_BUDGET, self.deadline - time.perf_counter())
+            sub = search(v, a, b, self.opts["planner"], budget, seed)
+            if sub.waypoints is None:
+                return None
+            out.append(sub.waypoints[1:])
+        return np.vstack(out)
+
 
 def _crossings(
     P: _Plan, qs: Array, qg: Array, rng: np.random.Generator
@@ -203,10 +239,11 @@ def _crossings(
     base, A = P.base, P.aspects
 
     def accept(qa: Array, qb: Array) -> bool:
-        ok = all(P.robot.within_limits(q) for q in (qa, qb))
-        return (
-            ok and not base.scene.in_collision(qa) and base.scene.check_motion(qa, qb)
-        )
+        if not all(P.robot.within_limits(q) for q in (qa, qb)):
+            return False
+        if base.scene.in_collision(qa) or base.scene.in_collision(qb):
+            return False
+        return bool(base.scene.check_motion(qa, qb))
 
     kinds = A.differing(qs, qg)
     c = A.find_crossing(qs, qg, base.sigma, accept, base.clearance, rng)
@@ -234,7 +271,7 @@ def _crossings(
 
 def _verify_and_time(
     P: _Plan, W: Array, relax: Array, want: dict[str, int] | None
-) -> tuple[Trajectory, Verdict, int, Array]:
+) -> tuple[Trajectory, Verdict, int, Array, Array]:
     """Certify the spline through W (refining W where needed), then time it."""
     rounds = 0
     for rounds in range(MAX_REFINE + 1):  # noqa: B007 - reported after the loop
@@ -252,29 +289,40 @@ def _verify_and_time(
             reason=verdict.reason,
         )
     t = time.perf_counter()
-    traj = through(_payload_robot(P.scene, P.robot), W, P.opts["limits"], label="plan")
+    traj = through(
+        _payload_robot(P.scene, P.robot),
+        W,
+        P.opts["limits"],
+        n_grid=N_GRID,
+        label="plan",
+    )
     P.timed("timing", t)
-    return traj, verdict, rounds, W
+    return traj, verdict, rounds, W, relax
 
 
-def _crossing_report(P: _Plan, traj: Trajectory, kinds: list[str]) -> list[Any]:
-    """Where (time, configuration, σ_min) the timed trajectory crosses ``kinds``."""
-    if not kinds or P.aspects is None:
+def _crossing_report(P: _Plan, traj: Trajectory, relax: Array) -> list[dict[str, Any]]:
+    """Where (time, configuration, σ_min) the timed trajectory crosses singularities.
+
+    Only the crossing segments are scanned (elsewhere σ_min ≥ clearance is
+    certified, so no factor changes sign), each at 100 times.
+    """
+    if P.aspects is None or not relax.any():
         return []
-    t = np.linspace(0.0, traj.duration, 4001)
-    Q = traj.sample(t)[0]
-    F = sign_rows(np.array([P.aspects.factors(q) for q in Q]))
+    wt = np.asarray(traj.metadata["waypoint_times"])
     out = []
-    for i, j in zip(*np.nonzero(F[1:] != F[:-1]), strict=True):
-        q = Q[i + 1]
-        out.append(
-            {
-                "kind": P.aspects.kinds[j],
-                "time": float(t[i + 1]),
-                "q": q.tolist(),
-                "sigma_min": min(P.base.sigma(Q[i]), P.base.sigma(q)),
-            }
-        )
+    for k in np.flatnonzero(relax):
+        t = np.linspace(wt[k], wt[k + 1], 100)
+        Q = traj.sample(t)[0]
+        F = sign_rows(np.array([P.aspects.factors(q) for q in Q]))
+        for i, j in zip(*np.nonzero(F[1:] != F[:-1]), strict=True):
+            out.append(
+                {
+                    "kind": P.aspects.kinds[j],
+                    "time": float(t[i + 1]),
+                    "q": Q[i + 1].tolist(),
+                    "sigma_min": min(P.base.sigma(Q[i]), P.base.sigma(Q[i + 1])),
+                }
+            )
     return out
 
 
@@ -290,7 +338,7 @@ def plan(
     *,
     planner: str = "RRTConnect",
     time_budget: float = 5.0,
-    clearance: float = 0.01,
+    clearance: float = SINGULAR_THRESHOLD,
     cross: str = "allow",
     seed: int | None = None,
     limits: Limits | None = None,
@@ -377,8 +425,8 @@ def plan(
     for i in np.cumsum([p.shape[0] for p in parts[:-1]]):
         relax[i - 1] = True  # the segment from one leg's end to the next's start
     want = None if P.aspects is None else {k: int(k in kinds) for k in P.aspects.kinds}
-    traj, verdict, rounds, W = _verify_and_time(P, W, relax, want)
-    crossings = _crossing_report(P, traj, kinds)
+    traj, verdict, rounds, W, relax = _verify_and_time(P, W, relax, want)
+    crossings = _crossing_report(P, traj, relax)
     P.phase["total"] = time.perf_counter() - P.t0
     meta = {
         "planner": planner,
@@ -398,10 +446,8 @@ def plan(
         "chord_bound": verdict.chord_bound,
         "margin_certified": verdict.margin_certified,
     }
-    if meta["crossings"]:
-        where = ", ".join(
-            f"{c['kind']} at t={c['time']:.3f} s" for c in meta["crossings"]
-        )
+    if crossings:
+        where = ", ".join(f"{c['kind']} at t={c['time']:.3f} s" for c in crossings)
         warnings.warn(
             f"plan crosses a singularity once per differing aspect factor ({where}; "
             f"smallest sigma_min {verdict.min_sigma:.3g})",

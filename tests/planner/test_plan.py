@@ -16,6 +16,7 @@ from planner import (
     AspectCrossingRefused,
     EndpointInCollision,
     EndpointNearSingularity,
+    Limits,
     NoPathFound,
     SingularityWarning,
     plan,
@@ -177,12 +178,13 @@ def test_other_aspect_crosses_each_differing_singularity_exactly_once(
         assert 0.0 < c["time"] < traj.duration
         assert c["sigma_min"] < CLEARANCE  # it really passes the singularity
     assert not any(open_scene.in_collision(q) for q in Q)
-    # the clearance is relaxed only near the crossing: σ_min < clearance on a
-    # short stretch of the motion
-    low = sigma_min(robot, Q) < CLEARANCE
-    tool = np.array([robot.fk(q)[:3, 3] for q in Q])
-    travel = np.linalg.norm(np.diff(tool, axis=0), axis=1)
-    assert travel[low[1:]].sum() < 0.1 * travel.sum()
+    # the clearance is relaxed only near the crossings: every configuration
+    # below it lies within half a radian (the crossing segments' half-length
+    # is at most 0.5 rad) of a reported crossing point
+    low = Q[sigma_min(robot, Q) < CLEARANCE]
+    points = np.array([c["q"] for c in m["crossings"]])
+    near = np.min(np.linalg.norm(low[:, None, :] - points[None], axis=2), axis=1)
+    assert low.shape[0] > 0 and near.max() <= 0.55
 
 
 def test_refuse_names_the_kinds_that_differ(robot, open_scene):
@@ -276,3 +278,44 @@ def test_scene_of_another_robot_is_refused(robot):
     other = Scene(models.ur5())
     with pytest.raises(ArmtrackError, match="scene"):
         plan(robot, Q_START, Q_GOAL, other)
+
+
+def test_attached_payload_is_timed_with_its_torques(robot):
+    goal = np.array([-0.2, -1.3, 1.4, -1.7, -1.5, 0.3])
+    empty = Scene(robot)
+    held = Scene(robot)
+    T = np.eye(4)
+    T[2, 3] = 0.06
+    held.attach(Box((0.04, 0.04, 0.04)), T, name="load", mass=6.0)
+    lim = Limits(torque=[150.0, 80.0, 50.0, 28.0, 28.0, 28.0])
+    a = plan(robot, Q_START, goal, empty, seed=1, limits=lim)
+    b = plan(robot, Q_START, goal, held, seed=1, limits=lim)
+    payload = held.robot
+    assert payload is not robot
+    t = np.linspace(0.0, b.duration, 1500)
+    q, qd, qdd = b.sample(t)
+    tau = np.array([payload.inverse_dynamics(*x) for x in zip(q, qd, qdd, strict=True)])
+    # the payload's torques respect the limits (TOPP tolerance) ...
+    assert np.all(np.abs(tau) <= np.array(lim.torque) * (1 + 1e-3) + 1e-9)
+    # ... and they bind: the same motion timed for the empty arm would exceed them
+    qa, qda, qdda = a.sample(np.linspace(0.0, a.duration, 1500))
+    tau_a = np.array(
+        [payload.inverse_dynamics(*x) for x in zip(qa, qda, qdda, strict=True)]
+    )
+    assert np.any(np.abs(tau_a) > np.array(lim.torque) * 1.01)
+    assert b.duration > a.duration
+
+
+def test_seven_joint_arm_has_no_aspects_and_keeps_the_clearance():
+    panda = models.panda()
+    scene = Scene(panda)
+    scene.add(Box((0.1, 0.6, 0.6)), _pose([0.45, 0.0, 0.45]), name="panel")
+    qa = np.array([0.8, 0.3, 0.0, -1.8, 0.0, 2.0, 0.8])
+    qb = np.array([-0.8, 0.3, 0.0, -1.8, 0.0, 2.0, 0.8])
+    assert not scene.check_motion(qa, qb)  # the panel is in the way
+    traj = plan(panda, qa, qb, scene, seed=3)
+    m = traj.metadata["plan"]
+    assert m["crossings"] == [] and m["sign_changes"] == {}
+    _, Q = dense(traj, scene)
+    assert not any(scene.in_collision(q) for q in Q)
+    assert sigma_min(panda, Q).min() >= CLEARANCE
