@@ -12,12 +12,15 @@ is the larger of its end values and the curve leaves the chord between two
 samples ``h`` apart by at most ``δ_i = h² M_i / 8`` per joint; a robot point
 then moves at most ``B = Σ r_i δ_i`` (``r_i`` the scene's ``joint_radii``).
 ``h`` is chosen per piece so that ``B ≤`` :data:`CHORD_BOUND` and no joint
-moves more than :data:`JOINT_STEP` between samples. The certificate is that of
-the chords; the curve lies within ``B`` of them (reported as
-``metadata["scene"]["chord_bound"]``).
+moves more than :data:`JOINT_STEP` between samples. The chords are certified
+with the clearance ``margin = B`` (every checked pair at least B apart all along
+them), and every point of the curve is within B of its chord, so the curve
+itself is certified free (``metadata["scene"]["chord_bound"]`` reports B). A
+path that passes closer than B to an obstacle without touching it is refused
+(named "closer than the check can certify").
 
 **Failure.** The scene's check stops at the first chord point where the
-distance falls below its floor (:data:`robots.motion_check.DISTANCE_FLOOR`).
+distance falls below the margin B.
 When that point is a chord's end (the check samples both ends of a chord
 first), contact begins somewhere inside the chord: the chord is split into
 :data:`SPLIT` and the path certified again, until the blocking point lies
@@ -142,7 +145,7 @@ def check_cartesian(
     u_stop: float | None = None
     for _ in range(REFINE_ROUNDS):
         Q = path.evaluate(u)[0]
-        rep = scene.certify_path(Q)
+        rep = scene.certify_path(Q, margin=CHORD_BOUND)
         checks += rep.checks
         if rep.free:
             return {
