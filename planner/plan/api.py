@@ -308,7 +308,7 @@ def _crossing_report(P: _Plan, traj: Trajectory, relax: Array) -> list[dict[str,
     """
     if P.aspects is None or not relax.any():
         return []
-    wt = np.asarray(traj.metadata["waypoint_times"])
+    wt = np.asarray(traj.waypoint_times)
     out = []
     for k in np.flatnonzero(relax):
         t = np.linspace(wt[k], wt[k + 1], 100)
