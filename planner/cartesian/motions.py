@@ -321,6 +321,15 @@ def arc_motion(
     return plan_cartesian(robot, q0, geom, geom.length(rot_scale), limits, o)
 
 
+def _timed_robot(robot: Any, o: Options) -> Any:
+    """The robot to plan and time with: the scene's payload robot in a scene.
+
+    ``scene.robot`` has the attached objects' inertia (the same kinematics), so
+    the torque limits of the timing see the payload.
+    """
+    return robot if o.scene is None else o.scene.robot
+
+
 def _start(robot: Any, q_start: Any) -> tuple[Array, Array]:
     q0 = as_vector(q_start, robot.n, "q_start")
     check_within_qlim(q0, robot, "q_start")
@@ -377,7 +386,9 @@ def lin(
         scene: a :class:`robots.Scene` of ``robot`` (obstacles, attached
             objects) or None. The joint spline the trajectory follows is
             certified collision-free (:mod:`planner.cartesian.scene_check`);
-            ``metadata["scene"]`` reports the smallest distance [m].
+            ``metadata["scene"]`` reports the smallest distance [m]. The
+            timing uses ``scene.robot``: torque limits see the payload of
+            the scene's attached objects.
 
     Returns:
         The trajectory, with ``sigma`` (σ_min at the samples) and metadata.
@@ -404,7 +415,7 @@ def lin(
         label,
     )
     o = dataclasses.replace(o, scene=check_scene_argument(robot, scene))
-    return line_motion(robot, q0, T0, T1, limits, o, rot_scale)
+    return line_motion(_timed_robot(robot, o), q0, T0, T1, limits, o, rot_scale)
 
 
 def circ(
@@ -469,4 +480,4 @@ def circ(
         label,
     )
     o = dataclasses.replace(o, scene=check_scene_argument(robot, scene))
-    return arc_motion(robot, q0, T0, Tv, T1, limits, o, rot_scale)
+    return arc_motion(_timed_robot(robot, o), q0, T0, Tv, T1, limits, o, rot_scale)

@@ -127,3 +127,31 @@ def test_scene_argument_checked(ur5):
     other = Scene(models.ur5())
     with pytest.raises(InvalidArgument, match="scene"):
         lin(ur5, Q0, T1, scene=other)
+
+
+def test_lin_in_a_scene_is_timed_with_the_attached_payload(ur5):
+    """A 5 kg part held in the scene: inverse dynamics of the payload robot at
+    2 kHz stays within the torque limit; the empty-scene timing would not."""
+    from planner import Limits
+
+    T0 = ur5.fk(Q0)
+    T1 = _translate(T0, [0.0, 0.0, 0.25])
+    scene = Scene(ur5)
+    scene.attach(Box((0.04, 0.04, 0.04)), _at([0, 0, 0.06]), name="part", mass=5.0)
+    # fast joints, so that the torque limit is what binds
+    limits = Limits(
+        velocity=4 * ur5.vlim, acceleration=8 * ur5.alim, torque=0.6 * ur5.tau_lim
+    )
+    held = lin(ur5, Q0, T1, limits, scene=scene)
+    empty = lin(ur5, Q0, T1, limits, scene=Scene(ur5))
+
+    def worst(traj):
+        t, _ = _dense(traj)
+        Q, QD, QDD = traj.sample(t)
+        tau = np.array(
+            [scene.robot.inverse_dynamics(*x) for x in zip(Q, QD, QDD, strict=True)]
+        )
+        return float(np.max(np.abs(tau) / limits.torque))
+
+    assert worst(held) <= 1 + 1e-6
+    assert worst(empty) > 1.01
