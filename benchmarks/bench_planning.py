@@ -277,7 +277,7 @@ def run_ours(robot, scene, qa, qb, seed):
             limits=Limits(acceleration=5.0),
         )
     except PlanningError as err:
-        return Result(False, note=str(err)[:120])
+        return Result(False, note=f"{type(err).__name__}: {err}"[:200])
     m = traj.metadata["plan"]
     return Result(True, m["time"]["total"], m["time"], traj=traj)
 
@@ -492,6 +492,10 @@ def main() -> None:
                 f"{worst:>11.2e} {1e3 * np.median(t) if t else math.nan:>10.1f}  {ph}"
             )
         print(f"{name:9} ({n_diff} of {len(pairs)} pairs in different aspects)")
+        for k in totals:
+            for i, (r, _) in enumerate(rows[k]):
+                if not r.ok:
+                    print(f"{name:9} {k:9} pair {i} failed: {r.note[:110]}")
     print()
     for k, st in stats.items():
         print(

@@ -44,7 +44,7 @@ from ..errors import (
 from ..limits import Limits
 from ..timing import through
 from ..trajectory import Trajectory
-from .aspects import Aspects, Crossing, sign_rows
+from .aspects import Aspects, sign_rows
 from .goal import choose_goal
 from .search import check_planner, search
 from .smoothing import greedy, random_shortcuts
@@ -55,6 +55,9 @@ Array = NDArray[np.float64]
 
 #: Refinement rounds of the verification before giving up.
 MAX_REFINE = 8
+#: Time budget [s] of one leg's search when a crossing chain is tried (the next
+#: candidate crossing gets its turn when it fails).
+LEG_BUDGET = 1.0
 #: Time budget [s] of the certified search that repairs one lazy segment.
 REPAIR_BUDGET = 0.5
 #: TOPP grid intervals of the timing (``planner.through``'s ``n_grid``).
@@ -166,7 +169,7 @@ class _Plan:
     def timed(self, name: str, t: float) -> None:
         self.phase[name] = self.phase.get(name, 0.0) + time.perf_counter() - t
 
-    def leg(self, qa: Array, qb: Array, seed: int | None) -> Array:
+    def leg(self, qa: Array, qb: Array, seed: int | None, cap: float = np.inf) -> Array:
         """Search one leg (direct segment or OMPL), then shorten it.
 
         Lazy first: the search accepts motions on the sampled pre-check, then
@@ -179,7 +182,7 @@ class _Plan:
         v = Validity(self.robot, self.scene, clear, SEARCH_RATE_FACTOR)
         lazy = Validity(self.robot, self.scene, clear, SEARCH_RATE_FACTOR, lazy=True)
         self.checkers += [v, lazy]
-        budget = self.deadline - time.perf_counter()
+        budget = min(cap, self.deadline - time.perf_counter())
         res = search(lazy, qa, qb, self.opts["planner"], budget, seed)
         if res.waypoints is not None:
             repaired = self._repair(res.waypoints, v, seed)
@@ -226,14 +229,13 @@ class _Plan:
         return np.vstack(out)
 
 
-def _crossings(
-    P: _Plan, qs: Array, qg: Array, rng: np.random.Generator
-) -> list[Crossing]:
-    """Crossing segments from the start's aspect to the goal's.
+def _chains(P: _Plan, qs: Array, qg: Array, rng: np.random.Generator) -> Any:
+    """Yield chains of crossing segments from the start's aspect to the goal's.
 
-    First one segment crossing every differing singularity together; where
-    that finds nothing, one factor at a time (each order of the factors), the
-    segments then joined by legs planned in the intermediate aspects.
+    First single segments crossing every differing singularity together (one
+    per Newton seed that gives a free one); then one factor at a time (each
+    order of the factors), the segments joined by legs planned in the
+    intermediate aspects.
     """
     assert P.aspects is not None
     base, A = P.base, P.aspects
@@ -246,10 +248,9 @@ def _crossings(
         return bool(base.scene.check_motion(qa, qb))
 
     kinds = A.differing(qs, qg)
-    c = A.find_crossing(qs, qg, base.sigma, accept, base.clearance, rng)
-    if c is not None:
-        return [c]
-    P.tried.append(f"one segment crossing {', '.join(kinds)}")
+    for c in A.crossings(qs, qg, base.sigma, accept, base.clearance, rng):
+        yield [c]
+    P.tried.append(f"single segments crossing {', '.join(kinds)}")
     for order in itertools.permutations(kinds) if len(kinds) > 1 else []:
         chain, q = [], qs
         for k in order:
@@ -259,11 +260,41 @@ def _crossings(
             chain.append(c)
             q = c.q_b
         else:
-            return chain
+            yield chain
         P.tried.append(f"crossings one at a time in the order {', '.join(order)}")
+
+
+def _legs(
+    P: _Plan, qs: Array, qg: Array, kinds: list[str], rng: np.random.Generator
+) -> tuple[list[Array], int]:
+    """Plan the legs (and crossings); return their waypoints and the crossing count.
+
+    With crossings, each candidate chain gets legs searched with at most
+    ``LEG_BUDGET`` s each (an aspect cut in two by obstacles has no path to some
+    crossings), the next candidate being tried when one fails.
+    """
+    seed = P.opts["seed"]
+    if not kinds:
+        return [P.leg(qs, qg, seed)], 0
+    t = time.perf_counter()
+    for chain in _chains(P, qs, qg, rng):
+        P.timed("aspects", t)
+        ends = [qs] + [x for c in chain for x in (c.q_a, c.q_b)] + [qg]
+        try:
+            parts = [
+                P.leg(a, b, None if seed is None else seed + i, cap=LEG_BUDGET)
+                for i, (a, b) in enumerate(zip(ends[::2], ends[1::2], strict=True))
+            ]
+        except NoPathFound:
+            if time.perf_counter() >= P.deadline:
+                raise
+            t = time.perf_counter()
+            continue
+        return parts, len(chain)
+    P.timed("aspects", t)
     raise NoPathFound(
-        f"no collision-free segment crossing the {', '.join(kinds)} "
-        f"singularity once was found; tried: {'; '.join(P.tried)}",
+        f"no collision-free way to cross the {', '.join(kinds)} singularity once "
+        f"was found; tried: {'; '.join(P.tried)}",
         tried=list(P.tried),
         time_budget=P.opts["time_budget"],
     )
@@ -410,16 +441,7 @@ def plan(
             "them crosses that singularity (cross='refuse')",
             kinds=kinds,
         )
-    chain: list[Crossing] = []
-    if kinds:
-        t = time.perf_counter()
-        chain = _crossings(P, qs, qg, rng)
-        P.timed("aspects", t)
-    ends = [qs] + [x for c in chain for x in (c.q_a, c.q_b)] + [qg]
-    legs = list(zip(ends[::2], ends[1::2], strict=True))
-    parts = [
-        P.leg(a, b, seed if seed is None else seed + i) for i, (a, b) in enumerate(legs)
-    ]
+    parts, _ = _legs(P, qs, qg, kinds, rng)
     W = np.vstack(parts)
     relax = np.zeros(W.shape[0] - 1, dtype=bool)
     for i in np.cumsum([p.shape[0] for p in parts[:-1]]):

@@ -13,7 +13,8 @@ without crossing each differing singularity.
 :func:`find_crossing` builds the short straight segment that a plan uses to go
 from one aspect to another: a point ``x`` where all differing factors vanish
 together (Newton's method on those factors, least-norm steps, from the start
-and the goal themselves, points on the line between them, then seeded random
+and the goal themselves, points on the line between them, then seeded perturbed
+line points and uniform random
 ones; or, when no single point works, one factor at a time), and the segment
 ``x ± ε v`` along the least-norm direction ``v`` that moves every differing factor
 toward its goal sign. ε grows until both ends clear twice the σ_min clearance. The
@@ -23,7 +24,7 @@ exactly once and no other factor changes sign.
 
 from __future__ import annotations
 
-from collections.abc import Callable
+from collections.abc import Callable, Iterator
 from dataclasses import dataclass
 from typing import Any
 
@@ -142,7 +143,11 @@ class Aspects:
             x = x + np.clip(step, -0.5, 0.5)
         return x if np.max(np.abs(self.factors(x)[idx])) < 1e-9 else None
 
-    def find_crossing(
+    def find_crossing(self, *args: Any, **kwargs: Any) -> Crossing | None:
+        """Return the first of :meth:`crossings` (same arguments), or None."""
+        return next(self.crossings(*args, **kwargs), None)
+
+    def crossings(
         self,
         q_start: Array,
         q_goal: Array,
@@ -152,8 +157,8 @@ class Aspects:
         rng: np.random.Generator,
         tries: int = 40,
         kinds: list[str] | None = None,
-    ) -> Crossing | None:
-        """Return a crossing segment out of the start's aspect, or None.
+    ) -> Iterator[Crossing]:
+        """Yield crossing segments out of the start's aspect (seed order).
 
         Args:
             q_start: (n,) configuration in the start's aspect.
@@ -186,6 +191,9 @@ class Aspects:
         for k in range(tries):
             if k < len(lams):
                 x0 = q_start + lams[k] * (q_goal - q_start)
+            elif k % 2:  # a perturbed point between the ends: a nearby crossing
+                x0 = q_start + rng.uniform() * (q_goal - q_start)
+                x0 = np.clip(x0 + rng.normal(0.0, 0.7, x0.size), lo, hi)
             else:
                 x0 = rng.uniform(lo, hi)
             x = self._zero(x0, idx)
@@ -193,8 +201,7 @@ class Aspects:
                 continue
             found = self._segment(x, idx, keep, s_start, s_goal, sigma, clearance)
             if found is not None and accept(found.q_a, found.q_b):
-                return found
-        return None
+                yield found
 
     def _segment(
         self,

@@ -31,7 +31,9 @@ segments near corners. :func:`verify` certifies the curve itself:
   change sign twice unseen; the samples there are ≤ ``STEP`` apart on a segment
   that the crossing search checked at 60 points.
 
-Where something fails, :func:`refine` inserts the midpoints of the waypoint
+The spline must also stay within the joint limits (exact extrema of each cubic
+piece, as :func:`planner.through` checks). Where something fails, :func:`refine`
+inserts the midpoints of the waypoint
 segment that contains it (and of its neighbours, whose curvature shapes the
 spline there): the spline then hugs the certified segments more closely.
 """
@@ -45,7 +47,9 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import NDArray
 
+from ..errors import InfeasibleTrajectory
 from ..spline import JointPath
+from ..timing import _check_path_within_qlim
 from .aspects import Aspects, sign_rows
 from .validity import Validity
 
@@ -64,7 +68,8 @@ class Verdict:
     Attributes:
         ok: the whole path passed.
         segment: index of the waypoint segment where it failed (None if ok).
-        reason: what failed ("collision", "clearance", "crossings") or "".
+        reason: what failed ("limits", "collision", "clearance", "crossings")
+            or "".
         min_distance: smallest scene distance at the samples [m].
         min_sigma: smallest σ_min at the samples.
         samples: number of samples.
@@ -126,6 +131,13 @@ def verify(
     """
     path = JointPath(W)
     scene = validity.scene
+    try:  # the spline may overshoot a waypoint near a joint limit
+        _check_path_within_qlim(path, validity.robot)
+    except InfeasibleTrajectory as err:
+        k = int(path.waypoint_index[err.segment])
+        return Verdict(
+            False, k, "limits", np.nan, np.nan, 0, {}, [], CHORD_BOUND, False
+        )
     radii = np.asarray(scene.joint_radii, dtype=float)
     s, piece, sig_pad = _samples(path, radii, validity.L)
     Q = path.evaluate(s)[0]
