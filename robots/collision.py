@@ -30,10 +30,9 @@ the row no geometry. Body names: ``"base"``, ``"link1"`` ... ``"linkN"``.
 
 **URDF robots**: the ``<collision>`` geometry read by pinocchio (primitives and
 meshes; each mesh is replaced by its convex hull, which contains it: distances
-are fast, signed and never larger than the mesh's), taken from
-``robot.collision_model`` when the loader stored it (already reduced to the kept
-joints, with ``robot.disabled_collision_pairs`` from the
-SRDF), else parsed again from ``robot.urdf_path``. Body names are the URDF link
+are fast, signed and never larger than the mesh's), as :func:`robots.from_urdf`
+stores it in ``robot.collision_model`` (already reduced to the kept joints), with
+the SRDF's ``robot.disabled_collision_pairs``. Body names are the URDF link
 names.
 
 **Self-collision pairs**: all pairs of geometries on different bodies, minus
@@ -49,7 +48,6 @@ base is therefore allowed.
 
 from __future__ import annotations
 
-import math
 from collections.abc import Iterable
 from dataclasses import dataclass, field
 from typing import Any
@@ -182,18 +180,11 @@ def dh_geometry_model(robot: Any) -> tuple[Any, list[str]]:
 def _urdf_geometry_model(robot: Any) -> tuple[Any, list[str]]:
     gm = getattr(robot, "collision_model", None)
     if gm is None:
-        path = getattr(robot, "urdf_path", None)
-        if path is None:
-            raise InvalidArgument(
-                f"robot {robot.name!r} has neither a DH table nor a URDF with "
-                "collision geometry",
-                argument="robot",
-            )
-        gm = pin.buildGeomFromUrdf(
-            robot.model,
-            path,
-            pin.GeometryType.COLLISION,
-            package_dirs=robot.package_dirs or [],
+        raise InvalidArgument(
+            f"robot {robot.name!r} has no collision geometry: neither a DH table "
+            "nor a URDF loaded with its <collision> elements (from_urdf(..., "
+            "collision=True))",
+            argument="robot",
         )
     hulls = pin.GeometryModel()
     for g in gm.geometryObjects:
@@ -284,17 +275,6 @@ def robot_geometry(robot: Any) -> RobotGeometry:
     touching = touching_pairs(robot, gm, candidates, robot.default_q)
     pairs = tuple(p for p in candidates if p not in touching)
     return RobotGeometry(gm, tuple(names), pairs, source, disabled)
-
-
-def body_of_joint_names(robot: Any, joint: int) -> str:
-    """Return the body name used for geometry on ``joint`` of a DH robot."""
-    return _body_name(robot.model, joint)
-
-
-def _check_finite(x: float, name: str) -> float:
-    if not math.isfinite(x):
-        raise InvalidArgument(f"{name} must be finite, got {x}", argument=name)
-    return x
 
 
 __all__ = [

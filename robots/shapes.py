@@ -26,7 +26,7 @@ of the certified motion check (:mod:`robots.motion_check`).
 
 from __future__ import annotations
 
-import math
+import functools
 import os
 from dataclasses import dataclass
 from typing import Any
@@ -35,27 +35,13 @@ import numpy as np
 from numpy.typing import NDArray
 
 from .errors import InvalidArgument
+from .validation import as_scalar
 
 Array = NDArray[np.float64]
 
 
 def _positive(value: Any, name: str, *, zero_ok: bool = False) -> float:
-    if isinstance(value, (bool, str, bytes)) or value is None:
-        raise InvalidArgument(
-            f"{name} must be a positive number [m], got {value!r}", argument=name
-        )
-    try:
-        v = float(value)
-    except (TypeError, ValueError) as err:
-        raise InvalidArgument(
-            f"{name} must be a positive number [m], got {value!r}", argument=name
-        ) from err
-    if not (math.isfinite(v) and (v > 0 or (zero_ok and v == 0))):
-        bound = ">= 0" if zero_ok else "> 0"
-        raise InvalidArgument(
-            f"{name} must be a finite number {bound} [m], got {v}", argument=name
-        )
-    return v
+    return as_scalar(value, name, positive=not zero_ok, nonnegative=zero_ok)
 
 
 def _positive3(value: Any, name: str, *, scalar_ok: bool = False) -> tuple[float, ...]:
@@ -184,13 +170,20 @@ def coal_geometry(shape: Shape) -> Any:
         return coal.Cylinder(shape.radius, shape.length)
     if isinstance(shape, Capsule):
         return coal.Capsule(shape.radius, shape.length)
+    return _load_mesh(shape.path, shape.scale)
+
+
+@functools.lru_cache(maxsize=64)
+def _load_mesh(path: str, scale: tuple[float, float, float]) -> Any:
+    """Read a mesh once (scenes rebuild their geometry on every change)."""
+    import coal
+
     try:
-        mesh = coal.MeshLoader().load(shape.path, np.array(shape.scale))
+        return coal.MeshLoader().load(path, np.array(scale))
     except Exception as err:  # noqa: BLE001 - coal raises plain RuntimeErrors
         raise InvalidArgument(
-            f"Mesh.path: coal cannot read {shape.path!r}: {err}", argument="path"
+            f"Mesh.path: coal cannot read {path!r}: {err}", argument="path"
         ) from err
-    return mesh
 
 
 def support_points(geometry: Any) -> tuple[Array, float]:
