@@ -131,6 +131,8 @@ def test_metadata_reports_the_phases_and_the_final_trajectory(
     assert m["min_sigma"] >= CLEARANCE
     assert abs(m["min_sigma"] - sigma_min(robot, Q).min()) < 2e-3
     assert m["crossings"] == []
+    # the spline itself is certified: its chords keep the deviation bound free
+    assert m["margin_certified"] is True and 0 < m["chord_bound"] <= 1e-3
 
 
 def test_same_seed_same_plan_and_other_seed_still_valid(robot, wall_scene, wall_plan):
