@@ -49,7 +49,7 @@ from numpy.typing import NDArray
 
 from ..errors import InfeasibleTrajectory
 from ..spline import JointPath
-from ..timing import _check_path_within_qlim
+from ..through import check_path_within_qlim
 from .aspects import Aspects, sign_rows
 from .validity import Validity
 
@@ -132,7 +132,7 @@ def verify(
     path = JointPath(W)
     scene = validity.scene
     try:  # the spline may overshoot a waypoint near a joint limit
-        _check_path_within_qlim(path, validity.robot)
+        check_path_within_qlim(path, validity.robot)
     except InfeasibleTrajectory as err:
         k = int(path.waypoint_index[err.segment])
         return Verdict(
