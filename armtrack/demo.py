@@ -18,6 +18,7 @@ from __future__ import annotations
 import sys
 import time
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 
@@ -63,7 +64,7 @@ def add_bin(scene: Scene, name: str, xy: tuple[float, float]) -> None:
         scene.add(Box((sx, sy, height)), T, name=f"{name}_wall{k + 1}")
 
 
-def demo_scene(robot: object) -> Scene:
+def demo_scene(robot: Any) -> Scene:
     """The table, the two bins and the wall between them."""
     scene = Scene(robot)
     scene.add(Box((1.6, 1.6, 0.04)), pose((0.0, 0.0, -0.02), np.eye(3)), name="table")
@@ -83,7 +84,7 @@ class _Progress:
             print(f"[{time.perf_counter() - self.t0:6.2f} s] {msg}", flush=True)
 
 
-def _along(robot: object, scene: Scene, held: Scene, traj: object) -> dict:
+def _along(robot: Any, scene: Scene, held: Scene, traj: Any) -> dict[str, Any]:
     """Tool path, σ_min and the scene distance at 200 Hz along the motion.
 
     The distance is taken in ``held`` (the box attached) between the grasp and
@@ -111,11 +112,11 @@ def _along(robot: object, scene: Scene, held: Scene, traj: object) -> dict:
     }
 
 
-def _by_distance(report: object) -> float:
+def _by_distance(report: Any) -> float:
     return report.distance
 
 
-def _report(traj: object, along: dict, sim: object, payload_robot: object) -> None:
+def _report(traj: Any, along: dict[str, Any], sim: Any, payload_robot: Any) -> None:
     """Print the stage table, clearance, σ_min, tracking and torque use."""
     print()
     planned = {s["stage"]: s for s in traj.metadata["scene"]["stages"]}

@@ -60,7 +60,8 @@ Array = NDArray[np.float64]
 def _staged(err: PlanningError, label: str) -> PlanningError:
     """Return a copy of ``err`` (same class and attributes) naming the stage."""
     out = copy.copy(err)
-    out.args = (f"{label}: {err}",)
+    text = str(err)
+    out.args = (text if text.startswith(f"{label}: ") else f"{label}: {text}",)
     out.argument = label
     out.stage = label  # type: ignore[attr-defined]
     return out

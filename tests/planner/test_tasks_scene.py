@@ -239,3 +239,19 @@ def test_bad_object_arguments_are_named(ur5, world):
             pick_and_place(ur5, pick, place, **kwargs)
         assert info.value.argument == name, kwargs
         assert name in str(info.value)
+
+
+def test_task_circ_in_a_scene_names_the_stage(ur5):
+    """A Task arc through a ball raises PathInCollision labelled with the stage."""
+    q0 = np.array([0.0, -1.6, 1.6, -1.57, -1.57, 0.0])
+    T0 = ur5.fk(q0)
+    via, end = T0.copy(), T0.copy()
+    via[:3, 3] += [0.1, 0.1, 0.0]
+    end[:3, 3] += [0.2, 0.0, 0.0]
+    scene = Scene(ur5)
+    scene.add(Box((0.04, 0.04, 0.04)), _pose(via[:3, 3], np.eye(3)), name="cube")
+    with pytest.raises(PathInCollision) as info:
+        Task(ur5, q0, scene=scene).circ(via, end, "swoop")
+    assert info.value.stage == "swoop" and str(info.value).startswith("swoop: ")
+    assert not str(info.value).startswith("swoop: swoop")
+    assert info.value.pairs == scene.collisions(info.value.q)
