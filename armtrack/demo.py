@@ -99,7 +99,7 @@ def _along(robot: Any, scene: Scene, held: Scene, traj: Any) -> dict[str, Any]:
     for q, c in zip(Q, carrying, strict=True):
         reports = (held if c else scene).distances(q)
         dist.append(min(r.distance for r in reports))
-        near = min((r for r in reports if world & set(r.pair)), key=_by_distance)
+        near = min((r for r in reports if world & set(r.pair or ())), key=_by_distance)
         clear.append(near.distance)
         pair.append(near.pair)
     return {
