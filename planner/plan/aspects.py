@@ -185,6 +185,10 @@ class Aspects:
         s_goal[idx] *= -1
         keep = [i for i in range(len(self.kinds)) if i not in idx]
         lo, hi = self.robot.sampling_bounds()
+        # seeds stay a little inside the limits: a spline through a crossing
+        # end sitting on a limit would overshoot it
+        pad = 0.005 * (hi - lo)
+        lo, hi = lo + pad, hi - pad
         # the ends themselves first (Newton then changes only the joints the
         # factors need: the nearest crossing), then points between them
         lams = [0.0, 1.0, 0.5, 0.3, 0.7, 0.15, 0.85]

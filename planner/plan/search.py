@@ -53,6 +53,9 @@ PLANNERS = tuple(
     if hasattr(og, name)
 )
 
+#: Fraction of each joint range the search keeps away from the limits.
+LIMIT_MARGIN = 0.005
+
 ou.setLogLevel(ou.LOG_NONE)
 
 
@@ -112,8 +115,14 @@ def search_bounds(robot: Any, q_a: Array, q_b: Array) -> tuple[Array, Array]:
 
     Wide joint ranges (the UR5's ±2π) let a sampling planner wander a full turn
     away; no useful path needs a joint more than half a turn beyond both ends.
+    The box stays ``LIMIT_MARGIN`` of each range inside the limits (but contains
+    both ends): the C² spline through waypoints sitting on a limit would
+    overshoot it.
     """
     lo, hi = robot.sampling_bounds()
+    pad = LIMIT_MARGIN * (hi - lo)
+    lo = np.minimum(lo + pad, np.minimum(q_a, q_b))
+    hi = np.maximum(hi - pad, np.maximum(q_a, q_b))
     widen = np.where(np.array(robot.joint_types) == "revolute", np.pi, 0.5)
     return (
         np.maximum(lo, np.minimum(q_a, q_b) - widen),
