@@ -1,7 +1,8 @@
 """Run every benchmark and print one table of ratios against the baselines.
 
 Each benchmark script times armtrack and its baseline in the same run (pinocchio
-raw calls, ruckig, TOPP-RA, Robotics Toolbox's ik_LM); this runner executes them
+raw calls, ruckig, TOPP-RA, Robotics Toolbox's ik_LM, warm-started IK
+chains for the Cartesian motions); this runner executes them
 one after another, keeps their full output in ``out/bench/*.txt`` and extracts
 the key figures with their floors.
 
@@ -173,6 +174,90 @@ def _tuning(text: str) -> list[Row]:
     return rows
 
 
+def _cartesian(text: str) -> list[Row]:
+    rows = []
+    pat = (
+        r"^(lin 10 cm|circ|lin damp wrist|pick_and_place)"
+        r"\s+([\d.]+)\s+([\d.]+)\s+([\d.]+)"
+    )
+    floors = {"lin 10 cm": 25.0, "lin damp wrist": 100.0, "pick_and_place": 100.0}
+    for m in re.finditer(pat, text, re.M):
+        name, ms, ratio = m[1], float(m[2]), float(m[4])
+        floor = floors.get(name)
+        if floor is None:
+            rows.append(("cartesian", f"{name} median ms", ms, "report", True))
+        else:
+            rows.append(
+                ("cartesian", f"{name} median ms", ms, f"<= {floor:g} ms", ms <= floor)
+            )
+        rows.append(
+            ("cartesian", f"{name} / warm-started IK bound", ratio, "report", True)
+        )
+    return rows
+
+
+def _planning(text: str) -> list[Row]:
+    rows: list[Row] = []
+    pat = (
+        r"^overall (\w+)\s+success ([\d.]+)% \(\d+/\d+\), in collision on the 1 mm "
+        r"re-check (\d+), clearance/crossing violations (\d+)"
+    )
+    for m in re.finditer(pat, text, re.M):
+        who, succ, col, bad = m[1], float(m[2]), int(m[3]), int(m[4])
+        if who == "ours":
+            rows.append(
+                ("planning", "plan success % (5 s)", succ, "== 100", succ == 100)
+            )
+            rows.append(
+                (
+                    "planning",
+                    "plan trajectories in collision (1 mm)",
+                    col,
+                    "== 0",
+                    col == 0,
+                )
+            )
+            rows.append(
+                (
+                    "planning",
+                    "plan clearance/crossing violations",
+                    bad,
+                    "== 0",
+                    bad == 0,
+                )
+            )
+        else:
+            rows.append(
+                ("planning", f"{who} paths in collision (1 mm)", col, "report", True)
+            )
+            rows.append(
+                (
+                    "planning",
+                    f"{who} clearance/crossing violations",
+                    bad,
+                    "report",
+                    True,
+                )
+            )
+    for m in re.finditer(r"^median total time ours / (\w+): ([\d.]+)", text, re.M):
+        v = float(m[2])
+        if m[1] == "ompl":
+            rows.append(
+                (
+                    "planning",
+                    "plan total / OMPL search+simplify",
+                    v,
+                    "<= 0.5x",
+                    v <= 0.5,
+                )
+            )
+        else:
+            rows.append(
+                ("planning", f"plan total / {m[1]} search+shortcut", v, "report", True)
+            )
+    return rows
+
+
 BENCHES: dict[str, tuple[str, Callable[[str], list[Row]]]] = {
     "dynamics": ("bench_dynamics.py", _dynamics),
     "lagrangian": ("bench_lagrangian.py", _lagrangian),
@@ -180,6 +265,8 @@ BENCHES: dict[str, tuple[str, Callable[[str], list[Row]]]] = {
     "trajectories": ("bench_trajectories.py", _trajectories),
     "control": ("bench_control.py", _control),
     "tuning": ("bench_tuning.py", _tuning),
+    "cartesian": ("bench_cartesian.py", _cartesian),
+    "planning": ("bench_planning.py", _planning),
 }
 
 
