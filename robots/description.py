@@ -335,7 +335,7 @@ def to_file(robot: Any, path: str | os.PathLike[str]) -> Path:
     """Write ``robot`` as a YAML description file; returns the path written."""
     import yaml
 
-    from .validation import as_output_path
+    from .validation import as_output_path, writing
 
     try:
         p = Path(as_output_path(path, "path"))
@@ -344,9 +344,10 @@ def to_file(robot: Any, path: str | os.PathLike[str]) -> Path:
     text = yaml.safe_dump(
         to_dict(robot), sort_keys=False, default_flow_style=None, width=100
     )
-    p.write_text(
-        f"# armtrack robot description: {robot.name}\n" + text, encoding="utf-8"
-    )
+    with writing(str(p), "path"):
+        p.write_text(
+            f"# armtrack robot description: {robot.name}\n" + text, encoding="utf-8"
+        )
     return p
 
 

@@ -278,7 +278,7 @@ def save_scene(scene: Any, path: str | os.PathLike[str]) -> str:
     """
     import yaml
 
-    from .validation import as_output_path
+    from .validation import as_output_path, writing
 
     try:
         text_path = as_output_path(path, "path")
@@ -291,7 +291,8 @@ def save_scene(scene: Any, path: str | os.PathLike[str]) -> str:
         default_flow_style=None,
         width=100,
     )
-    p.write_text("# armtrack scene\n" + text, encoding="utf-8")
+    with writing(text_path, "path"):
+        p.write_text("# armtrack scene\n" + text, encoding="utf-8")
     return text_path
 
 

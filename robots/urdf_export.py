@@ -114,9 +114,10 @@ def to_urdf(robot: Robot, path: str | None = None) -> str:
     ET.indent(root)
     text = '<?xml version="1.0"?>\n' + ET.tostring(root, encoding="unicode") + "\n"
     if path is not None:
-        from .validation import as_output_path
+        from .validation import as_output_path, writing
 
-        with open(as_output_path(path, "path"), "w", encoding="utf-8") as fh:
+        target = as_output_path(path, "path")
+        with writing(target, "path"), open(target, "w", encoding="utf-8") as fh:
             fh.write(text)
     return text
 

@@ -10,7 +10,16 @@ from dataclasses import replace
 import numpy as np
 import pytest
 
-from robots import ArmtrackError, DHLink, from_dh, from_file, from_urdf, models, perturb
+from robots import (
+    ArmtrackError,
+    DHLink,
+    Scene,
+    from_dh,
+    from_file,
+    from_urdf,
+    models,
+    perturb,
+)
 from robots.description import to_file
 from robots.errors import (
     InvalidArgument,
@@ -728,8 +737,9 @@ case(
 
 # ---- issue 15: output paths of the robots writers (as_output_path) --------
 # (/dev/full is left out until to_file/to_urdf wrap their write in `writing`)
-BATTERY.writer_cases("to_file", lambda p: to_file(R2, p), ArmtrackError, ("dev-full",))
-BATTERY.writer_cases("to_urdf", UR5.to_urdf, ArmtrackError, ("dev-full",))
+BATTERY.writer_cases("to_file", lambda p: to_file(R2, p), ArmtrackError)
+BATTERY.writer_cases("to_urdf", UR5.to_urdf, ArmtrackError)
+BATTERY.writer_cases("scene-to_file", Scene(UR5).to_file, ArmtrackError)
 
 
 (
