@@ -38,7 +38,6 @@ clearance (scene distance) and σ_min along the motion.
 from __future__ import annotations
 
 import argparse
-import json
 import os
 import sys
 import warnings
@@ -51,6 +50,8 @@ import numpy as np
 import robots
 from robots import ArmtrackError
 from robots.description import resolve_robot
+
+from .plan_io import read_waypoints, write_samples
 
 #: Longest error message printed (a hostile argument must not flood the terminal).
 MAX_MESSAGE = 400
@@ -253,79 +254,6 @@ def cmd_ik(args: argparse.Namespace) -> int:
     return 0 if res.success else 1
 
 
-def _read_waypoints(path: Path, n: int) -> np.ndarray:
-    """Waypoints from a CSV (one joint vector per row; an optional header row)."""
-    if not path.is_file():
-        raise ArmtrackError(f"--waypoints: no such file {path}", argument="waypoints")
-    try:
-        text = path.read_text(encoding="utf-8-sig")
-    except (OSError, UnicodeDecodeError) as err:
-        raise ArmtrackError(
-            f"--waypoints: cannot read {path} ({err})", argument="waypoints"
-        ) from err
-    rows = [r.split("#", 1)[0].strip() for r in text.splitlines()]
-    rows = [r for r in rows if r]
-    if rows:
-        try:
-            [float(v) for v in rows[0].split(",")]
-        except ValueError:
-            rows = rows[1:]  # a header row
-    form = f"a CSV of numbers, one waypoint per row with {n} columns"
-    if not rows:
-        raise ArmtrackError(
-            f"--waypoints: {path} holds no waypoints; expected {form}",
-            argument="waypoints",
-        )
-    try:
-        wp = np.array([[float(v) for v in r.split(",")] for r in rows], dtype=float)
-    except ValueError as err:
-        raise ArmtrackError(
-            f"--waypoints: {path} must be {form} ({err})", argument="waypoints"
-        ) from err
-    return wp
-
-
-def _write_samples(traj: Any, out: str, rate: float) -> None:
-    """Write the trajectory's samples at ``rate`` Hz as CSV or JSON."""
-    count = int(np.floor(traj.duration * rate)) + 1
-    if count > 10_000_000:
-        raise ArmtrackError(
-            f"--rate: {rate:g} Hz over {traj.duration:.3g} s gives {count} samples "
-            "(at most 10 000 000)",
-            argument="rate",
-        )
-    t = np.append(np.arange(count) / rate, traj.duration)[: count + 1]
-    t = np.unique(np.clip(t, 0.0, traj.duration))
-    q, qd, qdd = traj.sample(t)
-    n = q.shape[1]
-    try:
-        with open(out, "w", encoding="utf-8", newline="") as fh:
-            if out.lower().endswith(".csv"):
-                names = ["t"] + [
-                    f"{p}{i + 1}" for p in ("q", "qd", "qdd") for i in range(n)
-                ]
-                fh.write(",".join(names) + "\n")
-                np.savetxt(
-                    fh, np.column_stack([t, q, qd, qdd]), delimiter=",", fmt="%.17g"
-                )
-            else:
-                json.dump(
-                    {
-                        "duration": traj.duration,
-                        "rate_hz": rate,
-                        "t": t.tolist(),
-                        "q": q.tolist(),
-                        "qd": qd.tolist(),
-                        "qdd": qdd.tolist(),
-                    },
-                    fh,
-                )
-    except (OSError, ValueError) as err:
-        raise ArmtrackError(
-            f"--out: cannot write {out!r} ({err})", argument="out"
-        ) from err
-
-
 def cmd_plan(args: argparse.Namespace) -> int:
     """Plan a time-optimal trajectory (CSV waypoints, or a goal in a scene)."""
     from planner import through
@@ -356,7 +284,7 @@ def cmd_plan(args: argparse.Namespace) -> int:
 
         traj, summary = plan_in_scene(args, robot)
     else:
-        wp = _read_waypoints(Path(args.waypoints), robot.n)
+        wp = read_waypoints(Path(args.waypoints), robot.n)
         kwargs = {"jerk_limited": True} if args.jerk_limited else {}
         traj = through(robot, wp, **kwargs)
         summary = (
@@ -366,7 +294,7 @@ def cmd_plan(args: argparse.Namespace) -> int:
     if ext == ".npz":
         traj.save(out)
     else:
-        _write_samples(traj, out, args.rate)
+        write_samples(traj, out, args.rate)
     print(f"{summary} -> {out}")
     return 0
 

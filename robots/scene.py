@@ -459,7 +459,7 @@ class Scene:
         """Load a scene from YAML (see :mod:`robots.scene_io`)."""
         from .scene_io import load_scene
 
-        return load_scene(path, robot)
+        return load_scene(path, robot, cls)
 
     def to_file(self, path: str | os.PathLike[str]) -> str:
         """Write the scene as YAML (see :mod:`robots.scene_io`); returns the path."""

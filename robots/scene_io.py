@@ -28,6 +28,7 @@ file, the entry (``obstacles[2]``) and the field.
 from __future__ import annotations
 
 import os
+from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
@@ -165,18 +166,20 @@ def _entries(data: dict[str, Any], key: str, where: str) -> list[dict[str, Any]]
     return rows
 
 
-def load_scene(path: str | os.PathLike[str], robot: Any = None) -> Any:
-    """Build a :class:`~robots.Scene` from a scene file (module docstring).
+def load_scene(
+    path: str | os.PathLike[str], robot: Any, make: Callable[[Any], Any]
+) -> Any:
+    """Build a scene from a scene file (module docstring).
 
     Args:
         path: the YAML file.
-        robot: the robot; default the file's ``robot`` entry (catalog name or file).
+        robot: the robot; None: the file's ``robot`` entry (catalog name or file).
+        make: the scene class (``robots.Scene``), called with the robot.
 
     Raises:
         InvalidScene: any problem, naming the file, the entry and the field.
     """
     from .description import resolve_robot
-    from .scene import Scene
 
     data, p = _read(path)
     where = str(p)
@@ -193,7 +196,7 @@ def load_scene(path: str | os.PathLike[str], robot: Any = None) -> Any:
             robot = resolve_robot(spec)
         except ArmtrackError as err:
             raise _fail(where + ".robot", str(err), field="robot") from err
-    scene = Scene(robot)
+    scene = make(robot)
     for key, extra in (
         ("obstacles", _POSE),
         ("attached", _PAYLOAD | {"pose_in_tool", "xyz", "rpy"}),

@@ -56,3 +56,65 @@ def test_import_robots_loads_no_optional_heavy_module():
         [sys.executable, "-c", code], capture_output=True, text=True, check=True
     ).stdout.strip()
     assert out == "[]", out
+
+
+def _module_name(path: Path) -> str:
+    parts = list(path.relative_to(ROOT).with_suffix("").parts)
+    return ".".join(parts[:-1] if parts[-1] == "__init__" else parts)
+
+
+def _runtime_imports(path: Path, modules: set[str]) -> set[str]:
+    """Our modules imported by ``path`` at run time (lazy imports included).
+
+    Imports under ``if TYPE_CHECKING:`` are annotations only and never run.
+    """
+    tree = ast.parse(path.read_text(encoding="utf-8"))
+    me = _module_name(path)
+    package = me if path.name == "__init__.py" else me.rpartition(".")[0]
+    skip = {
+        id(n)
+        for node in ast.walk(tree)
+        if isinstance(node, ast.If) and ast.unparse(node.test).endswith("TYPE_CHECKING")
+        for n in ast.walk(node)
+    }
+    found = set()
+    for node in ast.walk(tree):
+        if id(node) in skip or not isinstance(node, (ast.Import, ast.ImportFrom)):
+            continue
+        if isinstance(node, ast.Import):
+            targets = [a.name for a in node.names]
+        else:
+            base = node.module or ""
+            if node.level:
+                up = package.split(".")[: len(package.split(".")) - node.level + 1]
+                base = ".".join(up + ([node.module] if node.module else []))
+            targets = [f"{base}.{a.name}" for a in node.names] + [base]
+        for t in targets:
+            if t in modules and t != me and not me.startswith(t + "."):
+                found.add(t)
+                break
+    return found
+
+
+@pytest.mark.parametrize("package", ["robots", "planner", "controllers", "armtrack"])
+def test_no_import_circles_inside_a_package(package):
+    files = sorted((ROOT / package).rglob("*.py"))
+    modules = {_module_name(f) for f in files}
+    graph = {_module_name(f): _runtime_imports(f, modules) for f in files}
+
+    def reaches(start: str, goal: str) -> bool:
+        seen, todo = set(), [start]
+        while todo:
+            m = todo.pop()
+            for t in graph[m]:
+                if t == goal:
+                    return True
+                if t not in seen:
+                    seen.add(t)
+                    todo.append(t)
+        return False
+
+    circles = sorted(
+        (a, b) for a in graph for b in graph[a] if a < b and reaches(b, a)
+    ) + sorted((a, b) for a in graph for b in graph[a] if a > b and reaches(b, a))
+    assert not circles, f"modules that import each other (through others): {circles}"
