@@ -1,0 +1,215 @@
+r"""The fast attempt: :func:`planner.ik.attempt.run_attempt` for the default case.
+
+It also holds :func:`check_transform`, the cheap form of the target check.
+
+The default case is all six task rows with ``"error"`` damping
+(``λ² = c ‖e‖² + w``). The iteration, the stall rules and the result are those
+of :func:`~planner.ik.attempt.run_attempt` (see that module); this version does
+fewer Python-level operations per step: the usual damped step is inline
+(``damping.solve_damped``'s BLAS/LAPACK calls), ``dgesv`` is called directly, and the
+scalar bookkeeping (norms, bound checks) is done on Python floats. The test
+``test_kernel_agrees_with_the_reference_attempt`` runs both on the same starts.
+
+Everything mutable here is local to one call (no shared scratch buffers), so
+concurrent calls on one robot only need their own pinocchio Data.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from operator import sub
+from typing import Any
+
+import numpy as np
+import pinocchio as pin
+from numpy.typing import NDArray
+from scipy.linalg import blas, lapack
+
+from robots.validation import as_transform
+
+from .attempt import GN_E, AttemptResult, Settings, Stall, clip_pushed
+from .damping import ErrorDamping, solve_damped, unit
+from .problem import Problem
+
+Array = NDArray[np.float64]
+
+_LOCAL = pin.ReferenceFrame.LOCAL
+_dposv = lapack.dposv
+_dgesv = lapack.dgesv
+_dsyrk = blas.dsyrk
+
+
+def check_transform(T: Any, name: str) -> Array:
+    """Return T when it is a valid float64 4x4 rigid transform (cheap check).
+
+    Anything else goes through :func:`robots.validation.as_transform`, which
+    raises the documented error (or accepts it, e.g. a nested list). The checks
+    are the same: last row (0, 0, 0, 1), rotation orthonormal with det +1 (1e-6).
+    """
+    if type(T) is np.ndarray and T.dtype == np.float64 and T.shape == (4, 4):
+        (a, b, c, x), (d, e, f, y), (g, h, i, z), last = T.tolist()
+        tol = 1e-6
+        if (
+            math.isfinite(a + b + c + d + e + f + g + h + i + x + y + z)
+            and abs(last[0]) <= tol
+            and abs(last[1]) <= tol
+            and abs(last[2]) <= tol
+            and abs(last[3] - 1.0) <= tol
+            and abs(a * a + d * d + g * g - 1.0) <= tol
+            and abs(b * b + e * e + h * h - 1.0) <= tol
+            and abs(c * c + f * f + i * i - 1.0) <= tol
+            and abs(a * b + d * e + g * h) <= tol
+            and abs(a * c + d * f + g * i) <= tol
+            and abs(b * c + e * f + h * i) <= tol
+            and a * (e * i - f * h) - b * (d * i - f * g) + c * (d * h - e * g) > 0
+        ):
+            return T
+    return as_transform(T, name)
+
+
+def _limited_step(
+    q: Array,
+    J: Array,
+    e: Array,
+    lam2: float,
+    P: Problem,
+    max_step: float,
+    dq: Array | None,
+) -> Array | None:
+    """The active-set step of the reference; returns the next iterate or None.
+
+    ``dq``: the first pass's damped step when already solved (else None).
+    """
+    jn = P.joints
+    n = jn.n
+    lo_l, hi_l, clip_j = jn.clo_l, jn.chi_l, jn.clip_j
+    ms2 = max_step * max_step
+    frozen = 0
+    for _ in range(3):
+        if dq is None:
+            dq = solve_damped(J, e, lam2)
+        s2 = float(dq.dot(dq))
+        if not s2 <= ms2:
+            if not math.isfinite(s2):
+                return None
+            big = max(map(abs, dq.tolist()))
+            if big > max_step:
+                dq *= max_step / big
+        qn = q + dq
+        if not clip_j:
+            return qn
+        nl = qn.tolist()
+        # one pass over the bounds (C-level map): the usual case, a step that
+        # stays inside the limits, needs no active-set work
+        if min(map(sub, nl, lo_l)) >= 0.0 and max(map(sub, nl, hi_l)) <= 0.0:
+            return qn
+        push = clip_pushed(nl, q.tolist(), clip_j, lo_l, hi_l)
+        if not push or frozen + len(push) >= n:
+            break
+        if not frozen:
+            J = J.copy()  # (the caller keeps the Jacobian for σ_min)
+        frozen += len(push)
+        for j in push:
+            J[:, j] = 0.0
+        dq = None
+    return np.array(nl)
+
+
+def check_exact(P: Problem, q: Array, S: Settings) -> AttemptResult:
+    """FK check of a closed-form start (no Jacobian; its σ_min is computed later).
+
+    Converged when the base-frame errors ``‖p_d − p‖`` and ``‖log3(R_d Rᵀ)‖``
+    are within the tolerances; otherwise the caller runs an attempt from q.
+    """
+    pin.forwardKinematics(P.model, P.data, q)
+    M = pin.updateFramePlacement(P.model, P.data, P.fid)
+    a, b, c = (P.p_t - M.translation).tolist()
+    x, y, z = pin.log3(P.R_t.dot(M.rotation.T)).tolist()
+    pe2 = a * a + b * b + c * c
+    re2 = x * x + y * y + z * z
+    ok = pe2 <= S.tp2 and re2 <= S.tr2
+    return AttemptResult(q, 0, math.sqrt(pe2), math.sqrt(re2), ok, (), q)
+
+
+def fast_attempt(
+    P: Problem, q: Array, policy: ErrorDamping, S: Settings, probe: float = math.inf
+) -> AttemptResult:
+    """Run one attempt from q: ``run_attempt`` for ``P.full`` and error damping.
+
+    Same arguments and result as :func:`planner.ik.attempt.run_attempt`.
+    """
+    model, data, fid, Td = P.model, P.data, P.fid, P.target_se3()
+    jn = P.joints
+    m = min(jn.n, 6)
+    eye = unit(m)
+    square = jn.n == 6 and not jn.clip_j
+    one = jn.n == 1
+    joint_form = jn.n <= 6
+    clip_j, lo_l, hi_l = jn.clip_j, jn.clo_l, jn.chi_l
+    c, w = policy.gain, policy.floor
+    tp2, tr2, max_iter, deadline = S.tp2, S.tr2, S.max_iter, S.deadline
+    ms2 = S.max_step * S.max_step
+    it, stall = 0, Stall(jn.jump_j, jn.clo_l, jn.chi_l)
+    J0 = None
+    while True:
+        pin.computeJointJacobians(model, data, q)
+        X = pin.updateFramePlacement(model, data, fid).actInv(Td)
+        J = pin.getFrameJacobian(model, data, fid, _LOCAL)
+        if one:
+            J = J.reshape(6, 1)  # (pinocchio returns (6,) for one joint)
+        if J0 is None:
+            J0 = J
+        e = pin.log6(X).vector
+        a, b, cc, x, y, z = e.tolist()
+        pe2 = a * a + b * b + cc * cc
+        re2 = x * x + y * y + z * z
+        if pe2 <= tp2 and re2 <= tr2:
+            a, b, cc = X.translation.tolist()
+            t2 = a * a + b * b + cc * cc
+            if t2 <= tp2:
+                Js = (J0,) if J is J0 else (J0, J)
+                return AttemptResult(q, it, math.sqrt(t2), math.sqrt(re2), True, Js)
+        E = pe2 + re2
+        if it == 0 and E > probe:
+            return AttemptResult(q, 0, math.sqrt(pe2), math.sqrt(re2), False, ())
+        if it >= max_iter or (it & 7 == 7 and time.perf_counter() > deadline):
+            break
+        go = stall.check(E, q)
+        if go is False:
+            break
+        if go is not True:
+            q, it = go, it + 1
+            continue
+        lam2 = c * E + w
+        qn = None
+        if square and E < GN_E and it:
+            _, _, dq, info = _dgesv(J, e)
+            if info == 0 and float(dq.dot(dq)) <= ms2:
+                qn = q + dq
+        if qn is None:
+            # the usual step (damped, short, inside the limits) inline; any
+            # other case is re-solved by the active-set rule of the reference
+            # (damping.solve_damped, inline)
+            if joint_form:
+                A = _dsyrk(1.0, J, lam2, eye, trans=1)
+                _, dq, info = _dposv(A, J.T.dot(e))
+            else:
+                A = _dsyrk(1.0, J, lam2, eye)
+                _, x, info = _dposv(A, e)
+                dq = J.T.dot(x)
+            if info != 0:
+                dq = None  # (the active-set step falls back to the pseudo-inverse)
+            elif float(dq.dot(dq)) <= ms2:
+                qn = q + dq
+                if clip_j:
+                    nl = qn.tolist()
+                    if min(map(sub, nl, lo_l)) < 0.0 or max(map(sub, nl, hi_l)) > 0.0:
+                        qn = None
+            if qn is None:
+                qn = _limited_step(q, J, e, lam2, P, S.max_step, dq)
+                if qn is None:
+                    break
+        it += 1
+        q = qn
+    return AttemptResult(q, it, math.sqrt(pe2), math.sqrt(re2), False, (J0,))
