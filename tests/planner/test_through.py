@@ -42,7 +42,7 @@ def test_passes_every_waypoint_and_boundary_states_are_exact() -> None:
     robot = models.ur5()
     W = _waypoints(np.random.default_rng(11), m=8)
     traj = through(robot, W, Limits(torque=np.inf))
-    times = traj.metadata["waypoint_times"]
+    times = traj.waypoint_times
     assert len(times) == len(W)
     q, _, _ = traj.sample(np.array(times))
     np.testing.assert_allclose(q, W, atol=1e-9)
@@ -150,7 +150,7 @@ def test_jerk_limited_variant_passes_waypoints_within_limits() -> None:
     W = _waypoints(np.random.default_rng(13), m=6)
     lim = Limits(velocity=2.0, acceleration=10.0, jerk=80.0, torque=np.inf)
     traj = through(robot, W, lim, jerk_limited=True)
-    q, _, _ = traj.sample(np.array(traj.metadata["waypoint_times"]))
+    q, _, _ = traj.sample(traj.waypoint_times)
     np.testing.assert_allclose(q, W, atol=1e-9)
     dt = 1e-3 / 2
     t = np.arange(0.0, traj.duration, dt)
@@ -180,11 +180,11 @@ def test_bad_waypoints(waypoints, match) -> None:
 def test_bad_options() -> None:
     robot = models.ur5()
     W = _waypoints(np.random.default_rng(14), m=3)
-    with pytest.raises(ArmtrackError, match="stage_solver must be"):
-        through(robot, W, stage_solver="osqp")
     with pytest.raises(ArmtrackError, match="n_grid must be > 0"):
         through(robot, W, n_grid=0)
-    with pytest.raises(ArmtrackError, match="finite acceleration"):
+    with pytest.raises(
+        ArmtrackError, match=r"limits\.acceleration must be finite for every joint"
+    ):
         through(robot, W, Limits(acceleration=np.inf, torque=np.inf))
 
 
@@ -202,3 +202,82 @@ def test_tightening_rounds_keep_the_limits_on_dense_samples() -> None:
     assert (np.abs(qdd) <= a * (1 + TOL)).all()
     ratio = np.maximum(np.abs(qd) / v, np.abs(qdd) / a).max(axis=1)
     assert np.mean(ratio > 0.99) > 0.8
+
+
+def test_huge_grid_is_refused_before_any_work(monkeypatch) -> None:
+    import sys
+
+    from planner.topp import MAX_GRID
+
+    def no_work(*args, **kwargs):
+        raise AssertionError("the path was built before n_grid was checked")
+
+    monkeypatch.setattr(sys.modules["planner.through"], "JointPath", no_work)
+    robot = models.ur5()
+    W = _waypoints(np.random.default_rng(15), m=3)
+    with pytest.raises(ArmtrackError, match=rf"n_grid must be at most {MAX_GRID}"):
+        through(robot, W, n_grid=10**6)
+    with pytest.raises(ArmtrackError, match=rf"n_grid must be at most {MAX_GRID}"):
+        through(robot, W, n_grid=MAX_GRID + 1)
+
+
+def test_unbounded_acceleration_is_refused_naming_the_joint() -> None:
+    robot = models.ur5()
+    W = _waypoints(np.random.default_rng(16), m=3)
+    acc = np.full(6, 10.0)
+    acc[2] = np.inf
+    for kw in ({}, {"jerk_limited": True}):
+        with pytest.raises(
+            ArmtrackError, match=r"joint 3 \(index 2\) has no acceleration limit"
+        ) as err:
+            through(robot, W, Limits(acceleration=acc, torque=np.inf), **kw)
+        assert err.value.index == 2
+    # with every torque limited the acceleration is bounded through the dynamics
+    traj = through(robot, W, Limits(acceleration=acc, torque=robot.tau_lim))
+    assert np.isfinite(traj.sample(np.linspace(0, traj.duration, 2001))[2]).all()
+
+
+def _raw_torques(robot, q, qd, qdd):
+    """τ (m, n) by pinocchio's batched RNEA on the robot's model (the oracle)."""
+    import pinocchio as pin
+
+    tau = np.empty((robot.n, q.shape[0]), order="F")
+    pin.rneaInParallel(
+        1,
+        pin.ModelPool(robot.model, 1),
+        np.asfortranarray(q.T),
+        np.asfortranarray(qd.T),
+        np.asfortranarray(qdd.T),
+        tau,
+    )
+    return tau.T
+
+
+def test_torque_limits_hold_at_400_khz_on_many_seeded_cases() -> None:
+    # the continuous check locates each torque maximum between grid points: the
+    # limits hold on 400 kHz samples and the reported overshoot bounds them. On
+    # coarse grids (40 intervals) a check that only samples each interval missed
+    # maxima between its samples in 2 of these 13 cases (by up to 3.5e-5
+    # relative, reporting 0.0)
+    robot = models.ur5()
+    rng = np.random.default_rng(1)
+    checked = binding = 0
+    for _ in range(34):
+        W = np.array([0.0, -1.6, 1.2, -1.2, -1.5, 0.0]) + np.cumsum(
+            np.vstack([np.zeros(6), rng.uniform(-0.5, 0.5, (2, 6))]), axis=0
+        )
+        tau = rng.uniform([50, 60, 30, 4, 4, 4], [90, 100, 50, 9, 9, 9])
+        n_grid = int(rng.choice([20, 40, 100]))
+        if n_grid != 40:
+            continue
+        lim = Limits(velocity=3.0, acceleration=40.0, torque=tau)
+        traj = through(robot, W, lim, n_grid=n_grid)
+        t = np.linspace(0.0, traj.duration, int(traj.duration * 4e5) + 2)
+        tq = _raw_torques(robot, *traj.sample(t))
+        worst = (np.abs(tq) / tau).max() - 1.0
+        assert worst <= max(traj.metadata["topp"]["overshoot"], 0.0) + 1e-9, worst
+        assert worst <= TOL
+        checked += 1
+        binding += worst > -1e-3
+    assert checked >= 10
+    assert binding >= checked // 2  # the torque limits are reached
