@@ -44,6 +44,8 @@ from .validation import _describe, as_transform, as_vector
 
 JointType = Literal["revolute", "prismatic"]
 _JOINT_TYPES = ("revolute", "prismatic")
+#: Default collision radius of a DH link [m] (see :mod:`robots.collision`).
+DEFAULT_RADIUS = 0.05
 
 
 @dataclass(frozen=True)
@@ -73,6 +75,9 @@ class DHLink:
             ``motor_inertia * gear_ratio**2`` is added to D's diagonal.
         gear_ratio: gear reduction (> 0).
         jlim: symmetric jerk limit [rad/s³ or m/s³]; None -> unlimited.
+        radius: collision radius [m] of the link's capsules (around its ``a`` and
+            ``d`` segments, see :mod:`robots.collision`), >= 0; 0 gives the link
+            no collision geometry.
 
     Every number must be finite and within the bounds of :mod:`robots.dh_checks`
     (:data:`MAX_LENGTH` m, :data:`MAX_ANGLE` rad, :data:`MAX_MASS` kg,
@@ -100,6 +105,7 @@ class DHLink:
     motor_inertia: float = 0.0
     gear_ratio: float = 1.0
     jlim: float | None = None
+    radius: float = DEFAULT_RADIUS
 
     def __post_init__(self) -> None:
         set_ = object.__setattr__
@@ -140,6 +146,12 @@ class DHLink:
                 f"DHLink.gear_ratio must be > 0, got {gr}", argument="gear_ratio"
             )
         set_(self, "gear_ratio", gr)
+        radius = finite(self.radius, "radius", MAX_LENGTH, "m")
+        if radius < 0:
+            raise InvalidDHTable(
+                f"DHLink.radius must be >= 0 [m], got {radius}", argument="radius"
+            )
+        set_(self, "radius", radius)
 
     @property
     def is_revolute(self) -> bool:
