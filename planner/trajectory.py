@@ -13,16 +13,21 @@ Start and end states are stored separately and returned *exactly* at ``t <= 0`` 
 ``t >= duration`` (sampling clamps to ``[0, duration]``).
 
 Files: :meth:`Trajectory.save` writes a ``.npz`` of plain float arrays plus one JSON
-string of metadata; :meth:`Trajectory.load` reads it with ``allow_pickle=False``.
+string of metadata; :meth:`Trajectory.load` reads it with ``allow_pickle=False``
+after checking the members' declared sizes (:mod:`planner.trajectory_file`).
+Labels, the σ profile and the construction checks are in
+:mod:`planner.trajectory_parts`.
+
+Magnitudes: a trajectory whose position, velocity, acceleration or jerk could
+exceed :data:`robots.validation.MAX_MAGNITUDE` on an interval (bounded by
+``Σ_d |c_d| h^d`` for interval length ``h``) is refused at construction, so
+sampling never overflows to inf/NaN.
 """
 
 from __future__ import annotations
 
-import json
 import math
-import zipfile
 from collections.abc import Callable, Sequence
-from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
@@ -30,82 +35,37 @@ import numpy as np
 from numpy.typing import NDArray
 
 from robots.errors import InvalidArgument
-from robots.validation import as_output_path
+from robots.validation import as_scalar
+
+from . import trajectory_file
+from .trajectory_file import MAX_FILE_BYTES, TrajectoryFileError
+from .trajectory_parts import (
+    MAX_METADATA_DEPTH,
+    Event,
+    Segment,
+    SigmaProfile,
+    as_event,
+    as_metadata,
+    as_segment,
+    check_continuous,
+    check_magnitude,
+    deriv,
+    float_array,
+    horner,
+    pad,
+)
+
+__all__ = [
+    "MAX_FILE_BYTES",
+    "MAX_METADATA_DEPTH",
+    "Event",
+    "Segment",
+    "SigmaProfile",
+    "Trajectory",
+    "TrajectoryFileError",
+]
 
 Array = NDArray[np.float64]
-
-_FORMAT = "armtrack.trajectory/1"
-
-
-class TrajectoryFileError(InvalidArgument):
-    """A trajectory file is missing, corrupted, pickled, or of an unknown format."""
-
-
-@dataclass(frozen=True)
-class Segment:
-    """A labelled time span of a trajectory.
-
-    Attributes:
-        label: e.g. ``"approach"``, ``"transfer"``.
-        start: start time [s].
-        end: end time [s].
-    """
-
-    label: str
-    start: float
-    end: float
-
-
-@dataclass(frozen=True)
-class Event:
-    """A named instant of a trajectory (e.g. ``"grasp"``, ``"release"``).
-
-    Attributes:
-        name: event name.
-        time: time [s].
-    """
-
-    name: str
-    time: float
-
-
-@dataclass(frozen=True)
-class SigmaProfile:
-    """σ_min of the tool Jacobian along a Cartesian motion.
-
-    Attributes:
-        t: (m,) times [s].
-        s: (m,) Cartesian path parameter in [0, 1] (per Cartesian segment).
-        sigma_min: (m,) smallest singular value of the task Jacobian.
-    """
-
-    t: Array
-    s: Array
-    sigma_min: Array
-
-
-def _deriv(c: Array) -> Array:
-    """Coefficients (K, D, n) of the τ-derivative of (K, D+1, n) coefficients."""
-    D = c.shape[1] - 1
-    if D == 0:
-        return np.zeros_like(c)
-    return c[:, 1:] * np.arange(1, D + 1, dtype=float)[None, :, None]
-
-
-def _horner(c: Array, idx: Array, tau: Array) -> Array:
-    out = c[idx, -1].copy()
-    for d in range(c.shape[1] - 2, -1, -1):
-        out *= tau[:, None]
-        out += c[idx, d]
-    return out
-
-
-def _pad(c: Array, degree: int) -> Array:
-    if c.shape[1] == degree + 1:
-        return c
-    out = np.zeros((c.shape[0], degree + 1, c.shape[2]))
-    out[:, : c.shape[1]] = c
-    return out
 
 
 class Trajectory:
@@ -164,8 +124,8 @@ class Trajectory:
         end_state: tuple[Any, Any, Any] | None = None,
         waypoint_times: Any = None,
     ) -> None:
-        b = np.asarray(breaks, dtype=float)
-        c = np.asarray(coeffs, dtype=float)
+        b = float_array(breaks, "breaks")
+        c = float_array(coeffs, "coeffs")
         if b.ndim != 1 or b.size < 2:
             raise InvalidArgument(
                 f"breaks must be an array of shape (K+1,) with K >= 1, got shape "
@@ -186,13 +146,19 @@ class Trajectory:
             raise InvalidArgument(
                 "breaks must start at 0 and increase strictly", argument="breaks"
             )
+        check_magnitude(b, c)
+        if sigma is not None and not isinstance(sigma, SigmaProfile):
+            raise InvalidArgument(
+                f"sigma must be a SigmaProfile or None, got {type(sigma).__name__}",
+                argument="sigma",
+            )
         self._set(b, c)
         self.n = int(c.shape[2])
         self.duration = float(b[-1])
-        self.segments = [_as_segment(x) for x in segments]
-        self.events = [_as_event(x) for x in events]
+        self.segments = [as_segment(x) for x in segments]
+        self.events = [as_event(x) for x in events]
         self.sigma = sigma
-        self.metadata = dict(metadata or {})
+        self.metadata = as_metadata(metadata)
         self._builder = None
         self._start = self._state(start_state, 0.0, "start_state")
         self._end = self._state(end_state, self.duration, "end_state")
@@ -247,8 +213,8 @@ class Trajectory:
     def _set(self, b: Array, c: Array) -> None:
         self._breaks = b
         self._coeffs = c
-        self._dcoeffs = _deriv(c)
-        self._ddcoeffs = _deriv(self._dcoeffs)
+        self._dcoeffs = deriv(c)
+        self._ddcoeffs = deriv(self._dcoeffs)
 
     def _ensure(self) -> None:
         if self._breaks is None:
@@ -260,7 +226,7 @@ class Trajectory:
         if state is None:
             q, qd, qdd = self._eval(np.array([t]))
             return q[0], qd[0], qdd[0]
-        if len(state) != 3:
+        if not isinstance(state, (tuple, list)) or len(state) != 3:
             raise InvalidArgument(
                 f"{name} must be a tuple (q, qd, qdd) of vectors of length {self.n}",
                 argument=name,
@@ -320,9 +286,9 @@ class Trajectory:
         np.clip(idx, 0, b.size - 2, out=idx)  # type: ignore[union-attr]
         tau = t - b[idx]  # type: ignore[index]
         return (
-            _horner(self._coeffs, idx, tau),  # type: ignore[arg-type]
-            _horner(self._dcoeffs, idx, tau),  # type: ignore[arg-type]
-            _horner(self._ddcoeffs, idx, tau),  # type: ignore[arg-type]
+            horner(self._coeffs, idx, tau),  # type: ignore[arg-type]
+            horner(self._dcoeffs, idx, tau),  # type: ignore[arg-type]
+            horner(self._ddcoeffs, idx, tau),  # type: ignore[arg-type]
         )
 
     def sample(self, t: Any) -> tuple[Array, Array, Array]:
@@ -343,7 +309,7 @@ class Trajectory:
             InvalidArgument: ``t`` is not a finite scalar or 1-D array.
         """
         if isinstance(t, (float, int)) and not isinstance(t, bool):
-            tf = float(t)
+            tf = float(t) if isinstance(t, float) else as_scalar(t, "t")
             if not math.isfinite(tf):
                 raise InvalidArgument(f"t must be finite, got {tf}", argument="t")
             if tf <= 0.0:
@@ -377,15 +343,47 @@ class Trajectory:
         return q, qd, qdd
 
     def jerk(self, t: Any) -> Array:
-        """Return the jerk ``q⃛`` at time(s) ``t`` [rad/s³], (n,) or (m, n)."""
-        ta = np.atleast_1d(np.asarray(t, dtype=float))
+        """Return the jerk ``q⃛`` at time(s) ``t`` [rad/s³], (n,) or (m, n).
+
+        Raises:
+            InvalidArgument: ``t`` is not a finite scalar or 1-D array.
+        """
+        if isinstance(t, (bool, str, bytes)):
+            raise InvalidArgument(
+                f"t must be a number or a 1-D array of times, got {t!r}", argument="t"
+            )
+        ta = np.atleast_1d(float_array(t, "t"))
+        if ta.ndim != 1 or not np.isfinite(ta).all():
+            raise InvalidArgument(
+                f"t must be a finite scalar or an array of shape (m,), got {t!r:.80}",
+                argument="t",
+            )
         self._ensure()
-        c3 = _deriv(self._ddcoeffs)  # type: ignore[arg-type]
+        c3 = deriv(self._ddcoeffs)  # type: ignore[arg-type]
         b = self._breaks
         idx = np.clip(np.searchsorted(b, ta, side="right") - 1, 0, b.size - 2)
         tau = np.clip(ta, 0.0, self.duration) - b[idx]
-        out = _horner(c3, idx, tau)
+        out = horner(c3, idx, tau)
         return out[0] if np.ndim(t) == 0 else out
+
+    def __getstate__(self) -> dict[str, Any]:
+        """Return the pickle state: the built pieces, never the lazy builder.
+
+        Lazily built trajectories are built first, so every trajectory pickles.
+        """
+        self._ensure()
+        skip = ("_builder",)
+        return {
+            k: getattr(self, k)
+            for k in type(self).__slots__
+            if k not in skip and hasattr(self, k)
+        }
+
+    def __setstate__(self, state: dict[str, Any]) -> None:
+        """Restore from :meth:`__getstate__`."""
+        self._builder = None
+        for k, v in state.items():
+            setattr(self, k, v)
 
     def __repr__(self) -> str:
         labels = [s.label for s in self.segments]
@@ -417,39 +415,24 @@ class Trajectory:
         Args:
             trajectories: two or more trajectories with the same ``n``.
             atol: allowed mismatch of position [rad or m], velocity and acceleration
-                between the end of one and the start of the next.
+                between the end of one and the start of the next; a finite
+                number >= 0.
 
         Raises:
-            InvalidArgument: fewer than one trajectory, different ``n``, or a
-                discontinuity (the message names the pair and the quantity).
+            InvalidArgument: fewer than one trajectory, different ``n``, a bad
+                ``atol`` (NaN would accept any jump), or a discontinuity (the
+                message names the pair and the quantity).
         """
+        atol = as_scalar(atol, "atol", nonnegative=True)
         trajs = list(trajectories)
         if not trajs or not all(isinstance(x, Trajectory) for x in trajs):
             raise InvalidArgument(
                 "trajectories must be a non-empty sequence of Trajectory",
                 argument="trajectories",
             )
-        n = trajs[0].n
-        for k, tr in enumerate(trajs[1:], start=1):
-            if tr.n != n:
-                raise InvalidArgument(
-                    f"trajectories must all have n = {n}; trajectory {k} has "
-                    f"n = {tr.n}",
-                    argument="trajectories",
-                )
-            prev = trajs[k - 1]
-            for name, a, b in zip(
-                ("q", "qd", "qdd"), prev._end, tr._start, strict=False
-            ):
-                gap = float(np.abs(a - b).max())
-                if gap > atol:
-                    raise InvalidArgument(
-                        f"trajectories must be continuous: the end {name} of "
-                        f"trajectory {k - 1} differs from the start {name} of "
-                        f"trajectory {k} by {gap:.3g} (> atol = {atol:g})",
-                        argument="trajectories",
-                        index=k,
-                    )
+        check_continuous(
+            [(tr.n, tr._start, tr._end) for tr in trajs], atol, "trajectories"
+        )
         if len(trajs) == 1:
             return trajs[0]
         degree = max(tr.coeffs.shape[1] for tr in trajs) - 1
@@ -463,7 +446,7 @@ class Trajectory:
         offset = 0.0
         for tr in trajs:
             breaks.append(tr.breaks[1:] + offset)
-            coeffs.append(_pad(tr.coeffs, degree))
+            coeffs.append(pad(tr.coeffs, degree))
             segs, evs = tr.shifted_labels(offset)
             segments += segs
             events += evs
@@ -499,6 +482,32 @@ class Trajectory:
             return NotImplemented
         return Trajectory.concatenate([self, other])
 
+    # ------------------------------------------------------------------- files
+    def save(self, path: str | Path) -> None:
+        """Write the trajectory to ``path`` (``.npz``: float arrays + JSON metadata).
+
+        The file is written exactly at ``path`` (no suffix is added); see
+        :mod:`planner.trajectory_file`.
+
+        Raises:
+            InvalidArgument: the metadata is not JSON-serialisable, ``path`` is
+                not a writable file path (its directory must exist), or the
+                write fails (full disk, permissions).
+        """
+        trajectory_file.save(self, path)
+
+    @classmethod
+    def load(cls, path: str | Path) -> Trajectory:
+        """Read a trajectory written by :meth:`save` (``allow_pickle=False``).
+
+        Raises:
+            TrajectoryFileError: the file is missing, not an ``.npz``, pickled,
+                corrupted, of another format, larger than
+                :data:`~planner.trajectory_file.MAX_FILE_BYTES` once inflated, or
+                with metadata nested too deep.
+        """
+        return trajectory_file.load(cls, path)
+
     def with_labels(
         self,
         *,
@@ -521,133 +530,3 @@ class Trajectory:
                 self.waypoint_times if waypoint_times is None else waypoint_times
             ),
         )
-
-    # ------------------------------------------------------------------- files
-    def save(self, path: str | Path) -> None:
-        """Write the trajectory to ``path`` (``.npz``: float arrays + JSON metadata).
-
-        The file is written exactly at ``path`` (no suffix is added).
-
-        Raises:
-            InvalidArgument: the metadata is not JSON-serialisable, or ``path`` is
-                not a writable file path (its directory must exist).
-        """
-        meta = {
-            "format": _FORMAT,
-            "segments": [[s.label, s.start, s.end] for s in self.segments],
-            "events": [[e.name, e.time] for e in self.events],
-            "metadata": self.metadata,
-        }
-        try:
-            text = json.dumps(meta)
-        except (TypeError, ValueError) as err:
-            raise InvalidArgument(
-                f"metadata must be JSON-serialisable to save a trajectory: {err}",
-                argument="metadata",
-            ) from err
-        arrays: dict[str, Any] = {
-            "breaks": self.breaks,
-            "coeffs": self.coeffs,
-            "start": np.stack(self._start),
-            "end": np.stack(self._end),
-            "meta": np.array(text),
-        }
-        if self.sigma is not None:
-            arrays["sigma"] = np.stack(
-                [self.sigma.t, self.sigma.s, self.sigma.sigma_min]
-            )
-        if self.waypoint_times is not None:
-            arrays["waypoint_times"] = self.waypoint_times
-        target = as_output_path(path, "path")
-        with open(target, "wb") as fh:
-            np.savez(fh, **arrays)
-
-    @classmethod
-    def load(cls, path: str | Path) -> Trajectory:
-        """Read a trajectory written by :meth:`save` (``allow_pickle=False``).
-
-        Raises:
-            TrajectoryFileError: the file is missing, not an ``.npz``, pickled,
-                corrupted or of another format.
-        """
-        try:
-            with np.load(path, allow_pickle=False) as data:
-                breaks = np.array(data["breaks"], dtype=float)
-                coeffs = np.array(data["coeffs"], dtype=float)
-                start = np.array(data["start"], dtype=float)
-                end = np.array(data["end"], dtype=float)
-                meta = json.loads(str(data["meta"]))
-                sig = (
-                    np.array(data["sigma"], dtype=float)
-                    if "sigma" in data.files
-                    else None
-                )
-                wpt = (
-                    np.array(data["waypoint_times"], dtype=float)
-                    if "waypoint_times" in data.files
-                    else None
-                )
-        except (
-            OSError,
-            ValueError,
-            KeyError,
-            EOFError,
-            zipfile.BadZipFile,
-            TypeError,
-        ) as err:
-            raise TrajectoryFileError(
-                f"path must name an armtrack trajectory .npz file (saved by "
-                f"Trajectory.save, readable without pickle); {str(path)!r} is not: "
-                f"{err}",
-                argument="path",
-            ) from err
-        if not isinstance(meta, dict) or meta.get("format") != _FORMAT:
-            raise TrajectoryFileError(
-                f"path must name an armtrack trajectory file of format {_FORMAT!r}",
-                argument="path",
-            )
-        try:
-            sigma = None if sig is None else SigmaProfile(sig[0], sig[1], sig[2])
-            return cls(
-                breaks,
-                coeffs,
-                segments=[tuple(s) for s in meta["segments"]],
-                events=[tuple(e) for e in meta["events"]],
-                sigma=sigma,
-                metadata=meta["metadata"],
-                start_state=(start[0], start[1], start[2]),
-                end_state=(end[0], end[1], end[2]),
-                waypoint_times=wpt,
-            )
-        except (InvalidArgument, KeyError, IndexError, TypeError) as err:
-            raise TrajectoryFileError(
-                f"path must name a valid armtrack trajectory file; {str(path)!r} "
-                f"has inconsistent contents: {err}",
-                argument="path",
-            ) from err
-
-
-def _as_segment(x: Any) -> Segment:
-    if isinstance(x, Segment):
-        return x
-    try:
-        label, start, end = x
-        return Segment(str(label), float(start), float(end))
-    except (TypeError, ValueError) as err:
-        raise InvalidArgument(
-            f"segments must be Segment or (label, start, end) tuples, got {x!r}",
-            argument="segments",
-        ) from err
-
-
-def _as_event(x: Any) -> Event:
-    if isinstance(x, Event):
-        return x
-    try:
-        name, time = x
-        return Event(str(name), float(time))
-    except (TypeError, ValueError) as err:
-        raise InvalidArgument(
-            f"events must be Event or (name, time) tuples, got {x!r}",
-            argument="events",
-        ) from err
