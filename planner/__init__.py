@@ -1,5 +1,6 @@
 """armtrack ``planner``: IK, joint and Cartesian paths, time-optimal trajectories."""
 
+from .cartesian import circ, lin
 from .errors import (
     AspectCrossingRefused,
     EndpointInCollision,
@@ -8,13 +9,14 @@ from .errors import (
     IKFailure,
     InfeasibleTrajectory,
     NoPathFound,
+    PathInCollision,
     PlanningError,
     SingularityWarning,
     SingularPath,
+    WorkLimitExceeded,
 )
 from .ik import IKResult, ik, ik_step
 from .limits import Limits
-from .path import circ, lin
 from .plan import plan
 from .ptp import ptp
 from .tasks import Task, pick_and_place

@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from robots.errors import ArmtrackError
+from robots.errors import ArmtrackError, InvalidArgument
 
 
 class PlanningError(ArmtrackError):
@@ -34,6 +34,15 @@ class SingularityWarning(UserWarning):
 
     Joint-space stages are not forced to avoid singular configurations (the
     joints can move through them), but armtrack never lets one pass unnoticed.
+    """
+
+
+class WorkLimitExceeded(InvalidArgument):
+    """A request would need more work than a documented bound allows.
+
+    Raised before the work starts (e.g. ``lin(step=1e-9)``: ``length / step``
+    IK samples beyond ``planner.cartesian.MAX_SAMPLES``); names the argument and
+    the bound.
     """
 
 
@@ -74,4 +83,14 @@ class GoalUnreachable(PlanningError):
     The message says how many solutions were rejected and why.
 
     Attributes: ``rejected`` (dict reason -> count).
+    """
+
+
+class PathInCollision(PlanningError):
+    """A planned motion (a lin/circ path, a task stage) is not collision-free.
+
+    Attributes: ``s`` (Cartesian path parameter in [0, 1] of the first blocking
+    configuration), ``time`` [s] of the motion there, ``pairs`` (list of the
+    colliding body-name pairs there), ``q`` (the configuration), ``distance``
+    (signed scene distance there [m]), ``stage`` (the motion's label).
     """

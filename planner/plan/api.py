@@ -42,7 +42,7 @@ from ..errors import (
     SingularityWarning,
 )
 from ..limits import Limits
-from ..timing import through
+from ..through import through
 from ..trajectory import Trajectory
 from .aspects import Aspects, Crossing, sign_rows
 from .goal import choose_goal

@@ -46,7 +46,7 @@ def _toward(q: Array, ref: Array, robot: Any) -> Array:
 def _candidates(
     robot: Any, T: Array, q_start: Array, rng: np.random.Generator
 ) -> list[Array]:
-    from .._analytic import analytic_solutions
+    from ..ik.analytic import analytic_solutions
 
     seeds = [q_start, *analytic_solutions(robot, T)]
     lo, hi = robot.sampling_bounds()
