@@ -19,7 +19,11 @@ policy and every task:
   pinned at a bound has most often been pulled there by the rotation error going
   the short way round, through the gap between the bounds; the highest such
   joint then jumps to its other bound (counted as an iteration) and the attempt
-  goes on.
+  goes on. Never from a *local* start (initial ``‖e‖² ≤ LOCAL_E``): a caller
+  whose guess is that near the target (a warm start, e.g. the previous sample
+  of a Cartesian line) wants the solution on its side of every gap, and a jump
+  moves a joint by most of a turn where the error warrants millimetres; such an
+  attempt stops at the stall instead (the solver tries its other starts).
 * **Probe**: an attempt whose initial ``‖e‖²`` exceeds ``probe`` ends at once
   with 0 iterations (the solver tries such a start later, if at all).
 * **Budget**: ``max_iter`` iterations, and the deadline checked every 8.
@@ -46,6 +50,9 @@ Array = NDArray[np.float64]
 GN_E = 1e-4
 STALL_RATIO = 0.95
 STALL_N = 3
+#: initial ‖e‖² [m², rad²] up to which a start is local (≈ 0.1 m or 0.1 rad
+#: away): its attempt never takes the gap jump
+LOCAL_E = 0.01
 
 
 class Settings(NamedTuple):
@@ -112,13 +119,15 @@ class Stall:
         jump_j: the joints that may jump across their limit gap.
         lo: clip lower bounds (list, ±inf where not clipped).
         hi: clip upper bounds.
+        E0: the start's ``‖e‖²``; a local start (``E0 ≤ LOCAL_E``) never jumps.
     """
 
     __slots__ = ("prev", "count", "jumped", "jump_j", "lo", "hi")
 
-    def __init__(self, jump_j: tuple[int, ...], lo: list, hi: list) -> None:
+    def __init__(self, jump_j: tuple[int, ...], lo: list, hi: list, E0: float) -> None:
         self.prev, self.count, self.jumped = math.inf, 0, False
-        self.jump_j, self.lo, self.hi = jump_j, lo, hi
+        self.jump_j = jump_j if E0 > LOCAL_E else ()
+        self.lo, self.hi = lo, hi
 
     def check(self, E: float, q: Array) -> Array | bool:
         """Return True to go on from q, False to stop, or the jumped iterate."""
@@ -233,7 +242,7 @@ def run_attempt(
     """
     jn = P.joints
     square = len(P.rows) == jn.n
-    it, stall = 0, Stall(jn.jump_j, jn.clo_l, jn.chi_l)
+    it, stall = 0, None
     J0 = None
     while True:
         ev = P.evaluate(q)
@@ -242,8 +251,12 @@ def run_attempt(
             Js = (J0,) if ev.J is J0 else (J0, ev.J)
             return AttemptResult(q, it, math.sqrt(ev.t2), math.sqrt(ev.re2), True, Js)
         E = ev.pe2 + ev.re2
-        if it == 0 and E > probe:
-            return AttemptResult(q, 0, math.sqrt(ev.pe2), math.sqrt(ev.re2), False, ())
+        if stall is None:
+            if E > probe:
+                return AttemptResult(
+                    q, 0, math.sqrt(ev.pe2), math.sqrt(ev.re2), False, ()
+                )
+            stall = Stall(jn.jump_j, jn.clo_l, jn.chi_l, E)
         if it >= S.max_iter or (it & 7 == 7 and time.perf_counter() > S.deadline):
             break
         go = stall.check(E, q)

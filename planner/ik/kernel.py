@@ -150,7 +150,7 @@ def fast_attempt(
     c, w = policy.gain, policy.floor
     tp2, tr2, max_iter, deadline = S.tp2, S.tr2, S.max_iter, S.deadline
     ms2 = S.max_step * S.max_step
-    it, stall = 0, Stall(jn.jump_j, jn.clo_l, jn.chi_l)
+    it, stall = 0, None
     J0 = None
     while True:
         pin.computeJointJacobians(model, data, q)
@@ -171,8 +171,10 @@ def fast_attempt(
                 Js = (J0,) if J is J0 else (J0, J)
                 return AttemptResult(q, it, math.sqrt(t2), math.sqrt(re2), True, Js)
         E = pe2 + re2
-        if it == 0 and E > probe:
-            return AttemptResult(q, 0, math.sqrt(pe2), math.sqrt(re2), False, ())
+        if stall is None:
+            if E > probe:
+                return AttemptResult(q, 0, math.sqrt(pe2), math.sqrt(re2), False, ())
+            stall = Stall(jn.jump_j, lo_l, hi_l, E)
         if it >= max_iter or (it & 7 == 7 and time.perf_counter() > deadline):
             break
         go = stall.check(E, q)

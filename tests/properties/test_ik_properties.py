@@ -329,3 +329,63 @@ def test_ik_step_at_the_joint_limits_never_leaves_them(name, dt, twist, data):
     assert np.isfinite(step.dq).all()
     assert np.all(step.q_next >= lo) and np.all(step.q_next <= hi)
     assert np.all(np.abs(step.dq) <= robot.vlim * dt + STEP_ATOL)
+
+
+# ---------------------------------------------------- warm-started Cartesian lines
+LINE_STEPS = 40  # samples of one line
+LINE_FACTOR = 10.0  # allowed multiple of the first-order joint step
+LINE_SLACK = 0.1  # [rad] added to it (the Newton iterate is not first order)
+NEAR_BOUND = 1e-2  # joints this near a bound may be frozen by the limits [rad]
+
+
+def _first_order_step(robot, q, T):
+    """|Δq|∞ of the least-norm first-order step from q toward T, the larger of
+    all joints free and the joints within ``NEAR_BOUND`` of a bound frozen."""
+    F, J = robot.fk_and_jacobian(q)  # world-aligned Jacobian at the tool
+    e = np.r_[T[:3, 3] - F[:3, 3], pin.log3(T[:3, :3] @ F[:3, :3].T)]
+    step = float(np.abs(np.linalg.pinv(J) @ e).max())
+    lo, hi = robot.qlim[:, 0], robot.qlim[:, 1]
+    at = (q <= lo + NEAR_BOUND) | (q >= hi - NEAR_BOUND)
+    if at.any():
+        J = J.copy()
+        J[:, at] = 0.0
+        step = max(step, float(np.abs(np.linalg.pinv(J) @ e).max()))
+    return step
+
+
+@bounded(60)
+@given(st.sampled_from(["panda", "ur5"]), st.integers(0, 2**32 - 1))
+def test_warm_started_ik_along_a_line_moves_with_the_step(name, seed):
+    """Consecutive warm-started solutions along a straight tool line (up to
+    0.1 m and 0.3 rad in 40 samples, starting near a joint bound) differ by at
+    most a small multiple of the first-order joint step (mod 2π on wrapped
+    joints) — never a jump across a joint's range."""
+    robot = ROBOTS[name]
+    rng = np.random.default_rng(seed)
+    lo, hi = robot.qlim[:, 0], robot.qlim[:, 1]
+    s_lo, s_hi = robot.sampling_bounds()
+    for _ in range(100):
+        q = rng.uniform(s_lo, s_hi)
+        j = int(rng.integers(robot.n))
+        if hi[j] - lo[j] < 2 * math.pi:  # a limited joint starts near a bound
+            margin = 0.05 * rng.random()
+            q[j] = lo[j] + margin if rng.random() < 0.5 else hi[j] - margin
+        if robot.singularity(q).sigma_min >= 0.05:
+            break
+    T0 = robot.fk(q)
+    dp, w = rng.normal(size=3), rng.normal(size=3)
+    dp *= 0.1 * rng.random() / np.linalg.norm(dp)
+    w *= 0.3 * rng.random() / np.linalg.norm(w)
+    for k in range(1, LINE_STEPS + 1):
+        s = k / LINE_STEPS
+        T = np.eye(4)
+        T[:3, 3] = T0[:3, 3] + s * dp
+        T[:3, :3] = pin.exp3(s * w) @ T0[:3, :3]
+        allowed = LINE_FACTOR * _first_order_step(robot, q, T) + LINE_SLACK
+        res = ik(robot, T, q, restarts=0, analytic_seed=False)
+        if not res.success:
+            break  # the line leaves the workspace or the limits here
+        moved = float(joint_distance(robot, res.q, q).max())
+        note(f"sample {k}: q {q.tolist()} -> {res.q.tolist()}")
+        assert moved <= allowed, (k, moved, allowed, res.message)
+        q = res.q

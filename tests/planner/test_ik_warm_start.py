@@ -1,0 +1,71 @@
+"""A warm-started ``ik`` stays on its side of every joint's range.
+
+Regression of the Baxter left arm's ``pick_and_place`` failing in stage
+"lower" with "joint jump 6.1 rad where 0.000432 was predicted": inside the
+Cartesian line the previous sample had joint 2 pinned at its lower bound and
+joint 3 at its upper bound; the next (unreachable on that side) sample stalled
+the attempt, whose gap jump then moved joint 3 across its whole range
+(±3.054 rad, < 2π: not a wrap). The oracle is the seed itself: a solution of a
+target a few mrad away must lie a few mrad away, or the solve must fail.
+"""
+
+from __future__ import annotations
+
+import math
+import warnings
+
+import numpy as np
+import pytest
+
+from planner import PlanningError, ik, pick_and_place
+from robots import from_urdf
+from tests.robots.erd import robot_file, share_dir
+
+BAXTER_LEFT = ["left_s0", "left_s1", "left_e0", "left_e1", "left_w0", "left_w1"]
+BAXTER_LEFT.append("left_w2")
+# the sample before the failing one (rounded; joint 2 is set at its bound below)
+Q_PINNED = np.array([-1.5611, -2.147, 3.0463, 0.7463, -1.711, -0.7451, 2.4983])
+
+
+@pytest.fixture(scope="module")
+def baxter():
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")  # the derived-limits warning
+        return from_urdf(
+            robot_file("baxter_description/urdf/baxter.urdf"),
+            package_dirs=[share_dir()],
+            joints=BAXTER_LEFT,
+        )
+
+
+def test_warm_start_pinned_at_two_bounds_never_jumps_across_a_range(baxter):
+    lo, hi = baxter.qlim[:, 0], baxter.qlim[:, 1]
+    assert (hi - lo < 2 * math.pi).all()  # no joint may wrap
+    q_prev = Q_PINNED.copy()
+    q_prev[1] = lo[1]
+    rng = np.random.default_rng(0)
+    for _ in range(50):
+        # a target whose exact solution has joints 2 and 3 a few mrad outside
+        q_t = q_prev + rng.normal(0.0, 0.003, 7)
+        q_t[1] = lo[1] - abs(q_t[1] - lo[1])
+        q_t[2] = hi[2] + 0.005 + 0.01 * rng.random()
+        res = ik(baxter, baxter.fk(q_t), q_prev, restarts=0, analytic_seed=False)
+        assert np.abs(res.q - q_prev).max() <= 0.1, (res.q, res.message)
+
+
+def test_baxter_pick_and_place_is_not_failed_by_a_jump(baxter):
+    # the configurations of the report (tests/robots/test_urdf_real.py _configs)
+    q_start = [-0.9286, -1.4148, 1.8295, 1.5279, -0.9746, 0.1186, 1.7406]
+    q_pick = [-0.1938, -1.3674, 1.3122, 1.8103, -1.3223, 0.3212, -0.8878]
+    q_place = [0.6616, -1.0662, 1.3598, 1.2922, 0.8272, 0.3385, -0.675]
+    T_pick, T_place = baxter.fk(q_pick), baxter.fk(q_place)
+    try:
+        traj = pick_and_place(baxter, T_pick, T_place, q_start=q_start, approach=0.03)
+    except PlanningError as err:
+        # the transfer stage's IK ends with joint 2 on its bound, from where the
+        # lower line leaves the limits: that must be what is reported
+        assert "joint jump" not in str(err), err
+        assert "lower" in str(err) and "joint limits" in str(err), err
+    else:
+        end = baxter.fk(traj.sample(traj.duration)[0])
+        np.testing.assert_allclose(end[:3, 3], T_place[:3, 3] - 0.03 * T_place[:3, 2])
