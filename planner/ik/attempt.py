@@ -15,15 +15,24 @@ policy and every task:
   (up to three passes), so the attempt slides along the limits.
 * **Stall**: ``STALL_N`` steps in a row that cut ``‖e‖²`` by less than
   ``1 − STALL_RATIO`` end the attempt (a local minimum; a restart is cheaper) —
-  except once: a stall with a near-full-turn joint (range > 2π − ``JUMP_GAP``)
-  pinned at a bound has most often been pulled there by the rotation error going
-  the short way round, through the gap between the bounds; the highest such
-  joint then jumps to its other bound (counted as an iteration) and the attempt
-  goes on. Never from a *local* start (initial ``‖e‖² ≤ LOCAL_E``): a caller
-  whose guess is that near the target (a warm start, e.g. the previous sample
-  of a Cartesian line) wants the solution on its side of every gap, and a jump
-  moves a joint by most of a turn where the error warrants millimetres; such an
-  attempt stops at the stall instead (the solver tries its other starts).
+  except, at most twice:
+
+  - *gap jump* (at the first stall): a stall with a near-full-turn joint (range > 2π −
+    ``JUMP_GAP``) pinned at a bound has most often been pulled there by the
+    rotation error going the short way round, through the gap between the
+    bounds; the highest such joint jumps to its other bound;
+  - *bounce* (at the next stall, or the first one without a jump): a stall
+    with limited joints pinned at their bounds is most often a local minimum
+    that the limits made; each pinned joint moves ``BOUNCE`` of its range away
+    from its bound, the rest of the iterate (which usually has the right
+    aspect) is kept.
+
+  Each counts as an iteration and the attempt goes on. Neither happens from a
+  *local* start (initial ``‖e‖² ≤ LOCAL_E``): a caller whose guess is that near
+  the target (a warm start, e.g. the previous sample of a Cartesian line) wants
+  the solution on its side of every bound, and a jump or bounce moves a joint
+  by radians where the error warrants millimetres; such an attempt stops at the
+  stall (the solver tries its other starts).
 * **Probe**: an attempt whose initial ``‖e‖²`` exceeds ``probe`` ends at once
   with 0 iterations (the solver tries such a start later, if at all).
 * **Budget**: ``max_iter`` iterations, and the deadline checked every 8.
@@ -43,7 +52,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from .damping import DampingPolicy
-from .problem import Problem
+from .problem import Joints, Problem
 
 Array = NDArray[np.float64]
 
@@ -53,6 +62,8 @@ STALL_N = 3
 #: initial ‖e‖² [m², rad²] up to which a start is local (≈ 0.1 m or 0.1 rad
 #: away): its attempt never takes the gap jump
 LOCAL_E = 0.01
+#: fraction of its range a pinned joint moves away from its bound in a bounce
+BOUNCE = 0.4
 
 
 class Settings(NamedTuple):
@@ -116,18 +127,19 @@ class Stall:
     """The stall rule of one attempt (module docstring), one call per iterate.
 
     Args:
-        jump_j: the joints that may jump across their limit gap.
-        lo: clip lower bounds (list, ±inf where not clipped).
-        hi: clip upper bounds.
-        E0: the start's ``‖e‖²``; a local start (``E0 ≤ LOCAL_E``) never jumps.
+        jn: the joint data (``jump_j``, ``bounce_j`` and the clip bounds).
+        E0: the start's ``‖e‖²``; a local start (``E0 ≤ LOCAL_E``) never jumps
+            nor bounces.
     """
 
-    __slots__ = ("prev", "count", "jumped", "jump_j", "lo", "hi")
+    __slots__ = ("prev", "count", "jumped", "bounced", "jump_j", "bounce_j")
+    __slots__ += ("lo", "hi")
 
-    def __init__(self, jump_j: tuple[int, ...], lo: list, hi: list, E0: float) -> None:
-        self.prev, self.count, self.jumped = math.inf, 0, False
-        self.jump_j = jump_j if E0 > LOCAL_E else ()
-        self.lo, self.hi = lo, hi
+    def __init__(self, jn: Joints, E0: float) -> None:
+        self.prev, self.count = math.inf, 0
+        self.jumped = self.bounced = E0 <= LOCAL_E
+        self.jump_j, self.bounce_j = jn.jump_j, jn.bounce_j
+        self.lo, self.hi = jn.clo_l, jn.chi_l
 
     def check(self, E: float, q: Array) -> Array | bool:
         """Return True to go on from q, False to stop, or the jumped iterate."""
@@ -138,16 +150,25 @@ class Stall:
         if self.count < STALL_N:
             self.prev = E
             return True
-        if self.jumped:
+        if self.bounced:
             return False
-        ql = q.tolist()
-        for j in reversed(self.jump_j):
-            if ql[j] <= self.lo[j] or ql[j] >= self.hi[j]:
-                q = q.copy()
-                q[j] = self.hi[j] if ql[j] <= self.lo[j] else self.lo[j]
-                self.jumped, self.count, self.prev = True, 0, math.inf
-                return q
-        return False
+        ql, lo, hi = q.tolist(), self.lo, self.hi
+        self.count, self.prev = 0, math.inf
+        if not self.jumped:
+            self.jumped = True
+            for j in reversed(self.jump_j):
+                if ql[j] <= lo[j] or ql[j] >= hi[j]:
+                    q = q.copy()
+                    q[j] = hi[j] if ql[j] <= lo[j] else lo[j]
+                    return q
+        self.bounced = True
+        out = None
+        for j in self.bounce_j:
+            a, b = lo[j], hi[j]
+            if ql[j] <= a or ql[j] >= b:
+                out = q.copy() if out is None else out
+                out[j] = a + BOUNCE * (b - a) if ql[j] <= a else b - BOUNCE * (b - a)
+        return False if out is None else out
 
 
 def clip_pushed(
@@ -256,7 +277,7 @@ def run_attempt(
                 return AttemptResult(
                     q, 0, math.sqrt(ev.pe2), math.sqrt(ev.re2), False, ()
                 )
-            stall = Stall(jn.jump_j, jn.clo_l, jn.chi_l, E)
+            stall = Stall(jn, E)
         if it >= S.max_iter or (it & 7 == 7 and time.perf_counter() > S.deadline):
             break
         go = stall.check(E, q)

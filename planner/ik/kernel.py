@@ -174,7 +174,7 @@ def fast_attempt(
         if stall is None:
             if E > probe:
                 return AttemptResult(q, 0, math.sqrt(pe2), math.sqrt(re2), False, ())
-            stall = Stall(jn.jump_j, lo_l, hi_l, E)
+            stall = Stall(jn, E)
         if it >= max_iter or (it & 7 == 7 and time.perf_counter() > deadline):
             break
         go = stall.check(E, q)

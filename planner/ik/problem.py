@@ -64,6 +64,8 @@ class Joints:
         clip_j: indices of the joints clipped inside the loop (limited, not wrapped).
         clo_l, chi_l: clip bounds as lists (±inf on joints not clipped).
         jump_j: clipped revolute joints whose range is within ``JUMP_GAP`` of 2π.
+        bounce_j: clipped joints with both bounds finite (a stall may bounce
+            them off a bound, see attempt.py).
         wrap_j: indices of the wrapped joints.
         has_wrap: any joint wrapped.
         s_lo, s_span: (n,) ``robot.sampling_bounds()`` as low end and width.
@@ -80,6 +82,7 @@ class Joints:
     clo_l: list[float]
     chi_l: list[float]
     jump_j: tuple[int, ...]
+    bounce_j: tuple[int, ...]
     wrap_j: tuple[int, ...]
     has_wrap: bool
     s_lo: Array
@@ -117,6 +120,7 @@ class Joints:
             clo_l=clo.tolist(),
             chi_l=chi.tolist(),
             jump_j=jump_j,
+            bounce_j=tuple(j for j in clip_j if math.isfinite(span[j])),
             wrap_j=tuple(int(j) for j in np.flatnonzero(wrap)),
             has_wrap=bool(wrap.any()),
             s_lo=_frozen(s_lo),

@@ -69,3 +69,39 @@ def test_baxter_pick_and_place_is_not_failed_by_a_jump(baxter):
     else:
         end = baxter.fk(traj.sample(traj.duration)[0])
         np.testing.assert_allclose(end[:3, 3], T_place[:3, 3] - 0.03 * T_place[:3, 2])
+
+
+def _stall_until_it_acts(stall, q):
+    """Feed a constant error until the rule acts; return its answer."""
+    for _ in range(10):
+        go = stall.check(1.0, q)
+        if go is not True:
+            return go
+    raise AssertionError("the stall rule never acted")
+
+
+def test_stall_jumps_then_bounces_once_and_never_from_a_local_start():
+    from planner.ik.attempt import BOUNCE, LOCAL_E, Stall
+    from planner.ik.problem import joints_of
+    from robots import models
+
+    panda = models.panda()
+    jn, _ = joints_of(panda)
+    lo, hi = panda.qlim[:, 0], panda.qlim[:, 1]
+    assert jn.jump_j == (0, 2, 4, 6)  # ranges 5.79 rad: within 1 rad of 2π
+    q = 0.5 * (lo + hi)
+    q[[2, 3]] = lo[2], hi[3]  # joint 3 (a jump joint) and joint 4 pinned
+    stall = Stall(jn, 1.0)
+    jumped = _stall_until_it_acts(stall, q)
+    # the gap jump: joint 3 to its other bound, nothing else moves
+    np.testing.assert_array_equal(jumped, np.r_[q[:2], hi[2], q[3:]])
+    bounced = _stall_until_it_acts(stall, jumped)
+    # the bounce: every pinned joint BOUNCE of its range into the interior
+    expect = jumped.copy()
+    expect[2] = hi[2] - BOUNCE * (hi[2] - lo[2])
+    expect[3] = hi[3] - BOUNCE * (hi[3] - lo[3])
+    np.testing.assert_allclose(bounced, expect, rtol=0, atol=1e-15)
+    assert (bounced >= lo).all() and (bounced <= hi).all()
+    assert _stall_until_it_acts(stall, bounced) is False  # then it stops
+    # a local start stops at its first stall
+    assert _stall_until_it_acts(Stall(jn, LOCAL_E), q) is False
