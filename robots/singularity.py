@@ -7,7 +7,7 @@ singularity; the rank of J cannot (J keeps full rank arbitrarily close to one).
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import TYPE_CHECKING, Any
+from typing import TYPE_CHECKING
 
 import numpy as np
 from numpy.typing import NDArray
@@ -43,7 +43,14 @@ class SingularityReport:
         threshold: the σ_min threshold used.
         is_singular: ``sigma_min < threshold``.
         kind: "wrist", "elbow" or "shoulder" where the structure is known and one
-            of these is near; None otherwise (and for unknown structures).
+            of these is near (the nearest); None otherwise (and for unknown
+            structures).
+        kinds: every kind that is near, nearest first (several at a double
+            singularity, e.g. the elbow arm folded with a2 = a3: elbow and
+            shoulder at once); () when none.
+        lost_directions: (k, 6) unit ``[linear; angular]`` twist directions of
+            every singular value below ``threshold`` (smallest first); (1, 6)
+            with ``lost_direction`` when none is below it.
     """
 
     sigma_min: float
@@ -56,6 +63,8 @@ class SingularityReport:
     threshold: float
     is_singular: bool
     kind: str | None = None
+    kinds: tuple[str, ...] = ()
+    lost_directions: Array | None = None
 
 
 def singular_values(J: Array) -> Array:
@@ -93,12 +102,15 @@ def singularity_report(
     smax = float(s[0])
     manip = float(np.prod(s))
     cond = smax / smin if smin > 0 else float("inf")
-    lost_t = U[:, s.size - 1]
-    lost = np.zeros(6)
-    lost[list(robot.task_rows) if robot.task_rows is not None else slice(None)] = lost_t
+    rows = list(robot.task_rows) if robot.task_rows is not None else slice(None)
+    below = [k for k in range(s.size - 1, -1, -1) if s[k] < threshold] or [s.size - 1]
+    lost_all = np.zeros((len(below), 6))
+    for r, k in enumerate(below):
+        lost_all[r, rows] = U[:, k]
+    lost = lost_all[0].copy()
     sp = float(np.linalg.svd(J[:3], compute_uv=False)[-1])
     so = float(np.linalg.svd(J[3:], compute_uv=False)[-1])
-    kind = _kind(robot, q, J, threshold)
+    kinds = _kinds(robot, q, smin, threshold)
     return SingularityReport(
         sigma_min=smin,
         sigma_min_position=sp,
@@ -109,7 +121,9 @@ def singularity_report(
         lost_direction=lost,
         threshold=threshold,
         is_singular=smin < threshold,
-        kind=kind,
+        kind=kinds[0] if kinds else None,
+        kinds=kinds,
+        lost_directions=lost_all,
     )
 
 
@@ -142,19 +156,20 @@ def singular_factors(robot: Robot, q: Array) -> dict[str, float] | None:
     return structure.factors(robot, q)
 
 
-def _kind(robot: Robot, q: Array, J: Array, threshold: float) -> Any:
-    """Name the singularity for known structures, else None.
+def _kinds(robot: Robot, q: Array, smin: float, threshold: float) -> tuple[str, ...]:
+    """Name the singularities near ``q`` for known structures, nearest first.
 
-    The kind is the smallest factor of :func:`singular_factors`, reported when
-    that factor is below ``threshold`` or σ_min is (the configuration is
-    singular, and det J vanishes through that factor); None on regular
-    configurations and for structures without a known factorization.
+    Every factor of :func:`singular_factors` below ``threshold`` is named (two
+    or three at a double or triple singularity); when σ_min is below the
+    threshold but no factor is, the smallest factor is named (det J vanishes
+    through it). Empty on regular configurations and for structures without a
+    known factorization.
     """
     factors = singular_factors(robot, q)
     if factors is None:
-        return None
-    name = min(factors, key=lambda k: abs(factors[k]))
-    smin = float(np.linalg.svd(J, compute_uv=False)[-1])
-    if abs(factors[name]) < threshold or smin < threshold:
-        return name
-    return None
+        return ()
+    order = sorted(factors, key=lambda k: abs(factors[k]))
+    near = tuple(k for k in order if abs(factors[k]) < threshold)
+    if not near and smin < threshold:
+        near = (order[0],)
+    return near

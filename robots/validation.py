@@ -98,6 +98,27 @@ def _raise_not_finite(v: NDArray[np.float64], name: str, max_norm: float) -> Non
         )
 
 
+#: numpy dtype kinds that are not numbers (numpy would silently cast them).
+_NOT_NUMBERS = {
+    "b": "booleans",
+    "S": "strings",
+    "U": "strings",
+    "M": "dates",
+    "m": "time differences",
+    "V": "raw bytes",
+}
+
+
+def _dtype_kind(x: Any) -> str:
+    """Numpy's dtype kind of ``x`` ('f', 'i', 'b', 'U', ...), 'O' if unknown."""
+    if isinstance(x, np.ndarray):
+        return str(x.dtype.kind)
+    try:
+        return str(np.asarray(x).dtype.kind)
+    except (TypeError, ValueError, OverflowError):
+        return "O"
+
+
 def _slow_array(x: Any, name: str, form: str) -> NDArray[np.float64]:
     if isinstance(x, (str, bytes)) or x is None:
         raise InvalidArgument(
@@ -106,6 +127,13 @@ def _slow_array(x: Any, name: str, form: str) -> NDArray[np.float64]:
     if np.iscomplexobj(x):
         raise InvalidArgument(
             f"{name} must be {form} of real numbers, got complex values", argument=name
+        )
+    kind = _dtype_kind(x)
+    if kind in _NOT_NUMBERS:
+        raise InvalidArgument(
+            f"{name} must be {form} of real numbers, got {_NOT_NUMBERS[kind]} "
+            f"({_describe(x)})",
+            argument=name,
         )
     try:
         v = np.asarray(x, dtype=np.float64)

@@ -131,3 +131,29 @@ def test_measures_match_svd_and_yoshikawa():
 def test_unknown_structure_has_no_kind():
     robot = models.panda()
     assert robot.singularity(robot.default_q).kind is None
+
+
+def test_a_double_singularity_reports_every_kind_and_every_lost_direction():
+    # Spong's elbow arm with a2 = a3 folded back (θ3 = π): the wrist centre is on
+    # the base axis (shoulder) and the arm is folded (elbow) at once.
+    robot = models.elbow_6dof(a2=0.5, a3=0.5, d6=0.1)
+    q = np.array([0.3, 0.7, np.pi, 0.4, 1.1, -0.2])
+    rep = robot.singularity(q)
+    assert set(rep.kinds) == {"elbow", "shoulder"}
+    assert rep.kind in rep.kinds
+    J = robot.jacobian(q)
+    s = np.linalg.svd(J, compute_uv=False)
+    assert (s < 1e-9).sum() == 2  # an independent count of the lost directions
+    assert rep.lost_directions.shape == (2, 6)
+    # each reported direction is lost: no joint velocity produces a twist along it
+    np.testing.assert_allclose(rep.lost_directions @ J, 0.0, atol=1e-9)
+    G = rep.lost_directions @ rep.lost_directions.T
+    np.testing.assert_allclose(G, np.eye(2), atol=1e-9)
+
+
+def test_a_regular_configuration_reports_no_kind_and_one_direction():
+    robot = models.elbow_6dof(a2=0.5, a3=0.5, d6=0.1)
+    rep = robot.singularity(np.array([0.3, 0.7, 1.2, 0.4, 1.1, -0.2]))
+    assert rep.kinds == () and rep.kind is None
+    assert rep.lost_directions.shape == (1, 6)
+    np.testing.assert_allclose(rep.lost_directions[0], rep.lost_direction)

@@ -103,3 +103,27 @@ def test_integer_and_list_inputs_are_accepted():
     robot = models.planar_2r()
     np.testing.assert_allclose(robot.fk([0, 0]), robot.fk(np.zeros(2)))
     np.testing.assert_allclose(robot.fk((1, 2)), robot.fk(np.array([1.0, 2.0])))
+
+
+@pytest.mark.parametrize(
+    ("q", "what"),
+    [
+        (np.ones(6, dtype=bool), "booleans"),
+        ([True, False, True, False, True, False], "booleans"),
+        (np.array(["0.1"] * 6), "strings"),
+        (np.array(["2020-01-01"] * 6, dtype="datetime64[D]"), "dates"),
+        (np.arange(6).astype("timedelta64[s]"), "time differences"),
+    ],
+)
+@pytest.mark.parametrize("call", ["fk", "jacobian", "mass_matrix", "gravity"])
+def test_non_numeric_joint_vectors_are_refused_not_cast(q, what, call):
+    robot = models.ur5()
+    with pytest.raises(ArmtrackError, match=f"q must be .* real numbers, got {what}"):
+        getattr(robot, call)(q)
+
+
+def test_integer_and_float32_joint_vectors_are_numbers():
+    robot = models.ur5()
+    np.testing.assert_allclose(robot.fk(np.arange(6)), robot.fk(np.arange(6.0)))
+    q32 = np.linspace(-1, 1, 6).astype(np.float32)
+    np.testing.assert_allclose(robot.fk(q32), robot.fk(q32.astype(float)))
