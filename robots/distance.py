@@ -78,7 +78,7 @@ class PairDistances:
         """
         if self.n_pairs == 0:
             return lambda s, q: (np.inf, np.inf)
-        with np.errstate(divide="ignore"):
+        with np.errstate(divide="ignore", over="ignore"):
             inv = 1.0 / bounds  # inf for a pair that does not move: never closes
         inv_list = inv.tolist()
         c = SHRINK
