@@ -20,7 +20,8 @@ segments near corners. :func:`verify` certifies the curve itself:
   free) the curve is certified; otherwise the certificate is that of the
   chords, and the curve lies within ``B`` (robot-point displacement) of them —
   ``metadata["plan"]["chord_bound"]`` reports which (``margin_certified``);
-  B = ``CHORD_BOUND`` = 0.1 mm.
+  B = ``CHORD_BOUND`` = 0.1 mm, or half the smallest clearance of a waypoint
+  when one is closer to an obstacle than that.
 * σ_min ≥ clearance on the chords is certified with the Lipschitz walk of
   :mod:`planner.plan.validity`, raised by ``Σ L_i δ_i`` for the same reason —
   except on the crossing segments (``relax``), where only collisions count.
@@ -92,7 +93,9 @@ class Verdict:
     margin_certified: bool
 
 
-def _samples(path: JointPath, radii: Array, L: Array) -> tuple[Array, Array, float]:
+def _samples(
+    path: JointPath, radii: Array, L: Array, bound: float
+) -> tuple[Array, Array, float]:
     """Sample parameters, the piece of each chord, and Σ L_i δ_i (max)."""
     knots, c = path.knots, path.coeffs
     s_all, piece, sig_pad = [knots[:1]], [], 0.0
@@ -102,7 +105,7 @@ def _samples(path: JointPath, radii: Array, L: Array) -> tuple[Array, Array, flo
         M = np.maximum(np.abs(acc0), np.abs(acc1))
         vmax = np.max(np.abs(c[k, 1])) + ell * np.max(np.abs(acc0) + np.abs(acc1))
         rate = float(radii @ M)
-        h = math.sqrt(8 * CHORD_BOUND / rate) if rate > 0 else ell
+        h = math.sqrt(8 * bound / rate) if rate > 0 else ell
         h = min(h, STEP / max(vmax, 1e-12), ell)
         m = max(1, math.ceil(ell / h))
         s_all.append(knots[k] + ell * np.arange(1, m + 1) / m)
@@ -139,9 +142,12 @@ def verify(
             False, k, "limits", np.nan, np.nan, 0, {}, [], CHORD_BOUND, False
         )
     radii = np.asarray(scene.joint_radii, dtype=float)
-    s, piece, sig_pad = _samples(path, radii, validity.L)
+    # a waypoint closer to an obstacle than the bound could never be certified
+    # with that margin: the bound shrinks to half its clearance there
+    near = min(scene.distance(w) for w in W)
+    B = float(np.clip(0.5 * near, 1e-7, CHORD_BOUND))
+    s, piece, sig_pad = _samples(path, radii, validity.L, B)
     Q = path.evaluate(s)[0]
-    B = CHORD_BOUND
     margin_ok = "margin" in inspect.signature(scene.certify_path).parameters
     rep = scene.certify_path(Q, margin=B) if margin_ok else scene.certify_path(Q)
     validity.states_checked += rep.checks
