@@ -55,6 +55,9 @@ Array = NDArray[np.float64]
 
 #: Refinement rounds of the verification before giving up.
 MAX_REFINE = 8
+#: Interior waypoints of a search clear ``STATE_MARGIN × clearance`` (the ends
+#: only the clearance): room for the spline that rounds their corners.
+STATE_MARGIN = 1.2
 #: Time budget [s] of one leg's search when a crossing chain is tried (the next
 #: candidate crossing gets its turn when it fails).
 LEG_BUDGET = 1.0
@@ -172,15 +175,18 @@ class _Plan:
     def leg(self, qa: Array, qb: Array, seed: int | None, cap: float = np.inf) -> Array:
         """Search one leg (direct segment or OMPL), then shorten it.
 
-        Lazy first: the search accepts motions on the sampled pre-check, then
-        each segment of its path is certified; one that fails is replaced by a
-        search between its ends with every motion certified (the remaining
-        budget).
+        Lazy first: the search accepts motions on the sampled pre-check (and
+        the σ walk with the scaled bound), then each segment of its path is
+        certified (collision and σ_min); one that fails is replaced by a search
+        between its ends with every motion certified. Shortcuts are certified.
         """
         t = time.perf_counter()
         clear = self.base.clearance
-        v = Validity(self.robot, self.scene, clear, SEARCH_RATE_FACTOR)
+        v = Validity(self.robot, self.scene, clear)  # certified (collision and σ)
         lazy = Validity(self.robot, self.scene, clear, SEARCH_RATE_FACTOR, lazy=True)
+        for x in (v, lazy):
+            x.state_clearance = STATE_MARGIN * clear
+            x.ends = (qa, qb)
         self.checkers += [v, lazy]
         budget = min(cap, self.deadline - time.perf_counter())
         res = search(lazy, qa, qb, self.opts["planner"], budget, seed)
@@ -214,10 +220,10 @@ class _Plan:
         return W
 
     def _repair(self, W: Array, v: Validity, seed: int | None) -> Array | None:
-        """Replace the segments of W the certified check refutes by certified paths."""
+        """Replace the segments of W the certified checks refute by certified paths."""
         out = [W[:1]]
         for a, b in zip(W[:-1], W[1:], strict=True):
-            if self.scene.check_motion(a, b):
+            if v.motion(a, b):
                 out.append(b[None])
                 continue
             self.tried.append(f"repair of a lazy {self.opts['planner']} segment")

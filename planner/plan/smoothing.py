@@ -73,7 +73,10 @@ def random_shortcuts(
         x, y = np.sort(rng.uniform(0.0, cum[-1], 2))
         i, a = _point(W, cum, x)
         j, b = _point(W, cum, y)
-        if j <= i:
+        if (
+            j <= i
+            or min(validity.sigma(a), validity.sigma(b)) < validity.state_clearance
+        ):
             continue
         if validity.motion(a, b):
             W = np.vstack([W[: i + 1], a[None], b[None], W[j + 1 :]])

@@ -137,6 +137,10 @@ class Validity:
         self.scene = scene
         self.clearance = float(clearance)
         self.rate_factor = float(rate_factor)
+        #: σ_min the states other than ``ends`` must clear (set by the search:
+        #: a waypoint just at the clearance leaves the spline through it no room)
+        self.state_clearance = self.clearance
+        self.ends: tuple[Array, ...] = ()
         self.lazy = bool(lazy)
         lo, hi = robot.qlim[:, 0], robot.qlim[:, 1]
         self.lo, self.hi = lo, hi
@@ -176,7 +180,10 @@ class Validity:
         self.states_checked += 1
         if np.any(q < self.lo) or np.any(q > self.hi):
             return False
-        if self.sigma(q) < self.clearance:
+        c = self.clearance
+        if not any(np.array_equal(q, e) for e in self.ends):
+            c = self.state_clearance  # interior waypoints keep a margin
+        if self.sigma(q) < c:
             return False
         return not self.scene.in_collision(q)
 
@@ -232,6 +239,13 @@ class Validity:
             self.states_checked += 1
             if self.scene.in_collision(qa + u * (qb - qa)):
                 return False
-        if not self.sigma_clear(qa, qb, rate_factor=self.rate_factor):
+        c = self.clearance
+        if self.state_clearance > c:
+            # keep the margin of the waypoints along the segment too (less of it
+            # next to an end that has less): a path hugging the clearance leaves
+            # the spline rounding its corners no room
+            ends = min(self.sigma(qa), self.sigma(qb))
+            c = min(self.state_clearance, c + 0.5 * max(ends - c, 0.0))
+        if not self.sigma_clear(qa, qb, c, rate_factor=self.rate_factor):
             return False
         return self.lazy or bool(self.scene.check_motion(qa, qb))
