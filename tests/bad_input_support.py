@@ -29,7 +29,8 @@ import pytest
 from planner import ptp
 from robots import ArmtrackError, models
 
-FAIL_FAST_S = 5.0  # every bad input must be rejected well within this [s]
+FAIL_FAST_S = 15.0  # a hang guard [s]: the bombs it catches ran 70-400 s; the first
+# use of the five-bar model derives its equations with sympy (~3 s on a loaded core)
 EXIT2 = "exit-2"  # marker: a CLI case, main() must return 2
 NAN = float("nan")
 INF = float("inf")
