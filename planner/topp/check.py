@@ -225,6 +225,13 @@ class Checker:
         q = c[:, 0] + d * (c1 + d * (c2 + d * c3))
         return q, c1 + d * (2 * c2 + 3 * d * c3), 2 * c2 + 6 * d * c3
 
+    def path_at_fractions(self, fracs: Array) -> tuple[Array, Array, Array]:
+        """q, q′, q″ (N, k, n) at the fractions ``fracs`` (k,) of every interval."""
+        N, k = self.delta.shape[0], fracs.size
+        idx = np.repeat(np.arange(N), k)
+        q, dq, ddq = self._path_at(idx, np.tile(fracs, N))
+        return q.reshape(N, k, -1), dq.reshape(N, k, -1), ddq.reshape(N, k, -1)
+
     def _torque_at(self, idx: Array, f: Array, x: Array, u: Array) -> Array:
         """Exact τ (m, n) at fraction ``f`` of intervals ``idx``."""
         assert self.dynamics is not None

@@ -105,16 +105,17 @@ class _PathSamples:
     tau_pts: list[TorqueTerms] | None  # and at FRACS
 
 
-def _sample(path: JointPath, s: Array, dyn: BatchDynamics | None) -> _PathSamples:
-    delta = np.diff(s)
-    N = delta.size
-    q, dq, ddq = path.evaluate(s)
-    eps = 1e-12 * delta
-    _, dq0, ddq0 = path.evaluate(s[:-1] + eps)
-    qm, dqm, ddqm = path.evaluate(s[:-1] + 0.5 * delta)
-    _, dqv, _ = path.evaluate((s[:-1, None] + delta[:, None] * VFRACS).ravel())
-    _, dq1, ddq1 = path.evaluate(s[1:] - eps)
-    assert len(FRACS) == 3
+def _sample(s: Array, checker: Checker, dyn: BatchDynamics | None) -> _PathSamples:
+    """The path at the grid points and inside every interval.
+
+    Inside: on the interval's own spline piece, at :data:`FRACS` and
+    :data:`VFRACS`, in one vectorised evaluation.
+    """
+    N = s.size - 1
+    q, dq, ddq = checker.path.evaluate(s)
+    assert FRACS == (0.0, 0.5, 1.0) and np.array_equal(VFRACS, [0.25, 0.5, 0.75])
+    qf, dqf, ddqf = checker.path_at_fractions(np.array([0.0, 0.25, 0.5, 0.75, 1.0]))
+    qm, dqm, ddqm = qf[:, 2], dqf[:, 2], ddqf[:, 2]
     terms = mid = tau_pts = None
     if dyn is not None:
         both = dyn.path_terms(
@@ -128,8 +129,8 @@ def _sample(path: JointPath, s: Array, dyn: BatchDynamics | None) -> _PathSample
     return _PathSamples(
         q,
         dq,
-        [(dq0, ddq0), (dqm, ddqm), (dq1, ddq1)],
-        dqv.reshape(N, VFRACS.size, -1),
+        [(dqf[:, k], ddqf[:, k]) for k in (0, 2, 4)],
+        dqf[:, 1:4],
         terms,
         mid,
         tau_pts,
@@ -245,10 +246,12 @@ def topp(
     N = s.size - 1
     delta = np.diff(s)
     dyn = BatchDynamics(robot) if use_tau else None
-    ps = _sample(path, s, dyn)
+    checker = Checker(path, s, vel, acc, tau, dyn)
+    ps = _sample(s, checker, dyn)
     scales = Scales(N, margin)
-    both = None if ps.terms is None or ps.mid is None else (ps.terms, ps.mid)
-    check = _IncrementalCheck(Checker(path, s, vel, acc, tau, dyn, both))
+    if ps.terms is not None and ps.mid is not None:
+        checker.terms = (ps.terms, ps.mid)
+    check = _IncrementalCheck(checker)
     rounds = _Rounds(s)
     worst = np.inf
     for it in range(1, max_rounds + 1):

@@ -297,3 +297,87 @@ def test_waypoint_times_survive_save_and_load(tmp_path) -> None:
         np.testing.assert_allclose(back.sample(back.waypoint_times)[0], W, atol=1e-9)
         with pytest.raises(ArmtrackError, match="waypoint_times must be"):
             Trajectory(traj.breaks, traj.coeffs, waypoint_times=[0.0, -1.0])
+
+
+def _trimmed(icpt, slope):
+    """Each row's finite lines in order (the padding dropped)."""
+    return [
+        (row_i[np.isfinite(row_i)].tolist(), row_s[np.isfinite(row_i)].tolist())
+        for row_i, row_s in zip(icpt, slope, strict=True)
+    ]
+
+
+def test_pruning_both_sides_at_once_equals_pruning_each_side() -> None:
+    from planner.topp.stages import prune, prune_both
+
+    rng = np.random.default_rng(7)
+    m, r = 300, 9
+    il = rng.normal(size=(m, r))
+    iu = rng.normal(size=(m, r)) + 3.0
+    il[rng.random((m, r)) < 0.2] = -np.inf
+    iu[rng.random((m, r)) < 0.2] = np.inf
+    slope = rng.normal(size=(m, r))
+    x0 = rng.uniform(0.0, 1.0, m)
+    x1 = x0 + rng.uniform(0.0, 2.0, m)
+    x1[::7] = np.inf
+    got = prune_both(il, iu, slope, x0, x1)
+    want = (
+        *prune(il, slope, x0, x1, lower=True),
+        *prune(iu, slope, x0, x1, lower=False),
+    )
+    assert _trimmed(got[0], got[1]) == _trimmed(want[0], want[1])
+    assert _trimmed(got[2], got[3]) == _trimmed(want[2], want[3])
+    # the kept lines give the same envelope as all lines on [x0, x1] (bounded rows)
+    ok = np.isfinite(x1)
+    xs = x0[ok, None] + (x1 - x0)[ok, None] * np.linspace(0.0, 1.0, 50)
+    for a, b, full, lower in ((got[0], got[1], il, True), (got[2], got[3], iu, False)):
+        red = np.max if lower else np.min
+        env_all = red(full[ok, :, None] + slope[ok, :, None] * xs[:, None], axis=1)
+        b = np.where(np.isfinite(a), b, 0.0)
+        env_kept = red(a[ok, :, None] + b[ok, :, None] * xs[:, None], axis=1)
+        np.testing.assert_array_equal(env_kept, env_all)
+
+
+def test_lazy_composition_equals_the_eager_one_and_pickles() -> None:
+    import pickle
+
+    from planner.limits import resolve
+    from planner.topp import path_trajectory, topp
+
+    robot = models.ur5()
+    path = JointPath(_waypoints(np.random.default_rng(3)))
+    res = topp(path, resolve(None, robot))
+    lazy = path_trajectory(path, res, label="x")
+    eager = path_trajectory(path, res, label="x", lazy=False)
+    back = pickle.loads(pickle.dumps(path_trajectory(path, res, label="x")))
+    t = np.linspace(-0.1, eager.duration + 0.1, 2001)
+    for traj in (lazy, back):
+        assert traj.duration == eager.duration
+        assert traj.metadata == eager.metadata
+        assert traj.segments == eager.segments
+        np.testing.assert_array_equal(traj.waypoint_times, eager.waypoint_times)
+        for got, want in zip(traj.sample(t), eager.sample(t), strict=True):
+            np.testing.assert_array_equal(got, want)
+        for got, want in zip(traj.start_state, eager.start_state, strict=True):
+            np.testing.assert_array_equal(got, want)
+        for got, want in zip(traj.end_state, eager.end_state, strict=True):
+            np.testing.assert_array_equal(got, want)
+
+
+def test_interval_fractions_match_the_spline_inside_each_interval() -> None:
+    from planner.topp.check import Checker
+    from planner.topp.solve import grid
+
+    path = JointPath(_waypoints(np.random.default_rng(4)))
+    s = grid(path, 200)
+    n = path.waypoints.shape[1]
+    inf = np.full(n, np.inf)
+    fr = np.array([0.0, 0.3, 1.0])
+    q, dq, ddq = Checker(path, s, inf, inf, inf, None).path_at_fractions(fr)
+    delta = np.diff(s)
+    # just inside the interval ends: the interval's own spline piece
+    f_in = np.clip(fr, 1e-9, 1 - 1e-9)
+    want = path.evaluate((s[:-1, None] + delta[:, None] * f_in).ravel())
+    for got, w in zip((q, dq, ddq), want, strict=True):
+        w = w.reshape(got.shape)
+        np.testing.assert_allclose(got, w, rtol=1e-6, atol=1e-6 * np.abs(w).max())
