@@ -145,6 +145,7 @@ def from_file(path: str | os.PathLike[str]) -> Any:
             (``links[i]``) and the field; angles are quoted in the file's unit.
     """
     from .dh import from_dh
+    from .robot import MAX_JOINTS
 
     data = load_description(path)
     where = str(path)
@@ -156,6 +157,12 @@ def from_file(path: str | os.PathLike[str]) -> Any:
     rows = data.get("links")
     if not isinstance(rows, list) or not rows:
         raise _fail(where, "links must be a non-empty list of DH rows")
+    if len(rows) > MAX_JOINTS:
+        raise _fail(
+            where,
+            f"links has {len(rows)} rows; armtrack handles at most MAX_JOINTS = "
+            f"{MAX_JOINTS} joints",
+        )
     links = [
         _link(row, i, f"{_clip(where)}: links[{i}]", unit) for i, row in enumerate(rows)
     ]
@@ -328,7 +335,7 @@ def to_file(robot: Any, path: str | os.PathLike[str]) -> Path:
     """Write ``robot`` as a YAML description file; returns the path written."""
     import yaml
 
-    from .validation import as_output_path
+    from .validation import as_output_path, writing
 
     try:
         p = Path(as_output_path(path, "path"))
@@ -337,9 +344,10 @@ def to_file(robot: Any, path: str | os.PathLike[str]) -> Path:
     text = yaml.safe_dump(
         to_dict(robot), sort_keys=False, default_flow_style=None, width=100
     )
-    p.write_text(
-        f"# armtrack robot description: {robot.name}\n" + text, encoding="utf-8"
-    )
+    with writing(str(p), "path"):
+        p.write_text(
+            f"# armtrack robot description: {robot.name}\n" + text, encoding="utf-8"
+        )
     return p
 
 

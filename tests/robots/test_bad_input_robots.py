@@ -10,7 +10,16 @@ from dataclasses import replace
 import numpy as np
 import pytest
 
-from robots import ArmtrackError, DHLink, from_dh, from_file, from_urdf, models, perturb
+from robots import (
+    ArmtrackError,
+    DHLink,
+    Scene,
+    from_dh,
+    from_file,
+    from_urdf,
+    models,
+    perturb,
+)
 from robots.description import to_file
 from robots.errors import (
     InvalidArgument,
@@ -518,9 +527,9 @@ case(
 )
 case(
     "yaml-missing-field",
-    lambda t: from_file(yaml_file(t, "links:\n  - {a: 1, alpha: 0, d: 0}\n")),
+    lambda t: from_file(yaml_file(t, "links:\n  - {a: 1, alpha: 0}\n")),
     InvalidDescription,
-    r"links\[0\]: missing field\(s\) \['theta'\]",
+    r"links\[0\]: missing field\(s\) \['d'\]",
 )
 case(
     "yaml-joint-unknown",
@@ -562,7 +571,7 @@ case(
     "yaml-alpha-string",
     lambda t: from_file(yaml_file(t, YAML_OK.replace("alpha: 0", "alpha: ninety", 1))),
     InvalidDescription,
-    r"links\[0\]: angles and limits must be numbers",
+    r"links\[0\]\.alpha: DHLink.alpha must be a real number",
 )
 case(
     "yaml-angle-unit",
@@ -728,8 +737,9 @@ case(
 
 # ---- issue 15: output paths of the robots writers (as_output_path) --------
 # (/dev/full is left out until to_file/to_urdf wrap their write in `writing`)
-BATTERY.writer_cases("to_file", lambda p: to_file(R2, p), ArmtrackError, ("dev-full",))
-BATTERY.writer_cases("to_urdf", UR5.to_urdf, ArmtrackError, ("dev-full",))
+BATTERY.writer_cases("to_file", lambda p: to_file(R2, p), ArmtrackError)
+BATTERY.writer_cases("to_urdf", UR5.to_urdf, ArmtrackError)
+BATTERY.writer_cases("scene-to_file", Scene(UR5).to_file, ArmtrackError)
 
 
 (
