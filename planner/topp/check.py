@@ -169,6 +169,44 @@ def _bracket(f: Array, g: Array) -> tuple[Array, Array]:
     return np.take_along_axis(f, idx, axis=1), np.take_along_axis(g, idx, axis=1)
 
 
+def _sorted_bracket(f: Array, g: Array) -> tuple[Array, Array]:
+    """:func:`_bracket` of (P, k) points already sorted by f (no sort)."""
+    rows = np.arange(f.shape[0])[:, None]
+    centre = np.clip(np.argmax(g, axis=1), 1, f.shape[1] - 2)
+    idx = centre[:, None] + np.arange(-1, 2)[None, :]
+    return f[rows, idx], g[rows, idx]
+
+
+def _insert_bracket(fb: Array, gb: Array, v: Array, gv: Array) -> tuple[Array, Array]:
+    """``_bracket`` of a sorted bracket (P, 3) and one more point each (P,).
+
+    The same result as sorting the four points (stably: ``v`` after points
+    with the same f) and taking the three around the best, without a sort:
+    ``v ∈ [fb[:, 0], fb[:, 2]]`` (the parabola vertex is clamped there).
+    """
+    pos = (fb <= v[:, None]).sum(axis=1)  # v's place among the four (1, 2 or 3)
+    p1, p2, p3 = pos == 1, pos == 2, pos == 3
+
+    def four(x: Array, new: Array) -> Array:
+        a, b, c = x[:, 0], x[:, 1], x[:, 2]
+        return np.stack(
+            [
+                a,
+                np.where(p1, new, b),
+                np.where(p1, b, np.where(p2, new, c)),
+                np.where(p3, new, c),
+            ],
+            axis=1,
+        )
+
+    f4, g4 = four(fb, v), four(gb, gv)
+    first = np.clip(np.argmax(g4, axis=1), 1, 2) == 1  # window starts at 0
+    return (
+        np.where(first[:, None], f4[:, :3], f4[:, 1:]),
+        np.where(first[:, None], g4[:, :3], g4[:, 1:]),
+    )
+
+
 class Checker:
     """Per-interval worst ratio |value| / limit on the continuous motion.
 
@@ -213,6 +251,7 @@ class Checker:
         self.terms = terms
         self._piece = path.piece(0.5 * (s[:-1] + s[1:]))
         self._d0 = s[:-1] - path.knots[self._piece]
+        self._quarters: tuple[Array, Array, Array] | None = None
 
     def _path_at(self, idx: Array, f: Array) -> tuple[Array, Array, Array]:
         """q, q′, q″ (m, n) at fraction ``f`` of intervals ``idx`` (m,) each.
@@ -229,13 +268,37 @@ class Checker:
         """q, q′, q″ (N, k, n) at the fractions ``fracs`` (k,) of every interval."""
         N, k = self.delta.shape[0], fracs.size
         idx = np.repeat(np.arange(N), k)
-        q, dq, ddq = self._path_at(idx, np.tile(fracs, N))
-        return q.reshape(N, k, -1), dq.reshape(N, k, -1), ddq.reshape(N, k, -1)
+        out = tuple(v.reshape(N, k, -1) for v in self._path_at(idx, np.tile(fracs, N)))
+        quarters = [np.flatnonzero(fracs == f) for f in TORQUE_FRACS[[1, 3]]]
+        if all(w.size for w in quarters):
+            # kept for the torque check's quarter points (the same values)
+            cols = [int(w[0]) for w in quarters]
+            self._quarters = tuple(v[:, cols] for v in out)
+        return out  # type: ignore[return-value]
 
-    def _torque_at(self, idx: Array, f: Array, x: Array, u: Array) -> Array:
-        """Exact τ (m, n) at fraction ``f`` of intervals ``idx``."""
+    def _quarter_path(self, idx: Array) -> tuple[Array, Array, Array]:
+        """q, q′, q″ (2m, n) at the quarter then three-quarter points of ``idx``."""
+        if self._quarters is None:
+            both = np.concatenate([idx, idx])
+            return self._path_at(both, np.repeat(TORQUE_FRACS[[1, 3]], idx.size))
+        return tuple(  # type: ignore[return-value]
+            np.concatenate([v[idx, 0], v[idx, 1]]) for v in self._quarters
+        )
+
+    def _torque_at(
+        self,
+        idx: Array,
+        f: Array,
+        x: Array,
+        u: Array,
+        path: tuple[Array, Array, Array] | None = None,
+    ) -> Array:
+        """Exact τ (m, n) at fraction ``f`` of intervals ``idx``.
+
+        ``path``: q, q′, q″ (m, n) there when already known.
+        """
         assert self.dynamics is not None
-        q, dq, ddq = self._path_at(idx, f)
+        q, dq, ddq = self._path_at(idx, f) if path is None else path
         xi = np.maximum(x[idx] + 2.0 * u[idx] * self.delta[idx, 0] * f, 0.0)
         return self.dynamics.rnea(
             q, dq * np.sqrt(xi)[:, None], dq * u[idx, None] + ddq * xi[:, None]
@@ -254,7 +317,8 @@ class Checker:
         tm = mid.a[idx] * uu + mid.b[idx] * xm + mid.c[idx]
         both = np.concatenate([idx, idx])
         fq = np.repeat(TORQUE_FRACS[[1, 3]], idx.size)
-        tq = self._torque_at(both, fq, x, u).reshape(2, idx.size, -1)
+        tq = self._torque_at(both, fq, x, u, self._quarter_path(idx))
+        tq = tq.reshape(2, idx.size, -1)
         return np.stack([t0, tq[0], tm, tq[1], t1], axis=1) / self.tau
 
     def _torque_ratio(self, idx: Array, x: Array, u: Array) -> Array:
@@ -269,18 +333,15 @@ class Checker:
         rs = r[ii, :, jj]
         k = np.argmax(np.abs(rs), axis=1)
         sign = np.sign(rs[np.arange(ii.size), k])
-        f = np.broadcast_to(TORQUE_FRACS, rs.shape).copy()
-        fb, gb = _bracket(f, sign[:, None] * rs)
+        f = np.broadcast_to(TORQUE_FRACS, rs.shape)
+        fb, gb = _sorted_bracket(f, sign[:, None] * rs)
         seen = gb.max(axis=1)
         for _ in range(REFINE_STEPS):
             v = _parabola_vertex(fb, gb)
             tv = self._torque_at(idx[ii], v, x, u)[np.arange(ii.size), jj]
             gv = sign * tv / self.tau[jj]
             seen = np.maximum(seen, gv)
-            fb, gb = _bracket(
-                np.concatenate([fb, v[:, None]], axis=1),
-                np.concatenate([gb, gv[:, None]], axis=1),
-            )
+            fb, gb = _insert_bracket(fb, gb, v, gv)
         np.maximum.at(best, ii, seen)
         return best
 

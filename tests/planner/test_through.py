@@ -381,3 +381,37 @@ def test_interval_fractions_match_the_spline_inside_each_interval() -> None:
     for got, w in zip((q, dq, ddq), want, strict=True):
         w = w.reshape(got.shape)
         np.testing.assert_allclose(got, w, rtol=1e-6, atol=1e-6 * np.abs(w).max())
+
+
+def test_bracket_kernels_equal_the_sorting_reference() -> None:
+    from planner.topp.check import (
+        _bracket,
+        _insert_bracket,
+        _parabola_vertex,
+        _sorted_bracket,
+    )
+
+    rng = np.random.default_rng(5)
+    P = 2000
+    f5 = np.broadcast_to(np.array([0.0, 0.25, 0.5, 0.75, 1.0]), (P, 5))
+    g5 = rng.normal(size=(P, 5))
+    g5[::5, 1] = g5[::5, 3]  # ties in g
+    ref = _bracket(f5.copy(), g5)
+    for got, want in zip(_sorted_bracket(f5, g5), ref, strict=True):
+        np.testing.assert_array_equal(got, want)
+    fb, gb = _sorted_bracket(f5, g5)
+    for _ in range(4):
+        v = _parabola_vertex(fb, gb)
+        v[::7] = fb[::7, 0]  # the vertex clamped to either end, or on the middle
+        v[1::7] = fb[1::7, 2]
+        v[2::7] = fb[2::7, 1]
+        gv = rng.normal(size=P)
+        gv[3::7] = gb[3::7, 1]  # ties in g
+        want = _bracket(
+            np.concatenate([fb, v[:, None]], axis=1),
+            np.concatenate([gb, gv[:, None]], axis=1),
+        )
+        got = _insert_bracket(fb, gb, v, gv)
+        for a, b in zip(got, want, strict=True):
+            np.testing.assert_array_equal(a, b)
+        fb, gb = want
