@@ -266,29 +266,6 @@ def prune(
     return _compact(keep, icpt, sl, -np.inf if lower else np.inf)
 
 
-def prune_both(
-    il: Array, iu: Array, slope: Array, x0: Array, x1: Array
-) -> tuple[Array, Array, Array, Array]:
-    """:func:`prune` of the lower and the upper lines of the same stages at once.
-
-    The upper line ``(iu, slope)`` bounds like the lower line ``(−iu, −slope)``
-    (negation is exact), so both sides are pruned as one stack of rows.
-
-    Returns:
-        ``(il, sl, iu, su)``, the kept lines of each side, compacted to a common
-        width.
-    """
-    m = il.shape[0]
-    icpt, sl = prune(
-        np.concatenate([il, -iu]),
-        np.concatenate([slope, -slope]),
-        np.concatenate([x0, x0]),
-        np.concatenate([x1, x1]),
-        lower=True,
-    )
-    return icpt[:m], sl[:m], -icpt[m:], -sl[m:]
-
-
 def _pair_bounds(
     il: Array, sl: Array, iu: Array, su: Array, xlo: Array, xhi: Array
 ) -> tuple[Array, Array]:
@@ -400,7 +377,8 @@ class Stages:
             x0 = np.maximum(xlo, 0.0)
             x1 = np.minimum(xhi, xv)
             x1 = np.where(x1 < x0, x0, x1)
-            il, sl, iu, su = prune_both(il, iu, slope, x0, x1)
+            il, sl = prune(il, slope, x0, x1, lower=True)
+            iu, su = prune(iu, slope, x0, x1, lower=False)
             sxlo, sxhi = _stage_bounds(il, sl, iu, su, xlo, xhi)
             # backward: new upper line u <= (y_hi - x) h against the lower lines
             d1 = sl + h

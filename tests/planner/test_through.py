@@ -299,45 +299,6 @@ def test_waypoint_times_survive_save_and_load(tmp_path) -> None:
             Trajectory(traj.breaks, traj.coeffs, waypoint_times=[0.0, -1.0])
 
 
-def _trimmed(icpt, slope):
-    """Each row's finite lines in order (the padding dropped)."""
-    return [
-        (row_i[np.isfinite(row_i)].tolist(), row_s[np.isfinite(row_i)].tolist())
-        for row_i, row_s in zip(icpt, slope, strict=True)
-    ]
-
-
-def test_pruning_both_sides_at_once_equals_pruning_each_side() -> None:
-    from planner.topp.stages import prune, prune_both
-
-    rng = np.random.default_rng(7)
-    m, r = 300, 9
-    il = rng.normal(size=(m, r))
-    iu = rng.normal(size=(m, r)) + 3.0
-    il[rng.random((m, r)) < 0.2] = -np.inf
-    iu[rng.random((m, r)) < 0.2] = np.inf
-    slope = rng.normal(size=(m, r))
-    x0 = rng.uniform(0.0, 1.0, m)
-    x1 = x0 + rng.uniform(0.0, 2.0, m)
-    x1[::7] = np.inf
-    got = prune_both(il, iu, slope, x0, x1)
-    want = (
-        *prune(il, slope, x0, x1, lower=True),
-        *prune(iu, slope, x0, x1, lower=False),
-    )
-    assert _trimmed(got[0], got[1]) == _trimmed(want[0], want[1])
-    assert _trimmed(got[2], got[3]) == _trimmed(want[2], want[3])
-    # the kept lines give the same envelope as all lines on [x0, x1] (bounded rows)
-    ok = np.isfinite(x1)
-    xs = x0[ok, None] + (x1 - x0)[ok, None] * np.linspace(0.0, 1.0, 50)
-    for a, b, full, lower in ((got[0], got[1], il, True), (got[2], got[3], iu, False)):
-        red = np.max if lower else np.min
-        env_all = red(full[ok, :, None] + slope[ok, :, None] * xs[:, None], axis=1)
-        b = np.where(np.isfinite(a), b, 0.0)
-        env_kept = red(a[ok, :, None] + b[ok, :, None] * xs[:, None], axis=1)
-        np.testing.assert_array_equal(env_kept, env_all)
-
-
 def test_lazy_composition_equals_the_eager_one_and_pickles() -> None:
     import pickle
 
