@@ -297,3 +297,82 @@ def test_waypoint_times_survive_save_and_load(tmp_path) -> None:
         np.testing.assert_allclose(back.sample(back.waypoint_times)[0], W, atol=1e-9)
         with pytest.raises(ArmtrackError, match="waypoint_times must be"):
             Trajectory(traj.breaks, traj.coeffs, waypoint_times=[0.0, -1.0])
+
+
+def test_lazy_composition_equals_the_eager_one_and_pickles() -> None:
+    import pickle
+
+    from planner.limits import resolve
+    from planner.topp import path_trajectory, topp
+
+    robot = models.ur5()
+    path = JointPath(_waypoints(np.random.default_rng(3)))
+    res = topp(path, resolve(None, robot))
+    lazy = path_trajectory(path, res, label="x")
+    eager = path_trajectory(path, res, label="x", lazy=False)
+    back = pickle.loads(pickle.dumps(path_trajectory(path, res, label="x")))
+    t = np.linspace(-0.1, eager.duration + 0.1, 2001)
+    for traj in (lazy, back):
+        assert traj.duration == eager.duration
+        assert traj.metadata == eager.metadata
+        assert traj.segments == eager.segments
+        np.testing.assert_array_equal(traj.waypoint_times, eager.waypoint_times)
+        for got, want in zip(traj.sample(t), eager.sample(t), strict=True):
+            np.testing.assert_array_equal(got, want)
+        for got, want in zip(traj.start_state, eager.start_state, strict=True):
+            np.testing.assert_array_equal(got, want)
+        for got, want in zip(traj.end_state, eager.end_state, strict=True):
+            np.testing.assert_array_equal(got, want)
+
+
+def test_interval_fractions_match_the_spline_inside_each_interval() -> None:
+    from planner.topp.check import Checker
+    from planner.topp.solve import grid
+
+    path = JointPath(_waypoints(np.random.default_rng(4)))
+    s = grid(path, 200)
+    n = path.waypoints.shape[1]
+    inf = np.full(n, np.inf)
+    fr = np.array([0.0, 0.3, 1.0])
+    q, dq, ddq = Checker(path, s, inf, inf, inf, None).path_at_fractions(fr)
+    delta = np.diff(s)
+    # just inside the interval ends: the interval's own spline piece
+    f_in = np.clip(fr, 1e-9, 1 - 1e-9)
+    want = path.evaluate((s[:-1, None] + delta[:, None] * f_in).ravel())
+    for got, w in zip((q, dq, ddq), want, strict=True):
+        w = w.reshape(got.shape)
+        np.testing.assert_allclose(got, w, rtol=1e-6, atol=1e-6 * np.abs(w).max())
+
+
+def test_bracket_kernels_equal_the_sorting_reference() -> None:
+    from planner.topp.check import (
+        _bracket,
+        _insert_bracket,
+        _parabola_vertex,
+        _sorted_bracket,
+    )
+
+    rng = np.random.default_rng(5)
+    P = 2000
+    f5 = np.broadcast_to(np.array([0.0, 0.25, 0.5, 0.75, 1.0]), (P, 5))
+    g5 = rng.normal(size=(P, 5))
+    g5[::5, 1] = g5[::5, 3]  # ties in g
+    ref = _bracket(f5.copy(), g5)
+    for got, want in zip(_sorted_bracket(f5, g5), ref, strict=True):
+        np.testing.assert_array_equal(got, want)
+    fb, gb = _sorted_bracket(f5, g5)
+    for _ in range(4):
+        v = _parabola_vertex(fb, gb)
+        v[::7] = fb[::7, 0]  # the vertex clamped to either end, or on the middle
+        v[1::7] = fb[1::7, 2]
+        v[2::7] = fb[2::7, 1]
+        gv = rng.normal(size=P)
+        gv[3::7] = gb[3::7, 1]  # ties in g
+        want = _bracket(
+            np.concatenate([fb, v[:, None]], axis=1),
+            np.concatenate([gb, gv[:, None]], axis=1),
+        )
+        got = _insert_bracket(fb, gb, v, gv)
+        for a, b in zip(got, want, strict=True):
+            np.testing.assert_array_equal(a, b)
+        fb, gb = want
