@@ -25,10 +25,16 @@ import numpy as np
 import pinocchio as pin
 from numpy.typing import NDArray
 
+from .motion_check import MotionReport, certify_segment
+
 Array = NDArray[np.float64]
 #: Distances are used as ``d · SHRINK − margin``: coal's GJK stops at a relative
 #: tolerance of 1e-6, so a distance may read up to 1e-6·d too large.
 SHRINK = 1.0 - 1e-5
+#: Accuracy [m] of the smallest vertex distance :meth:`PairDistances.certify_polyline`
+#: reports: a pair whose lower bound falls within it of the smallest distance
+#: computed so far is computed again.
+REPORT_TOL = 5e-4
 Clearance = Callable[[float, Array], tuple[float, float]]
 
 
@@ -44,6 +50,7 @@ class PairDistances:
         self.model = model
         self.gm = gm
         self.n_pairs = len(gm.collisionPairs)
+        self._boxes()
 
     def minimum(self, data: Any, gdata: Any, q: Array) -> tuple[float, int]:
         """Return (smallest signed distance [m], its pair index) at ``q``."""
@@ -57,7 +64,13 @@ class PairDistances:
         return np.array([r.min_distance for r in gdata.distanceResults])
 
     def segment_clearance(
-        self, data: Any, gdata: Any, bounds: Array, floor: float, margin: float
+        self,
+        data: Any,
+        gdata: Any,
+        bounds: Array,
+        floor: float,
+        margin: float,
+        start: Array | None = None,
     ) -> Clearance:
         """Return ``clearance(s, q) -> (t, d)`` for one straight joint segment.
 
@@ -75,6 +88,9 @@ class PairDistances:
             floor: pairs whose lower bound is below it are computed exactly [m].
             margin: subtracted from each distance (solver accuracy) [m]; the
                 distance is also shrunk by the relative tolerance ``SHRINK``.
+            start: (p,) lower bounds of the pair distances at the segment's
+                start [m], used instead of computing them there (exact for every
+                pair below ``floor``); None: computed.
         """
         if self.n_pairs == 0:
             return lambda s, q: (np.inf, np.inf)
@@ -95,7 +111,7 @@ class PairDistances:
         def clearance(s: float, q: Array) -> tuple[float, float]:
             calls[0] += 1
             if calls[0] == 1:
-                d = self._all(data, gdata, q)
+                d = self._all(data, gdata, q) if start is None else start
                 dmin = float(d.min())
                 if dmin < floor:
                     return 0.0, dmin
@@ -137,6 +153,161 @@ class PairDistances:
 
         return clearance
 
+    def _boxes(self) -> None:
+        """Bounding spheres (moving geometry) and boxes (fixed geometry) per object."""
+        objs = list(self.gm.geometryObjects)
+        centre, radius, half, rot = [], [], [], []
+        for g in objs:
+            geo = g.geometry
+            geo.computeLocalAABB()
+            lo, hi = np.asarray(geo.aabb_local.min_), np.asarray(geo.aabb_local.max_)
+            c = 0.5 * (lo + hi)
+            centre.append(g.placement.act(c))  # in the joint's frame
+            radius.append(float(np.linalg.norm(hi - c)))
+            half.append(0.5 * (hi - lo))
+            rot.append(g.placement.rotation)
+        joint = np.array([g.parentJoint for g in objs])
+        first = np.array([cp.first for cp in self.gm.collisionPairs])
+        second = np.array([cp.second for cp in self.gm.collisionPairs])
+        fixed_b = joint[second] == 0
+        # a fixed body listed first: swap so the fixed one is always "b"
+        swap = (joint[first] == 0) & ~fixed_b
+        a = np.where(swap, second, first)
+        b = np.where(swap, first, second)
+        self._a, self._b = a, b
+        self._fixed = joint[b] == 0
+        self._joint = joint
+        self._centre = np.array(centre)
+        self._radius = np.array(radius)
+        self._half, self._rot = np.array(half), np.array(rot)
+        finite = np.isfinite(self._radius) & np.isfinite(self._half).all(axis=1)
+        self._finite = finite[a] & finite[b]
+
+    def lower_bounds(self, data: Any) -> Array:
+        """Return (p,) lower bounds of the pair distances at the kinematics in ``data``.
+
+        Each moving object is inside the sphere around the centre of its local
+        AABB, each fixed one inside its local AABB (a box at a constant pose):
+        moving–moving pairs are bounded by the signed distance of the spheres,
+        moving–fixed pairs by the signed distance of the sphere's centre from
+        the box less the radius (penetration of the contained objects is at
+        most that of their bounding volumes). ``data`` holds the forward kinematics (``oMi``).
+        """
+        nj = self.model.njoints
+        R = np.array([data.oMi[j].rotation for j in range(nj)])
+        t = np.array([data.oMi[j].translation for j in range(nj)])
+        j = self._joint
+        world = np.einsum("kij,kj->ki", R[j], self._centre) + t[j]  # (g, 3)
+        a, b = self._a, self._b
+        ca, cb = world[a], world[b]
+        out = np.linalg.norm(ca - cb, axis=1) - self._radius[a] - self._radius[b]
+        f = self._fixed
+        if f.any():  # sphere centre against the fixed box (in the box's frame)
+            bf = b[f]
+            local = np.einsum("kji,kj->ki", self._rot[bf], ca[f] - world[bf])
+            e = np.abs(local) - self._half[bf]  # signed distance of the centre
+            sd = np.linalg.norm(np.maximum(e, 0.0), axis=1) + np.minimum(e.max(1), 0)
+            out[f] = sd - self._radius[a[f]]
+        out[~self._finite] = -np.inf
+        return out
+
+    def certify_polyline(
+        self,
+        data: Any,
+        gdata: Any,
+        Q: Array,
+        M: Array,
+        floor: float,
+        margin: float,
+    ) -> MotionReport:
+        """Certify the joint polyline through the rows of ``Q`` (m ≥ 2, n).
+
+        Lower bounds of the pair distances are carried from vertex to vertex
+        (``low_p −= B_p`` over each segment, ``B_p = M_p · |Δq|``), starting from
+        the bounding volumes of :meth:`lower_bounds` at the first vertex. A
+        segment is free for pair p when ``low_p − B_p > floor`` at its start; at
+        each vertex coal's exact distance is computed only for the pairs whose
+        bound does not cover the next segment, or is within ``REPORT_TOL`` of the
+        smallest distance so far (so the reported distance is the smallest
+        vertex distance to that accuracy). A segment the bounds cannot cover is
+        stepped as in :func:`certify_segment`, from the bounds made exact where
+        they limit its first step (the steps of the all-pairs reference).
+
+        Args:
+            data: pinocchio Data of the model.
+            gdata: GeometryData of the geometry model.
+            Q: (m, n) polyline vertices.
+            M: (p, n) per-pair approach rates per joint [m/rad].
+            floor: distance below which a vertex is not certified [m].
+            margin: subtracted from each distance before it clears [m].
+        """
+        if self.n_pairs == 0:
+            return MotionReport(True, None, None, np.inf, 0)
+        B = np.abs(np.diff(Q, axis=0)) @ M.T  # (m - 1, p)
+        compute, gm, model = pin.computeDistance, self.gm, self.model
+        pin.updateGeometryPlacements(model, data, gm, gdata, Q[0])
+        low = self.lower_bounds(data)
+        fresh = np.zeros(self.n_pairs, dtype=bool)
+        p0 = int(low.argmin())  # the likely nearest pair, exactly
+        dmin = float(compute(gm, gdata, p0).min_distance)
+        if dmin < floor:
+            return MotionReport(False, 0, 0.0, dmin, 1)
+        low[p0], fresh[p0] = dmin * SHRINK, True
+        checks, placed = 1, True
+        for k in range(len(Q) - 1):
+            short = low - B[k] <= floor
+            cand = np.flatnonzero((short | (low < dmin + REPORT_TOL)) & ~fresh)
+            if cand.size and not placed:
+                pin.updateGeometryPlacements(model, data, gm, gdata, Q[k])
+                checks, placed = checks + 1, True
+            if 3 * cand.size > self.n_pairs:  # many: one batched computation
+                d = self._all(data, gdata, Q[k])
+                low[:], fresh[:] = d * SHRINK, True
+                dmin = min(dmin, float(d.min()))
+                if d.min() < floor:
+                    return MotionReport(False, k, 0.0, float(d.min()), checks)
+                cand = cand[:0]
+            for p in cand[np.argsort(low[cand])].tolist():
+                if not short[p] and low[p] >= dmin + REPORT_TOL:
+                    continue
+                dp = compute(gm, gdata, p).min_distance
+                if dp < floor:
+                    return MotionReport(False, k, 0.0, dp, checks)
+                dmin = min(dmin, dp)
+                low[p], fresh[p] = dp * SHRINK, True
+            short = low - B[k] <= floor
+            if short.any():  # step along this segment from exact first bounds
+                if not placed:
+                    pin.updateGeometryPlacements(model, data, gm, gdata, Q[k])
+                self._tighten(gdata, low, fresh, B[k], margin)
+                clear = self.segment_clearance(
+                    data, gdata, B[k], floor, margin, start=low / SHRINK
+                )
+                free, s, dk, c = certify_segment(clear, Q[k], Q[k + 1], floor=floor)
+                checks += c - 1
+                dmin = min(dmin, dk)
+                if not free:
+                    return MotionReport(False, k, s, dk, checks)
+            low -= B[k]
+            fresh[:], placed = False, False
+        return MotionReport(True, None, None, dmin, checks)
+
+    def _tighten(
+        self, gdata: Any, low: Array, fresh: Array, bounds: Array, margin: float
+    ) -> None:
+        """Make exact the bounds that limit the first step (placements in gdata)."""
+        with np.errstate(divide="ignore", invalid="ignore"):
+            T = np.where(bounds > 0, (low - margin) / bounds, np.inf)
+        best = np.inf
+        for p in np.argsort(T).tolist():
+            if T[p] >= best:
+                break
+            if not fresh[p]:
+                d = pin.computeDistance(self.gm, gdata, p).min_distance
+                low[p], fresh[p] = d * SHRINK, True
+                T[p] = (low[p] - margin) / bounds[p] if bounds[p] > 0 else np.inf
+            best = min(best, T[p])
+
     def segment_clearance_all_pairs(
         self, data: Any, gdata: Any, bounds: Array, floor: float, margin: float
     ) -> Clearance:
@@ -156,4 +327,4 @@ class PairDistances:
         return clearance
 
 
-__all__ = ["PairDistances", "Clearance"]
+__all__ = ["REPORT_TOL", "PairDistances", "Clearance"]

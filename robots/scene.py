@@ -396,12 +396,15 @@ class Scene:
         margin = as_scalar(margin, "margin", nonnegative=True)
         built, data, gdata = self._state()
         M = built.bounds_for(Q.min(axis=0), Q.max(axis=0))[1]
+        floor, eps = DISTANCE_FLOOR + margin, DISTANCE_MARGIN + margin
+        if not all_pairs and len(Q) > 1:
+            Q = np.ascontiguousarray(Q)
+            return built.pairs.certify_polyline(data, gdata, Q, M, floor, eps)
         make = (
             built.pairs.segment_clearance_all_pairs
             if all_pairs
             else built.pairs.segment_clearance
         )
-        floor, eps = DISTANCE_FLOOR + margin, DISTANCE_MARGIN + margin
 
         def clearance_for(dq: Array) -> Any:
             return make(data, gdata, M @ np.abs(dq), floor, eps)

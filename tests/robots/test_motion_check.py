@@ -22,6 +22,7 @@ from robots import (
     from_urdf,
     models,
 )
+from robots.distance import REPORT_TOL
 from robots.motion_check import DISTANCE_FLOOR, geometry_radii, pair_radii
 from robots.shapes import support_points
 
@@ -240,6 +241,47 @@ def test_broad_phase_agrees_with_the_all_pairs_reference():
         ref = scene.certify_path(np.stack([q_a, q_b]), all_pairs=True)
         assert fast.free == ref.free
         assert abs(fast.checks - ref.checks) <= 0.05 * ref.checks + 1
+
+
+def test_bounding_volume_bounds_never_exceed_the_pair_distances(urdf_scene):
+    for scene, seed in ((_workcell(models.ur5()), 20), (urdf_scene, 21)):
+        built, data, gdata = scene._state()
+        rng = np.random.default_rng(seed)
+        for _ in range(20):
+            q = scene.base_robot.random_q(rng)
+            pin.computeDistances(built.model, data, built.gm, gdata, q)
+            exact = np.array([r.min_distance for r in gdata.distanceResults])
+            low = built.pairs.lower_bounds(data)
+            assert (low <= exact + 1e-9).all()
+            # and they are not vacuous: far pairs get a positive bound
+            assert (low > 0).sum() >= 0.2 * low.size
+
+
+def test_a_dense_polyline_is_certified_soundly_with_its_smallest_distance():
+    # curved polylines (a sampled spline's chords): the lower bounds carried from
+    # vertex to vertex must never certify a clearance that dense sampling refutes
+    scene = _workcell(models.ur5())
+    rng = np.random.default_rng(19)
+    margin, outcomes = 2e-3, set()
+    for q_a, q_b in _segments(scene, rng, 12, 1.2):
+        bend = 0.5 * (q_a + q_b) + rng.normal(size=q_a.shape) * 0.15
+        s = np.linspace(0.0, 1.0, 40)[:, None]
+        Q = (1 - s) ** 2 * q_a + 2 * s * (1 - s) * bend + s**2 * q_b
+        rep = scene.certify_path(Q, margin=margin)
+        ref = scene.certify_path(Q, margin=margin, all_pairs=True)
+        outcomes.add(rep.free)
+        d_vertex = np.array([scene.distance(q) for q in Q])
+        if not rep.free:
+            assert not ref.free or d_vertex.min() < 0.01, "refused a clear path"
+            continue
+        # smallest vertex distance, to REPORT_TOL (+ the solver's tolerance)
+        assert d_vertex.min() - 1e-6 <= rep.distance <= d_vertex.min() + REPORT_TOL
+        for a, b in zip(Q[:-1], Q[1:], strict=True):
+            n = math.ceil(scene.displacement_bound(b - a, a) / 1e-3) + 2
+            for t in np.linspace(0.0, 1.0, n):
+                # every point is within 0.5 mm of point motion of a sample
+                assert scene.distance(a + t * (b - a)) >= margin - 5e-4
+    assert outcomes == {True, False}
 
 
 def _grazing_scene(gap: float):
