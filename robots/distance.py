@@ -191,7 +191,8 @@ class PairDistances:
         moving–moving pairs are bounded by the signed distance of the spheres,
         moving–fixed pairs by the signed distance of the sphere's centre from
         the box less the radius (penetration of the contained objects is at
-        most that of their bounding volumes). ``data`` holds the forward kinematics (``oMi``).
+        most that of their bounding volumes). ``data`` holds the forward
+        kinematics (``oMi``).
         """
         nj = self.model.njoints
         R = np.array([data.oMi[j].rotation for j in range(nj)])
