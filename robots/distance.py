@@ -246,14 +246,18 @@ class PairDistances:
             return MotionReport(True, None, None, np.inf, 0)
         B = np.abs(np.diff(Q, axis=0)) @ M.T  # (m - 1, p)
         compute, gm, model = pin.computeDistance, self.gm, self.model
-        pin.updateGeometryPlacements(model, data, gm, gdata, Q[0])
-        low = self.lower_bounds(data)
-        fresh = np.zeros(self.n_pairs, dtype=bool)
-        p0 = int(low.argmin())  # the likely nearest pair, exactly
-        dmin = float(compute(gm, gdata, p0).min_distance)
+        if len(Q) == 2:  # one segment: its stepping needs every pair anyway
+            d = self._all(data, gdata, Q[0])
+            low, fresh, dmin = d * SHRINK, np.ones(self.n_pairs, bool), float(d.min())
+        else:
+            pin.updateGeometryPlacements(model, data, gm, gdata, Q[0])
+            low = self.lower_bounds(data)
+            fresh = np.zeros(self.n_pairs, dtype=bool)
+            p0 = int(low.argmin())  # the likely nearest pair, exactly
+            dmin = float(compute(gm, gdata, p0).min_distance)
+            low[p0], fresh[p0] = dmin * SHRINK, True
         if dmin < floor:
             return MotionReport(False, 0, 0.0, dmin, 1)
-        low[p0], fresh[p0] = dmin * SHRINK, True
         checks, placed = 1, True
         for k in range(len(Q) - 1):
             short = low - B[k] <= floor
