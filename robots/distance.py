@@ -32,8 +32,8 @@ Array = NDArray[np.float64]
 #: tolerance of 1e-6, so a distance may read up to 1e-6·d too large.
 SHRINK = 1.0 - 1e-5
 #: Accuracy [m] of the smallest vertex distance :meth:`PairDistances.certify_polyline`
-#: reports: a pair whose lower bound falls within it of the smallest distance
-#: computed so far is computed again.
+#: reports: a pair whose lower bound falls more than it below the smallest
+#: distance computed so far is computed again.
 REPORT_TOL = 5e-4
 Clearance = Callable[[float, Array], tuple[float, float]]
 
@@ -228,9 +228,9 @@ class PairDistances:
         the bounding volumes of :meth:`lower_bounds` at the first vertex. A
         segment is free for pair p when ``low_p − B_p > floor`` at its start; at
         each vertex coal's exact distance is computed only for the pairs whose
-        bound does not cover the next segment, or is within ``REPORT_TOL`` of the
-        smallest distance so far (so the reported distance is the smallest
-        vertex distance to that accuracy). A segment the bounds cannot cover is
+        bound does not cover the next segment, or is more than ``REPORT_TOL``
+        below the smallest distance so far (so the reported distance is the
+        smallest vertex distance to that accuracy). A segment the bounds cannot cover is
         stepped as in :func:`certify_segment`, from the bounds made exact where
         they limit its first step (the steps of the all-pairs reference).
 
@@ -261,7 +261,7 @@ class PairDistances:
         checks, placed = 1, True
         for k in range(len(Q) - 1):
             short = low - B[k] <= floor
-            cand = np.flatnonzero((short | (low < dmin + REPORT_TOL)) & ~fresh)
+            cand = np.flatnonzero((short | (low < dmin - REPORT_TOL)) & ~fresh)
             if cand.size and not placed:
                 pin.updateGeometryPlacements(model, data, gm, gdata, Q[k])
                 checks, placed = checks + 1, True
@@ -273,7 +273,7 @@ class PairDistances:
                     return MotionReport(False, k, 0.0, float(d.min()), checks)
                 cand = cand[:0]
             for p in cand[np.argsort(low[cand])].tolist():
-                if not short[p] and low[p] >= dmin + REPORT_TOL:
+                if not short[p] and low[p] >= dmin - REPORT_TOL:
                     continue
                 dp = compute(gm, gdata, p).min_distance
                 if dp < floor:

@@ -10,8 +10,11 @@ Phases (each timed in ``metadata["plan"]["time"]``):
    one short crossing segment that crosses each differing singularity exactly
    once, and the plan becomes two legs, each kept inside its aspect.
 3. **search** — each leg: the straight segment if it is valid, else an OMPL
-   search (:mod:`planner.plan.search`) with the certified checks.
-4. **smoothing** — the greedy certified shortcut of each leg.
+   search (:mod:`planner.plan.search`) with the lazy checks (sampled
+   collisions, scaled σ bound).
+4. **smoothing** — greedy and random shortcuts of each leg under the same lazy
+   checks; then (timed as search) every segment of the result is certified
+   (collision and σ_min), a refuted one replaced by a certified sub-search.
 5. **timing** — :func:`planner.through` (time-optimal along the spline through
    the waypoints; velocity, acceleration and torque limits, the torques of the
    scene's payload robot when something is attached).
@@ -173,12 +176,14 @@ class _Plan:
         self.phase[name] = self.phase.get(name, 0.0) + time.perf_counter() - t
 
     def leg(self, qa: Array, qb: Array, seed: int | None, cap: float = np.inf) -> Array:
-        """Search one leg (direct segment or OMPL), then shorten it.
+        """Search one leg (direct segment or OMPL), shorten it, certify it.
 
-        Lazy first: the search accepts motions on the sampled pre-check (and
-        the σ walk with the scaled bound), then each segment of its path is
-        certified (collision and σ_min); one that fails is replaced by a search
-        between its ends with every motion certified. Shortcuts are certified.
+        Lazy first: the search and the shortcuts accept motions on the sampled
+        pre-check (and the σ walk with the scaled bound); then each segment of
+        the shortened path is certified (collision and σ_min), one that fails
+        being replaced by a search between its ends with every motion
+        certified (and a path that cannot be repaired by a certified search
+        from the start).
         """
         t = time.perf_counter()
         clear = self.base.clearance
@@ -190,12 +195,20 @@ class _Plan:
         self.checkers += [v, lazy]
         budget = min(cap, self.deadline - time.perf_counter())
         res = search(lazy, qa, qb, self.opts["planner"], budget, seed)
+        self.timed("search", t)
+        if res.waypoints is not None and not res.direct:
+            t = time.perf_counter()
+            res.waypoints = self._shorten(res.waypoints, lazy, seed)
+            self.timed("smoothing", t)
+        t = time.perf_counter()
         if res.waypoints is not None:
             repaired = self._repair(res.waypoints, v, seed)
             if repaired is None:  # a segment end too close to certify from
                 self.tried.append(f"certified {self.opts['planner']} from the start")
                 budget = self.deadline - time.perf_counter()
                 res = search(v, qa, qb, self.opts["planner"], budget, seed)
+                if res.waypoints is not None and not res.direct:
+                    res.waypoints = self._shorten(res.waypoints, v, seed)
             else:
                 res.waypoints = repaired
         self.timed("search", t)
@@ -210,20 +223,23 @@ class _Plan:
                 tried=list(self.tried),
                 time_budget=self.opts["time_budget"],
             )
-        t = time.perf_counter()
-        W = res.waypoints
-        if not res.direct:
-            W = greedy(W, v)
-            rng = np.random.default_rng(seed)
-            W = greedy(random_shortcuts(W, v, rng, deadline=self.deadline), v)
-        self.timed("smoothing", t)
-        return W
+        return res.waypoints
+
+    def _shorten(self, W: Array, checks: Validity, seed: int | None) -> Array:
+        """Greedy, random, greedy shortcuts of ``W`` under ``checks``."""
+        W = greedy(W, checks)
+        rng = np.random.default_rng(seed)
+        return greedy(random_shortcuts(W, checks, rng, deadline=self.deadline), checks)
 
     def _repair(self, W: Array, v: Validity, seed: int | None) -> Array | None:
-        """Replace the segments of W the certified checks refute by certified paths."""
+        """Replace the segments of W the certified checks refute by certified paths.
+
+        The segments of W passed the lazy checks (their collision samples
+        included), so only the certified parts run here.
+        """
         out = [W[:1]]
         for a, b in zip(W[:-1], W[1:], strict=True):
-            if v.motion(a, b):
+            if v.motion(a, b, precheck=False):
                 out.append(b[None])
                 continue
             self.tried.append(f"repair of a lazy {self.opts['planner']} segment")

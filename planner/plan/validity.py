@@ -148,6 +148,7 @@ class Validity:
         self.rows = None if robot.task_rows is None else list(robot.task_rows)
         self.states_checked = 0
         self.motions_checked = 0
+        self._known: dict[tuple[bytes, bytes], bool] = {}
 
     def sigma(self, q: Array) -> float:
         """Return σ_min of the task Jacobian at ``q``.
@@ -223,18 +224,33 @@ class Validity:
                 self.states_checked += 1
                 return self.sigma(qb) >= c
 
-    def motion(self, qa: Array, qb: Array) -> bool:
+    def motion(self, qa: Array, qb: Array, precheck: bool = True) -> bool:
         """Return True when the straight segment qa→qb is valid for this leg.
 
         Collision: the scene's certified ``check_motion`` (skipped when
         ``lazy``: then only the sampled pre-check); clearance: the σ walk
         (certified when ``rate_factor`` is 1); aspect: implied by the clearance
-        (σ_min > 0 all along, so no factor of det J changes sign).
+        (σ_min > 0 all along, so no factor of det J changes sign). Results are
+        remembered per segment (the smoothing asks for some segments twice).
+
+        Args:
+            qa: (n,) start of the segment.
+            qb: (n,) end of the segment.
+            precheck: sample the segment for collisions first (a fast
+                rejection; False for a segment whose samples were checked).
         """
+        key = (qa.tobytes(), qb.tobytes())
+        known = self._known.get(key)
+        if known is None:
+            known = self._motion(qa, qb, precheck)
+            self._known[key] = known
+        return known
+
+    def _motion(self, qa: Array, qb: Array, precheck: bool) -> bool:
         self.motions_checked += 1
         # cheap rejection first: a sampled configuration in collision refutes
         # the segment at once (the certified check would creep up to it)
-        m = int(np.max(np.abs(qb - qa)) / PRECHECK_STEP)
+        m = int(np.max(np.abs(qb - qa)) / PRECHECK_STEP) if precheck else 0
         for u in _bisection_order(m):
             self.states_checked += 1
             if self.scene.in_collision(qa + u * (qb - qa)):

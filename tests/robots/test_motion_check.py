@@ -274,13 +274,16 @@ def test_a_dense_polyline_is_certified_soundly_with_its_smallest_distance():
         if not rep.free:
             assert not ref.free or d_vertex.min() < 0.01, "refused a clear path"
             continue
-        # smallest vertex distance, to REPORT_TOL (+ the solver's tolerance)
-        assert d_vertex.min() - 1e-6 <= rep.distance <= d_vertex.min() + REPORT_TOL
+        dense = []
         for a, b in zip(Q[:-1], Q[1:], strict=True):
             n = math.ceil(scene.displacement_bound(b - a, a) / 1e-3) + 2
-            for t in np.linspace(0.0, 1.0, n):
-                # every point is within 0.5 mm of point motion of a sample
-                assert scene.distance(a + t * (b - a)) >= margin - 5e-4
+            dense += [scene.distance(a + t * (b - a)) for t in np.linspace(0, 1, n)]
+        # every point is within 0.5 mm of point motion of a sample
+        assert min(dense) >= margin - 5e-4
+        # the smallest distance: that of the vertices to REPORT_TOL (or less, at
+        # a point between them), never below the path's (+ the solver tolerance)
+        assert min(dense) - REPORT_TOL - 1e-6 <= rep.distance
+        assert rep.distance <= d_vertex.min() + REPORT_TOL
     assert outcomes == {True, False}
 
 
