@@ -11,10 +11,11 @@ Phases (each timed in ``metadata["plan"]["time"]``):
    once, and the plan becomes two legs, each kept inside its aspect.
 3. **search** — each leg: the straight segment if it is valid, else an OMPL
    search (:mod:`planner.plan.search`) with the lazy checks (sampled
-   collisions, scaled σ bound).
-4. **smoothing** — greedy and random shortcuts of each leg under the same lazy
-   checks; then (timed as search) every segment of the result is certified
-   (collision and σ_min), a refuted one replaced by a certified sub-search.
+   collisions, scaled σ bound); the greedy shortcut of its path under the same
+   checks; then every kept segment is certified (collision and σ_min), where
+   one fails the path's own segments are, and a refuted one is replaced by a
+   certified sub-search.
+4. **smoothing** — certified random shortcuts and a certified greedy pass.
 5. **timing** — :func:`planner.through` (time-optimal along the spline through
    the waypoints; velocity, acceleration and torque limits, the torques of the
    scene's payload robot when something is attached).
@@ -50,7 +51,7 @@ from ..trajectory import Trajectory
 from .aspects import Aspects, sign_rows
 from .goal import choose_goal
 from .search import check_planner, search
-from .smoothing import greedy, random_shortcuts
+from .smoothing import greedy, greedy_indices, random_shortcuts
 from .validity import SEARCH_RATE_FACTOR, Validity
 from .verify import Verdict, refine, verify
 
@@ -178,12 +179,11 @@ class _Plan:
     def leg(self, qa: Array, qb: Array, seed: int | None, cap: float = np.inf) -> Array:
         """Search one leg (direct segment or OMPL), shorten it, certify it.
 
-        Lazy first: the search and the shortcuts accept motions on the sampled
-        pre-check (and the σ walk with the scaled bound); then each segment of
-        the shortened path is certified (collision and σ_min), one that fails
-        being replaced by a search between its ends with every motion
-        certified (and a path that cannot be repaired by a certified search
-        from the start).
+        Lazy first: the search and its greedy shortcut accept motions on the
+        sampled pre-check (and the σ walk with the scaled bound); then the
+        path is certified segment by segment (:meth:`_repair`; a path that
+        cannot be repaired is replaced by a certified search from the start),
+        and shortened by certified random shortcuts.
         """
         t = time.perf_counter()
         clear = self.base.clearance
@@ -196,19 +196,15 @@ class _Plan:
         budget = min(cap, self.deadline - time.perf_counter())
         res = search(lazy, qa, qb, self.opts["planner"], budget, seed)
         self.timed("search", t)
-        if res.waypoints is not None and not res.direct:
-            t = time.perf_counter()
-            res.waypoints = self._shorten(res.waypoints, lazy, seed)
-            self.timed("smoothing", t)
         t = time.perf_counter()
         if res.waypoints is not None:
-            repaired = self._repair(res.waypoints, v, seed)
+            W = res.waypoints
+            keep = [0, len(W) - 1] if res.direct else greedy_indices(W, lazy)
+            repaired = self._repair(W, keep, v, seed)
             if repaired is None:  # a segment end too close to certify from
                 self.tried.append(f"certified {self.opts['planner']} from the start")
                 budget = self.deadline - time.perf_counter()
                 res = search(v, qa, qb, self.opts["planner"], budget, seed)
-                if res.waypoints is not None and not res.direct:
-                    res.waypoints = self._shorten(res.waypoints, v, seed)
             else:
                 res.waypoints = repaired
         self.timed("search", t)
@@ -223,32 +219,45 @@ class _Plan:
                 tried=list(self.tried),
                 time_budget=self.opts["time_budget"],
             )
-        return res.waypoints
+        t = time.perf_counter()
+        W = res.waypoints
+        if not res.direct and W.shape[0] > 2:
+            rng = np.random.default_rng(seed)
+            W = greedy(random_shortcuts(W, v, rng, deadline=self.deadline), v)
+        self.timed("smoothing", t)
+        return W
 
-    def _shorten(self, W: Array, checks: Validity, seed: int | None) -> Array:
-        """Greedy, random, greedy shortcuts of ``W`` under ``checks``."""
-        W = greedy(W, checks)
-        rng = np.random.default_rng(seed)
-        return greedy(random_shortcuts(W, checks, rng, deadline=self.deadline), checks)
+    def _repair(
+        self, W: Array, keep: list[int], v: Validity, seed: int | None
+    ) -> Array | None:
+        """Certify the lazy path W shortened to ``W[keep]``; repair what fails.
 
-    def _repair(self, W: Array, v: Validity, seed: int | None) -> Array | None:
-        """Replace the segments of W the certified checks refute by certified paths.
-
-        The segments of W passed the lazy checks (their collision samples
-        included), so only the certified parts run here.
+        Each kept segment ``W[i] → W[j]`` (a lazy greedy shortcut) is certified;
+        where it fails, the lazy path's own segments ``W[i..j]`` are, and a
+        segment the certified checks refute is replaced by a certified search
+        between its ends. The lazy checks sampled every segment for collisions
+        already, so only the certified parts run here.
         """
         out = [W[:1]]
-        for a, b in zip(W[:-1], W[1:], strict=True):
-            if v.motion(a, b, precheck=False):
-                out.append(b[None])
+        for i, j in zip(keep[:-1], keep[1:], strict=True):
+            if j > i + 1 and v.motion(W[i], W[j], precheck=False):
+                out.append(W[j][None])
                 continue
-            self.tried.append(f"repair of a lazy {self.opts['planner']} segment")
-            budget = min(REPAIR_BUDGET, self.deadline - time.perf_counter())
-            sub = search(v, a, b, self.opts["planner"], budget, seed)
-            if sub.waypoints is None:
-                return None
-            out.append(sub.waypoints[1:])
+            for k in range(i, j):
+                piece = self._certify(W[k], W[k + 1], v, seed)
+                if piece is None:
+                    return None
+                out.append(piece)
         return np.vstack(out)
+
+    def _certify(self, a: Array, b: Array, v: Validity, seed: int | None) -> Any:
+        """The segment a→b if certified, else a certified path (without a), or None."""
+        if v.motion(a, b, precheck=False):
+            return b[None]
+        self.tried.append(f"repair of a lazy {self.opts['planner']} segment")
+        budget = min(REPAIR_BUDGET, self.deadline - time.perf_counter())
+        sub = search(v, a, b, self.opts["planner"], budget, seed)
+        return None if sub.waypoints is None else sub.waypoints[1:]
 
 
 def _chains(P: _Plan, qs: Array, qg: Array, rng: np.random.Generator) -> Any:

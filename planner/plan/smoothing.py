@@ -24,21 +24,30 @@ Array = NDArray[np.float64]
 SHORTCUT_TRIES = 12
 
 
-def greedy(W: Array, validity: Validity) -> Array:
-    """Return the greedy certified shortcut of the path ``W`` (m, n).
+def greedy_indices(W: Array, validity: Validity) -> list[int]:
+    """Return the indices of the waypoints the greedy shortcut of ``W`` keeps.
 
     From each kept waypoint it jumps to the farthest later one joined to it by
-    a valid straight segment; the ends stay, every segment stays valid.
+    a valid straight segment (the next one when none is); the ends stay.
     """
-    out = [W[0]]
+    out = [0]
     i, m = 0, W.shape[0]
     while i < m - 1:
         j = m - 1
         while j > i + 1 and not validity.motion(W[i], W[j]):
             j -= 1
-        out.append(W[j])
+        out.append(j)
         i = j
-    return np.array(out)
+    return out
+
+
+def greedy(W: Array, validity: Validity) -> Array:
+    """Return the greedy certified shortcut of the path ``W`` (m, n).
+
+    The waypoints of :func:`greedy_indices`: the ends stay, every segment of a
+    valid path stays valid.
+    """
+    return W[greedy_indices(W, validity)]
 
 
 def _point(W: Array, cum: Array, x: float) -> tuple[int, Array]:
