@@ -15,7 +15,8 @@ the tool move with it. Which pairs are checked:
 
 Distances are signed (negative in penetration for primitive pairs; see
 :mod:`robots.shapes` for meshes) and computed by coal through pinocchio
-(``pin.computeDistances``/``pin.computeCollisions``). ``check_motion`` is the
+(``pin.computeDistances``/``pin.computeCollisions``, the latter through an AABB-tree
+broad phase). ``check_motion`` is the
 certified segment check of :mod:`robots.motion_check`.
 
 An attached object's ``mass``, ``com`` (in the object's frame) and ``inertia``
@@ -56,6 +57,7 @@ from .scene_geometry import (
 from .shapes import Shape, check_shape, coal_geometry
 from .validation import as_array, as_scalar, as_transform, as_vector
 
+_BroadPhase = pin.BroadPhaseManager_DynamicAABBTreeCollisionManager
 Array = NDArray[np.float64]
 
 
@@ -273,7 +275,16 @@ class Scene:
             local.built = built
             local.data = built.model.createData()
             local.gdata = pin.GeometryData(built.gm)
+            local.broad = None
         return built, local.data, local.gdata
+
+    def _broad_phase(self) -> Any:
+        """This thread's AABB-tree broad phase over the scene's geometry."""
+        built, _, gdata = self._state()
+        local = self._local
+        if local.broad is None:
+            local.broad = _BroadPhase(built.model, built.gm, gdata)
+        return local.broad
 
     def _distance_fn(self) -> tuple[SceneGeometry, Any]:
         built, data, gdata = self._state()
@@ -291,12 +302,17 @@ class Scene:
 
     # -------------------------------------------------------------- queries
     def in_collision(self, q: Any) -> bool:
-        """Return True when any checked pair is in contact at ``q`` (n,)."""
+        """Return True when any checked pair is in contact at ``q`` (n,).
+
+        Through coal's AABB-tree broad phase (only the checked pairs whose
+        bounding boxes overlap reach the exact test).
+        """
         q = self._q(q)
         built, data, gdata = self._state()
         if built.n_pairs == 0:
             return False
-        return bool(pin.computeCollisions(built.model, data, built.gm, gdata, q, True))
+        broad = self._broad_phase()
+        return bool(pin.computeCollisions(built.model, data, broad, q, True))
 
     def collisions(self, q: Any) -> list[tuple[str, str]]:
         """Return the colliding body pairs at ``q`` by name (each pair once)."""

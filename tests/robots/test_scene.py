@@ -108,6 +108,24 @@ def test_pickle_and_threads_give_the_same_answers() -> None:
     assert [o.name for o in copy.obstacles] == ["box"]
 
 
+def test_in_collision_agrees_with_every_pair_tested_exactly() -> None:
+    # the broad phase may only skip pairs that cannot touch: the answer is the
+    # one of coal's exact test of every checked pair (Scene.collisions)
+    scene = Scene(models.ur5())
+    scene.add(Box((2.0, 2.0, 0.05)), _at(0, 0, -0.025), name="table")
+    scene.add(Box((0.01, 0.6, 0.5)), _at(0.45, 0.0, 0.25), name="wall")
+    scene.add(Sphere(0.08), _at(-0.35, -0.1, 0.5), name="ball")
+    scene.attach(Capsule(0.02, 0.1), _at(0, 0, 0.08), name="part")
+    rng = np.random.default_rng(3)
+    hits = 0
+    for _ in range(300):
+        q = scene.base_robot.random_q(rng)
+        pairs = scene.collisions(q)  # every pair, exactly (no broad phase)
+        assert scene.in_collision(q) == bool(pairs)
+        hits += bool(pairs)
+    assert 30 < hits < 270  # both answers were exercised
+
+
 def _skew(v: np.ndarray) -> np.ndarray:
     return np.array([[0, -v[2], v[1]], [v[2], 0, -v[0]], [-v[1], v[0], 0]])
 
