@@ -54,6 +54,7 @@ SEARCH_RATE_FACTOR = 0.35
 PRECHECK_STEP = 0.05
 
 _dsyev = lapack.dsyev
+_LWA = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
 
 
 def _bisection_order(m: int) -> list[float]:
@@ -145,6 +146,7 @@ class Validity:
         lo, hi = robot.qlim[:, 0], robot.qlim[:, 1]
         self.lo, self.hi = lo, hi
         self.L = jacobian_lipschitz(robot)
+        self._model, self._tool = robot.model, robot.tool_frame_id
         self.rows = None if robot.task_rows is None else list(robot.task_rows)
         self.states_checked = 0
         self.motions_checked = 0
@@ -157,7 +159,9 @@ class Validity:
         or ``Jᵀ J`` when J has fewer columns than rows), accurate to about
         1e-8 (ample for clearances ≥ 1e-4).
         """
-        J = self.robot.jacobian(q)
+        # the robot's jacobian without re-validating q (checked by the caller)
+        J = pin.computeFrameJacobian(self._model, self.robot.data, q, self._tool, _LWA)
+        J = J.reshape(6, -1)  # pinocchio returns (6,) for a one-joint arm
         if self.rows is not None:
             J = J[self.rows]
         G = J @ J.T if J.shape[0] <= J.shape[1] else J.T @ J
