@@ -11,7 +11,7 @@
                   --out TRAJ.{npz,csv,json} [URDF OPTIONS]
     armtrack --version
 
-``ROBOT`` is a catalog name (``armtrack info --list``) or a robot description file
+``ROBOT`` is a catalog name (``robots.models.CATALOG``) or a robot description file
 (``.yaml``) or a ``.urdf``. URDF OPTIONS (``.urdf`` robots only): ``--tip FRAME``
 (the tip frame; ``NAME@TYPE`` when frames share the name), ``--joints NAME
 [NAME ...]`` (the arm joints; one name with ``--srdf`` is an SRDF group),
