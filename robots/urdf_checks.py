@@ -20,11 +20,12 @@ from typing import Any
 import numpy as np
 
 from .errors import InvalidURDF
+from .robot import MAX_JOINTS
 
 #: Largest number of movable joints accepted (pinocchio runs out of memory or
-#: crashes on chains of 1 000–5 000 joints; 400 took 9 s and 4.1 GB). The same
-#: bound as DH tables (helper C's public constant replaces this one when it lands).
-MAX_URDF_JOINTS = 128
+#: crashes on chains of 1 000–5 000 joints; 400 took 9 s and 4.1 GB): the same
+#: bound as DH tables and description files, :data:`robots.robot.MAX_JOINTS`.
+MAX_URDF_JOINTS = MAX_JOINTS
 #: Largest number of ``<joint>`` elements, fixed ones included.
 MAX_URDF_ELEMENTS = 8 * MAX_URDF_JOINTS
 #: Largest URDF text accepted [bytes].
