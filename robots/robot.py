@@ -450,8 +450,12 @@ class Robot(JointSpace):
         new.model = self.model.copy()
         new._tls = _ThreadData(new.model)
         new.links = None if self.links is None else list(self.links)
-        for attr in ("base", "tool", "alim", "jlim", "default_q"):
-            setattr(new, attr, np.array(getattr(self, attr)))
+        for attr in ("base", "tool", "alim", "jlim", "default_q", "viscous", "coulomb"):
+            if getattr(self, attr, None) is not None:
+                setattr(new, attr, np.array(getattr(self, attr)))
+        for attr in ("limits_source", "locked_joints"):
+            if isinstance(getattr(self, attr, None), dict):
+                setattr(new, attr, dict(getattr(self, attr)))
         return new
 
     def to_urdf(self, path: str | None = None) -> str:

@@ -17,7 +17,7 @@ import pytest
 from erd import robot_file, share_dir
 
 from planner import ik, pick_and_place, ptp, through
-from robots import from_urdf
+from robots import from_urdf, models
 
 TOL = 1e-12
 BAXTER_LEFT = ["left_s0", "left_s1", "left_e0", "left_e1", "left_w0", "left_w1"]
@@ -325,3 +325,14 @@ def test_to_urdf_round_trip_of_a_loaded_robot(loaded):
         np.testing.assert_allclose(
             back.coriolis(q, v) @ v, robot.coriolis(q, v) @ v, atol=1e-12
         )
+
+
+def test_copy_does_not_share_friction_arrays_or_limit_records():
+    robot = models.ur5()
+    robot.viscous = np.full(robot.n, 0.5)
+    robot.limits_source = {"acceleration": "derived"}
+    twin = robot.copy()
+    twin.viscous[0] = 9.0
+    twin.limits_source["acceleration"] = "changed"
+    assert robot.viscous[0] == 0.5
+    assert robot.limits_source == {"acceleration": "derived"}
