@@ -120,9 +120,15 @@ class Aspects:
         changes = np.sum(F[1:] != F[:-1], axis=0)
         return {k: int(c) for k, c in zip(self.kinds, changes, strict=True)}
 
-    def _gradient(self, q: Array, idx: list[int], h: float = 1e-7) -> Array:
-        """Forward-difference gradient of the factors ``idx`` (k, n)."""
-        f0 = self.factors(q)[idx]
+    def _gradient(
+        self, q: Array, idx: list[int], h: float = 1e-7, f0: Array | None = None
+    ) -> Array:
+        """Forward-difference gradient of the factors ``idx`` (k, n).
+
+        ``f0``: the factors ``idx`` at ``q`` when already known.
+        """
+        if f0 is None:
+            f0 = self.factors(q)[idx]
         G = np.empty((len(idx), q.size))
         for j in range(q.size):
             e = np.zeros(q.size)
@@ -136,7 +142,7 @@ class Aspects:
             f = self.factors(x)[idx]
             if np.max(np.abs(f)) < 1e-12:
                 return x
-            G = self._gradient(x, idx)
+            G = self._gradient(x, idx, f0=f)
             step = np.linalg.lstsq(G, -f, rcond=None)[0]
             if not np.all(np.isfinite(step)):
                 return None
@@ -166,7 +172,8 @@ class Aspects:
                 line toward it).
             sigma: σ_min of a configuration.
             accept: collision (and limits) test of a candidate segment
-                ``(q_a, q_b)``; True when it is free.
+                ``(q_a, q_b)``; True when it is free (the crossing point ``x``
+                alone is tested first, as ``accept(x, x)``).
             clearance: σ_min both ends must clear.
             rng: seeded generator of the extra Newton seeds.
             tries: Newton seeds to try (line points first, then random).
@@ -202,6 +209,8 @@ class Aspects:
                 x0 = rng.uniform(lo, hi)
             x = self._zero(x0, idx)
             if x is None or np.any(x < lo) or np.any(x > hi):
+                continue
+            if not accept(x, x):  # every segment through x would be refused
                 continue
             found = self._segment(x, idx, keep, s_start, s_goal, sigma, clearance)
             if found is not None and accept(found.q_a, found.q_b):
