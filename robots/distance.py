@@ -166,9 +166,10 @@ class PairDistances:
             radius.append(float(np.linalg.norm(hi - c)))
             half.append(0.5 * (hi - lo))
             rot.append(g.placement.rotation)
-        joint = np.array([g.parentJoint for g in objs])
-        first = np.array([cp.first for cp in self.gm.collisionPairs])
-        second = np.array([cp.second for cp in self.gm.collisionPairs])
+        joint = np.array([g.parentJoint for g in objs], dtype=int)
+        pairs = self.gm.collisionPairs
+        first = np.array([cp.first for cp in pairs], dtype=int)
+        second = np.array([cp.second for cp in pairs], dtype=int)
         fixed_b = joint[second] == 0
         # a fixed body listed first: swap so the fixed one is always "b"
         swap = (joint[first] == 0) & ~fixed_b
@@ -177,9 +178,10 @@ class PairDistances:
         self._a, self._b = a, b
         self._fixed = joint[b] == 0
         self._joint = joint
-        self._centre = np.array(centre)
-        self._radius = np.array(radius)
-        self._half, self._rot = np.array(half), np.array(rot)
+        self._centre = np.array(centre, dtype=float).reshape(-1, 3)
+        self._radius = np.array(radius, dtype=float)
+        self._half = np.array(half, dtype=float).reshape(-1, 3)
+        self._rot = np.array(rot, dtype=float).reshape(-1, 3, 3)
         finite = np.isfinite(self._radius) & np.isfinite(self._half).all(axis=1)
         self._finite = finite[a] & finite[b]
 
