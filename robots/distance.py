@@ -14,6 +14,13 @@ computed, so contact is never missed. The clearance equals the all-pairs
 computation's (:meth:`PairDistances.segment_clearance_all_pairs`, the plain
 reference; up to the distance solver's tolerance), usually after one to three
 exact distances per sample instead of all of them.
+
+Along a polyline of many short segments (a sampled spline),
+:meth:`PairDistances.certify_polyline` carries the per-pair lower bounds from
+vertex to vertex (each segment lowers pair p's by ``B_p``), starting from
+bounding volumes (spheres around moving geometry, boxes for fixed geometry) at
+the first vertex, and computes a pair exactly only where its bound no longer
+covers the next segment.
 """
 
 from __future__ import annotations
