@@ -67,6 +67,8 @@ STATE_MARGIN = 1.2
 LEG_BUDGET = 1.0
 #: Time budget [s] of the certified search that repairs one lazy segment.
 REPAIR_BUDGET = 0.5
+#: Crossing segments tried per factor when the factors are crossed one at a time.
+STEP_CANDIDATES = 3
 #: TOPP grid intervals of the timing (``planner.through``'s ``n_grid``).
 N_GRID = 200
 
@@ -265,8 +267,8 @@ def _chains(P: _Plan, qs: Array, qg: Array, rng: np.random.Generator) -> Any:
 
     First single segments crossing every differing singularity together (one
     per Newton seed that gives a free one); then one factor at a time (each
-    order of the factors), the segments joined by legs planned in the
-    intermediate aspects.
+    order of the factors, up to ``STEP_CANDIDATES`` segments per factor), the
+    segments joined by legs planned in the intermediate aspects.
     """
     assert P.aspects is not None
     base, A = P.base, P.aspects
@@ -282,16 +284,20 @@ def _chains(P: _Plan, qs: Array, qg: Array, rng: np.random.Generator) -> Any:
     for c in A.crossings(qs, qg, base.sigma, accept, base.clearance, rng):
         yield [c]
     P.tried.append(f"single segments crossing {', '.join(kinds)}")
+
+    def one_at_a_time(q: Array, order: tuple[str, ...]) -> Any:
+        if not order:
+            yield []
+            return
+        found = A.crossings(
+            q, qg, base.sigma, accept, base.clearance, rng, 40, [order[0]]
+        )
+        for c in itertools.islice(found, STEP_CANDIDATES):
+            for rest in one_at_a_time(c.q_b, order[1:]):
+                yield [c, *rest]
+
     for order in itertools.permutations(kinds) if len(kinds) > 1 else []:
-        chain, q = [], qs
-        for k in order:
-            c = A.find_crossing(q, qg, base.sigma, accept, base.clearance, rng, 15, [k])
-            if c is None:
-                break
-            chain.append(c)
-            q = c.q_b
-        else:
-            yield chain
+        yield from one_at_a_time(qs, order)
         P.tried.append(f"crossings one at a time in the order {', '.join(order)}")
 
 
