@@ -119,17 +119,32 @@ def _limited_step(
 def check_exact(P: Problem, q: Array, S: Settings) -> AttemptResult:
     """FK check of a closed-form start (no Jacobian; its σ_min is computed later).
 
-    Converged when the base-frame errors ``‖p_d − p‖`` and ``‖log3(R_d Rᵀ)‖``
-    are within the tolerances; otherwise the caller runs an attempt from q.
+    Converged when the base-frame errors ``‖p_d − p‖`` and the rotation angle θ
+    between ``R_d`` and ``R`` are within the tolerances; otherwise the caller
+    runs an attempt from q. θ comes from ``‖R_d − R‖_F² = 8 sin²(θ/2)`` (exact
+    for rotation matrices, accurate at small angles, no logarithm), on floats.
     """
     pin.forwardKinematics(P.model, P.data, q)
-    M = pin.updateFramePlacement(P.model, P.data, P.fid)
-    a, b, c = (P.p_t - M.translation).tolist()
-    x, y, z = pin.log3(P.R_t.dot(M.rotation.T)).tolist()
-    pe2 = a * a + b * b + c * c
-    re2 = x * x + y * y + z * z
-    ok = pe2 <= S.tp2 and re2 <= S.tr2
-    return AttemptResult(q, 0, math.sqrt(pe2), math.sqrt(re2), ok, (), q)
+    M = pin.updateFramePlacement(P.model, P.data, P.fid).homogeneous.tolist()
+    (a, b, c, x), (d, e, f, y), (g, h, i, z), _ = M
+    (A, B, C, X), (D, E, F, Y), (G, H, I, Z), _ = P.T.tolist()
+    x, y, z = X - x, Y - y, Z - z
+    pe2 = x * x + y * y + z * z
+    a, b, c, d, e, f, g, h, i = (
+        A - a,
+        B - b,
+        C - c,
+        D - d,
+        E - e,
+        F - f,
+        G - g,
+        H - h,
+        I - i,
+    )
+    s = a * a + b * b + c * c + d * d + e * e + f * f + g * g + h * h + i * i
+    re = 2.0 * math.asin(min(1.0, math.sqrt(0.125 * s)))
+    ok = pe2 <= S.tp2 and re * re <= S.tr2
+    return AttemptResult(q, 0, math.sqrt(pe2), re, ok, (), q)
 
 
 def fast_attempt(

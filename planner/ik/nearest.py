@@ -21,7 +21,6 @@ from .analytic import (
     _UR,
     _flange_target,
     _matches,
-    _planar_signed,
     ur_arm_plane,
 )
 
@@ -32,16 +31,21 @@ _TWO_PI = 2.0 * math.pi
 
 
 def near_constants(robot: Any) -> Any:
-    """Return (solver, DH offsets, DH lengths) of :func:`nearest_branch`, or None."""
+    """Return (solver, DH offsets, DH lengths, any offset) of :func:`nearest_branch`.
+
+    None for a robot without a UR or elbow/spherical-wrist DH table.
+    """
     structure = getattr(robot, "structure", None)
     L = getattr(robot, "links", None)
     if structure == "ur" and _matches(robot, _UR):
-        dims = (L[0].d, L[1].a, L[2].a, L[3].d, L[4].d, L[5].d)
-        return (_ur_near_rows, [Lk.theta + Lk.offset for Lk in L], dims)
-    if structure == "elbow_spherical_wrist" and _matches(robot, _ELBOW):
-        dims = (L[0].d, L[1].a, L[2].a, L[5].d)
-        return (_elbow_near_rows, [Lk.theta + Lk.offset for Lk in L], dims)
-    return None
+        solver: Any = _ur_near_rows
+        dims: tuple[float, ...] = (L[0].d, L[1].a, L[2].a, L[3].d, L[4].d, L[5].d)
+    elif structure == "elbow_spherical_wrist" and _matches(robot, _ELBOW):
+        solver, dims = _elbow_near_rows, (L[0].d, L[1].a, L[2].a, L[5].d)
+    else:
+        return None
+    offs = [Lk.theta + Lk.offset for Lk in L]
+    return (solver, offs, dims, any(o != 0.0 for o in offs))
 
 
 def nearest_branch(
@@ -78,14 +82,20 @@ def nearest_branch(
     c = near_constants(robot) if consts is None else consts
     if c is None:
         return None
-    near, offs, dims = c
-    row = near(dims, offs, _flange_target(robot, T), ref)
+    near, offs, dims, shifted = c
+    if shifted:  # the reference's DH angles
+        ref_dh = [x + o for x, o in zip(ref, offs, strict=True)]
+        row = near(dims, offs, _flange_target(robot, T), ref_dh)
+        if row is not None:
+            row = [x - o for x, o in zip(row, offs, strict=True)]
+    else:
+        row = near(dims, offs, _flange_target(robot, T), ref)
     if row is None:
         return None
+    # each joint on the turn nearest ref, then one turn in if that is outside
     out = []
-    for x, o, r, a, b in zip(row, offs, ref, lo, hi, strict=True):
-        x -= o
-        x = r + ((x - r + math.pi) % _TWO_PI - math.pi)
+    for x, r, a, b in zip(row, ref, lo, hi, strict=True):
+        x = r + ((x - r + _PI) % _TWO_PI - _PI)
         if x > b:
             x -= _TWO_PI
         elif x < a:
@@ -97,92 +107,102 @@ def nearest_branch(
 
 
 def _ur_near_rows(
-    dims: tuple[float, ...], o: list[float], M: Array, ref: list[float]
+    dims: tuple[float, ...], o: list[float], M: Array, r: list[float]
 ) -> list[float] | None:
-    """The UR branch nearest ``ref`` (DH lengths, offsets, flange target)."""
-    r = [x + y for x, y in zip(ref, o, strict=True)]  # reference DH angles
+    """The UR branch nearest ``r`` (DH lengths, offsets, flange target, DH ref)."""
     d1, a2, a3, d4, d5, d6 = dims
+    r0, r1, r2, r3, r4, r5 = r
     (x6x, y6x, z6x, px), (x6y, y6y, z6y, py), (x6z, y6z, z6z, pz), _ = M.tolist()
     F = (x6x, y6x, z6x, x6y, y6y, z6y, x6z, y6z, z6z)
-    p5x, p5y, p5z = px - d6 * z6x, py - d6 * z6y, pz - d6 * z6z
+    p5 = (px - d6 * z6x, py - d6 * z6y, pz - d6 * z6z)
+    p5x, p5y = p5[0], p5[1]
     rho = math.hypot(p5x, p5y)
     if rho < abs(d4) - 1e-12:
         return None
     phi = math.atan2(p5y, p5x)
     beta = math.asin(max(-1.0, min(1.0, d4 / rho))) if rho > 0 else 0.0
-    ta, tb = phi + beta, phi + math.pi - beta
-    # the nearer choice first; the other where the nearer has no solution
-    for th1 in (
-        (ta, tb)
-        if abs((ta - r[0] + _PI) % _TWO_PI - _PI)
-        <= abs((tb - r[0] + _PI) % _TWO_PI - _PI)
-        else (tb, ta)
-    ):
+    ta, tb = phi + beta, phi + _PI - beta
+    if abs((ta - r0 + _PI) % _TWO_PI - _PI) > abs((tb - r0 + _PI) % _TWO_PI - _PI):
+        ta, tb = tb, ta
+    # the nearer shoulder first; the other where the nearer has no solution
+    for th1 in (ta, tb):
         s1, c1 = math.sin(th1), math.cos(th1)
         c5 = max(-1.0, min(1.0, z6x * s1 - z6y * c1))
         zx = x6x * s1 - x6y * c1
         zy = y6x * s1 - y6y * c1
-        s5abs = math.sqrt(max(0.0, 1.0 - c5 * c5))
-        wrists = []
-        if s5abs > 1e-9:
-            for s5 in (s5abs, -s5abs):
-                th5 = math.atan2(s5, c5)
-                th6 = math.atan2(-zy / s5, zx / s5)
-                dist = abs((th5 - r[4] + _PI) % _TWO_PI - _PI) + abs(
-                    (th6 - r[5] + _PI) % _TWO_PI - _PI
-                )
-                wrists.append((dist, s5, th5, th6))
-            if wrists[1][0] < wrists[0][0]:
-                wrists.reverse()
+        s5 = math.sqrt(max(0.0, 1.0 - c5 * c5))
+        if s5 > 1e-9:
+            # the wrist signs ±s5, the nearer first
+            th5 = math.atan2(s5, c5)
+            th6 = math.atan2(-zy / s5, zx / s5)
+            th5b = math.atan2(-s5, c5)
+            th6b = math.atan2(zy / s5, -zx / s5)
+            if abs((th5b - r4 + _PI) % _TWO_PI - _PI) + abs(
+                (th6b - r5 + _PI) % _TWO_PI - _PI
+            ) < abs((th5 - r4 + _PI) % _TWO_PI - _PI) + abs(
+                (th6 - r5 + _PI) % _TWO_PI - _PI
+            ):
+                wrists = ((-s5, th5b, th6b), (s5, th5, th6))
+            else:
+                wrists = ((s5, th5, th6), (-s5, th5b, th6b))
         else:
-            wrists.append((0.0, 0.0, math.atan2(0.0, c5), 0.0))
-        for _, s5, th5, th6 in wrists:
-            x, y, th234 = ur_arm_plane(F, (p5x, p5y, p5z), d1, d5, c1, s1, c5, s5, th6)
-            pick = None
-            for th2, th3 in _planar_signed(a2, a3, x, y):
-                th4 = th234 - th2 - th3
-                dist = (
-                    abs((th2 - r[1] + _PI) % _TWO_PI - _PI)
-                    + abs((th3 - r[2] + _PI) % _TWO_PI - _PI)
-                    + abs((th4 - r[3] + _PI) % _TWO_PI - _PI)
-                )
-                if pick is None or dist < pick[0]:
-                    pick = (dist, th2, th3, th4)
-            if pick is not None:
-                return [th1, pick[1], pick[2], pick[3], th5, th6]
+            wrists = ((0.0, math.atan2(0.0, c5), 0.0),)
+        for s5, th5, th6 in wrists:
+            x, y, th234 = ur_arm_plane(F, p5, d1, d5, c1, s1, c5, s5, th6)
+            elbows = _elbows(a2, a3, x, y)
+            if elbows is None:
+                continue
+            th2, th2b, t3 = elbows
+            th4 = th234 - th2 - t3
+            if th2b is not None:
+                th4b = th234 - th2b + t3
+                if (
+                    abs((th2b - r1 + _PI) % _TWO_PI - _PI)
+                    + abs((-t3 - r2 + _PI) % _TWO_PI - _PI)
+                    + abs((th4b - r3 + _PI) % _TWO_PI - _PI)
+                ) < (
+                    abs((th2 - r1 + _PI) % _TWO_PI - _PI)
+                    + abs((t3 - r2 + _PI) % _TWO_PI - _PI)
+                    + abs((th4 - r3 + _PI) % _TWO_PI - _PI)
+                ):
+                    return [th1, th2b, -t3, th4b, th5, th6]
+            return [th1, th2, t3, th4, th5, th6]
     return None
 
 
 def _elbow_near_rows(
-    dims: tuple[float, ...], o: list[float], M: Array, ref: list[float]
+    dims: tuple[float, ...], o: list[float], M: Array, r: list[float]
 ) -> list[float] | None:
-    """The elbow branch nearest ``ref`` (DH lengths, offsets, flange target)."""
-    r = [x + y for x, y in zip(ref, o, strict=True)]
+    """The elbow branch nearest ``r`` (DH lengths, offsets, flange target, DH ref)."""
     d1, a2, a3, d6 = dims
+    r0, r1, r2, r3, r4, r5 = r
     (r00, r01, r02, px), (r10, r11, r12, py), (r20, r21, r22, pz), _ = M.tolist()
     xc, yc, zc = px - d6 * r02, py - d6 * r12, pz - d6 * r22 - d1
     rho = math.hypot(xc, yc)
     phi = math.atan2(yc, xc) if rho > 1e-12 else o[0]
-    shoulders = [(phi, 1.0), (phi + math.pi, -1.0)]
-    if abs((phi + math.pi - r[0] + _PI) % _TWO_PI - _PI) < abs(
-        (phi - r[0] + _PI) % _TWO_PI - _PI
+    # the shoulder (θ1 = φ reaching forward, φ + π backward), the nearer first,
+    # the other where the nearer has no elbow solution
+    shoulders = ((phi, rho), (phi + _PI, -rho))
+    if abs((phi + _PI - r0 + _PI) % _TWO_PI - _PI) < abs(
+        (phi - r0 + _PI) % _TWO_PI - _PI
     ):
-        shoulders.reverse()
-    pick = None
-    th1 = phi
-    for th1_c, sgn in shoulders:
-        for th2, th3 in _planar_signed(a2, a3, sgn * rho, zc):
-            dist = abs((th2 - r[1] + _PI) % _TWO_PI - _PI) + abs(
-                (th3 - r[2] + _PI) % _TWO_PI - _PI
-            )
-            if pick is None or dist < pick[0]:
-                pick = (dist, th2, th3)
-        if pick is not None:
-            th1 = th1_c
-            break
-    if pick is None:
+        shoulders = ((phi + _PI, -rho), (phi, rho))
+    for th1_c, x in shoulders:
+        elbows = _elbows(a2, a3, x, zc)
+        if elbows is None:
+            continue
+        th2, th2b, th3 = elbows
+        if th2b is not None and abs((th2b - r1 + _PI) % _TWO_PI - _PI) + abs(
+            (-th3 - r2 + _PI) % _TWO_PI - _PI
+        ) < abs((th2 - r1 + _PI) % _TWO_PI - _PI) + abs(
+            (th3 - r2 + _PI) % _TWO_PI - _PI
+        ):
+            th2, th3 = th2b, -th3
+        th1 = th1_c
+        break
+    else:
         return None
-    _, th2, th3 = pick
+    # the wrist: R_3^6 = R_0^3ᵀ R (analytic.py), the nearer sign of s5
     s1, c1 = math.sin(th1), math.cos(th1)
     s23, c23 = math.sin(th2 + th3), math.cos(th2 + th3)
     u0, u1, u2 = c1 * c23, s1 * c23, s23
@@ -197,17 +217,37 @@ def _elbow_near_rows(
         R00 = u0 * r00 + u1 * r10 + u2 * r20
         R10 = v0 * r00 + v1 * r10 + v2 * r20
         return [th1, th2, th3, math.atan2(R10, R00), math.atan2(s5, c5), 0.0]
-    best = None
-    for s in (s5, -s5):
-        th4 = math.atan2(R12 / s, R02 / s)
-        th5 = math.atan2(s, c5)
-        th6 = math.atan2(R21 / s, -R20 / s)
-        dist = (
-            abs((th4 - r[3] + _PI) % _TWO_PI - _PI)
-            + abs((th5 - r[4] + _PI) % _TWO_PI - _PI)
-            + abs((th6 - r[5] + _PI) % _TWO_PI - _PI)
-        )
-        if best is None or dist < best[0]:
-            best = (dist, th4, th5, th6)
-    _, th4, th5, th6 = best  # type: ignore[misc]
+    th4 = math.atan2(R12 / s5, R02 / s5)
+    th5 = math.atan2(s5, c5)
+    th6 = math.atan2(R21 / s5, -R20 / s5)
+    th4b = math.atan2(R12 / -s5, R02 / -s5)
+    th5b = math.atan2(-s5, c5)
+    th6b = math.atan2(R21 / -s5, -R20 / -s5)
+    if (
+        abs((th4b - r3 + _PI) % _TWO_PI - _PI)
+        + abs((th5b - r4 + _PI) % _TWO_PI - _PI)
+        + abs((th6b - r5 + _PI) % _TWO_PI - _PI)
+    ) < (
+        abs((th4 - r3 + _PI) % _TWO_PI - _PI)
+        + abs((th5 - r4 + _PI) % _TWO_PI - _PI)
+        + abs((th6 - r5 + _PI) % _TWO_PI - _PI)
+    ):
+        return [th1, th2, th3, th4b, th5b, th6b]
     return [th1, th2, th3, th4, th5, th6]
+
+
+def _elbows(
+    a2: float, a3: float, x: float, y: float
+) -> tuple[float, float | None, float] | None:
+    """The planar 2R pair of :func:`planner.ik.analytic._planar_signed`, or None.
+
+    Returns (θ2 of θ3 = t3, θ2 of θ3 = −t3, t3) with t3 ≥ 0; the second is None
+    when t3 = 0 (a single branch). Same arithmetic as ``_planar_signed``.
+    """
+    c3 = (x * x + y * y - a2 * a2 - a3 * a3) / (2.0 * a2 * a3)
+    if c3 > 1.0 + 1e-12 or c3 < -1.0 - 1e-12:
+        return None
+    t3 = math.acos(min(1.0, max(-1.0, c3)))
+    ang, k, h = math.atan2(y, x), a2 + a3 * math.cos(t3), a3 * math.sin(t3)
+    th2b = ang - math.atan2(-h, k) if t3 > 1e-12 else None
+    return ang - math.atan2(h, k), th2b, t3

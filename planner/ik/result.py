@@ -63,11 +63,16 @@ class _LazySigma:
         return v
 
     def __set__(self, obj: Any, value: Any) -> None:
-        # reached from the dataclass __init__ only (the class is frozen)
-        obj.__dict__[self.slot] = value if type(value) is PendingSigma else float(value)
+        # (a data descriptor, so reads come here; IKResult.__init__ stores the
+        # value itself and the class is frozen: nothing else sets it)
+        obj.__dict__[self.slot] = _sigma_value(value)
 
 
-@dataclass(frozen=True)
+def _sigma_value(value: Any) -> Any:
+    return value if type(value) is PendingSigma else float(value)
+
+
+@dataclass(frozen=True, init=False)
 class IKResult:
     """Outcome of :func:`planner.ik`.
 
@@ -100,6 +105,32 @@ class IKResult:
     message: str = ""
     attempts: int = 1
     elapsed: float = 0.0
+
+    def __init__(
+        self,
+        q: Array,
+        success: bool,
+        iterations: int,
+        pos_error: float,
+        rot_error: float,
+        sigma_min: Any = math.nan,
+        message: str = "",
+        attempts: int = 1,
+        elapsed: float = 0.0,
+    ) -> None:
+        # the fields in one dict update (a frozen dataclass's generated
+        # __init__ makes one object.__setattr__ call per field)
+        self.__dict__.update(
+            q=q,
+            success=success,
+            iterations=iterations,
+            pos_error=pos_error,
+            rot_error=rot_error,
+            _sigma_min=_sigma_value(sigma_min),
+            message=message,
+            attempts=attempts,
+            elapsed=elapsed,
+        )
 
     def __getstate__(self) -> dict[str, Any]:
         # pickle the value of sigma_min, not the Jacobians (and robot) it needs

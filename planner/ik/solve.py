@@ -347,14 +347,15 @@ def _result(
         sigma = PendingSigma(Js, robot, best.at).value()
         timed_out = time.perf_counter() > S.deadline
         msg = failure_message(robot, P, S, pe, re, sigma, threshold, counts, timed_out)
+    # (positional: the field order of IKResult, cheaper than keywords)
     return IKResult(
-        q=q,
-        success=success,
-        iterations=counts[1],
-        pos_error=pe,
-        rot_error=re,
-        sigma_min=sigma,
-        message=msg,
-        attempts=counts[0],
-        elapsed=time.perf_counter() - t_start,
+        q,
+        success,
+        counts[1],
+        pe,
+        re,
+        sigma,
+        msg,
+        counts[0],
+        time.perf_counter() - t_start,
     )
