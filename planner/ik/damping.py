@@ -74,12 +74,14 @@ def solve_damped(J: Array, e: Array, lam2: float) -> Array:
         (n,) joint step.
     """
     m, n = J.shape
+    # (the f2py wrappers are called with positional flags, cheaper than
+    # keywords: dsyrk(alpha, a, beta, c) = alpha a aᵀ + beta c, so Jᵀ gives
+    # JᵀJ without a transposed copy; dposv(a, b, lower=0, overwrite_a=1
+    # [, overwrite_b=1]) may overwrite the fresh Gram matrix and right-hand side)
     if n <= m:
-        A = _dsyrk(1.0, J, lam2, unit(n), trans=1)
-        _, dq, info = _dposv(A, J.T.dot(e))
+        _, dq, info = _dposv(_dsyrk(1.0, J.T, lam2, unit(n)), J.T.dot(e), 0, 1, 1)
     else:
-        A = _dsyrk(1.0, J, lam2, unit(m))
-        _, x, info = _dposv(A, e)
+        _, x, info = _dposv(_dsyrk(1.0, J, lam2, unit(m)), e, 0, 1)
         dq = J.T.dot(x)
     if info != 0:
         dq = np.linalg.lstsq(J, e, rcond=1e-10)[0]

@@ -170,11 +170,6 @@ def fast_attempt(
     while True:
         pin.computeJointJacobians(model, data, q)
         X = pin.updateFramePlacement(model, data, fid).actInv(Td)
-        J = pin.getFrameJacobian(model, data, fid, _LOCAL)
-        if one:
-            J = J.reshape(6, 1)  # (pinocchio returns (6,) for one joint)
-        if J0 is None:
-            J0 = J
         e = pin.log6(X).vector
         a, b, cc, x, y, z = e.tolist()
         pe2 = a * a + b * b + cc * cc
@@ -183,8 +178,15 @@ def fast_attempt(
             a, b, cc = X.translation.tolist()
             t2 = a * a + b * b + cc * cc
             if t2 <= tp2:
-                Js = (J0,) if J is J0 else (J0, J)
-                return AttemptResult(q, it, math.sqrt(t2), math.sqrt(re2), True, Js)
+                # σ_min at the start and at q: the Jacobian at q is not read
+                # here but on demand (``at``), like a closed-form branch's
+                Js = () if J0 is None else (J0,)
+                return AttemptResult(q, it, math.sqrt(t2), math.sqrt(re2), True, Js, q)
+        J = pin.getFrameJacobian(model, data, fid, _LOCAL)
+        if one:
+            J = J.reshape(6, 1)  # (pinocchio returns (6,) for one joint)
+        if J0 is None:
+            J0 = J
         E = pe2 + re2
         if stall is None:
             if E > probe:
@@ -207,13 +209,12 @@ def fast_attempt(
         if qn is None:
             # the usual step (damped, short, inside the limits) inline; any
             # other case is re-solved by the active-set rule of the reference
-            # (damping.solve_damped, inline)
+            # (damping.solve_damped, inline; the Gram matrix and a fresh
+            # right-hand side are overwritten: positional flags, see there)
             if joint_form:
-                A = _dsyrk(1.0, J, lam2, eye, trans=1)
-                _, dq, info = _dposv(A, J.T.dot(e))
+                _, dq, info = _dposv(_dsyrk(1.0, J.T, lam2, eye), J.T.dot(e), 0, 1, 1)
             else:
-                A = _dsyrk(1.0, J, lam2, eye)
-                _, x, info = _dposv(A, e)
+                _, x, info = _dposv(_dsyrk(1.0, J, lam2, eye), e, 0, 1)
                 dq = J.T.dot(x)
             if info != 0:
                 dq = None  # (the active-set step falls back to the pseudo-inverse)

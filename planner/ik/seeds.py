@@ -57,6 +57,29 @@ class Seed(NamedTuple):
     retry: bool = False
 
 
+def first_seed(
+    robot: Any, P: Problem, q0: Array | None, analytic: bool, near: Any
+) -> Seed | None:
+    """Return the first start of :func:`seeds`: step 1, else step 2, else None.
+
+    Args:
+        robot: the Robot.
+        P: the problem (target, joint data).
+        q0: the caller's (n,) initial guess, or None.
+        analytic: use the closed-form branches.
+        near: the robot's :func:`planner.ik.nearest.near_constants`.
+    """
+    jn = P.joints
+    if analytic and near is not None:
+        ref = jn.default_q if q0 is None else q0
+        b = nearest_branch(robot, P.T, ref.tolist(), jn.lo_l, jn.hi_l, near)
+        if b is not None:
+            return Seed(np.array(b), math.inf, True)
+    if q0 is not None:
+        return Seed(q0, PROBE if analytic else math.inf)
+    return None
+
+
 def seeds(
     robot: Any,
     P: Problem,
@@ -64,7 +87,8 @@ def seeds(
     restarts: int,
     rng_seed: Any,
     analytic: bool,
-    near: Any,
+    first: Seed | None,
+    skip_first: bool = False,
 ) -> Iterator[Seed]:
     """Yield the starts of one :func:`planner.ik` call (module docstring).
 
@@ -75,23 +99,20 @@ def seeds(
         restarts: number of random starts.
         rng_seed: seed or Generator of the random starts.
         analytic: use the closed-form branches.
-        near: the robot's :func:`planner.ik.nearest.near_constants`.
+        first: :func:`first_seed` of the same arguments.
+        skip_first: do not yield ``first`` (the caller has run it).
 
     Yields:
         :class:`Seed` objects; the caller stops when satisfied.
     """
     jn = P.joints
-    ref = jn.default_q if q0 is None else q0
-    tried = False
-    if analytic and near is not None:
-        b = nearest_branch(robot, P.T, ref.tolist(), jn.lo_l, jn.hi_l, near)
-        if b is not None:
-            tried = True
-            yield Seed(np.array(b), math.inf, True)
-    if q0 is not None:
-        tried = True
-        yield Seed(q0, PROBE if analytic else math.inf)
+    tried = first is not None
+    if tried and not skip_first:
+        yield first
+    if tried and first.exact and q0 is not None:
+        yield Seed(q0, PROBE)  # (step 2 after step 1: there is a closed form)
     if analytic:
+        ref = jn.default_q if q0 is None else q0
         for q in analytic_seeds(robot, P.T, ref, jn.lo, jn.hi):
             tried = True
             yield Seed(q)

@@ -21,6 +21,7 @@ more are returned on the turn nearest the reference (``q0``, else
 from __future__ import annotations
 
 import functools
+import itertools
 import math
 import time
 from collections.abc import Iterator, Sequence
@@ -38,7 +39,7 @@ from .damping import POLICIES, ErrorDamping, make_policy
 from .kernel import check_exact, check_transform, fast_attempt
 from .problem import FULL_ROWS, Problem, joints_of
 from .result import IKResult, PendingSigma, failure_message
-from .seeds import ANALYTIC, Seed, seeds
+from .seeds import ANALYTIC, Seed, first_seed, seeds
 
 Array = NDArray[np.float64]
 Damping = Literal["error", "adaptive", "fixed", "selective"]
@@ -264,16 +265,52 @@ def ik(
     analytic = bool(analytic_seed) and robot.structure in ANALYTIC
     jn, near = joints_of(robot)
     P = Problem(robot, robot.data, T, rows, jn)
-    starts = seeds(robot, P, q0, n_restarts, rng_seed, analytic, near)
-    best, exact, counts = _search(P, S, policy, starts)
+    first = first_seed(robot, P, q0, analytic, near)
+    done = None
+    if first is not None and P.full and type(policy) is ErrorDamping:
+        # the default case: its first start (usually the answer) run at once,
+        # without the search machinery
+        a = run_start(P, S, policy, first, fast_attempt, True)
+        if a.converged:
+            exact = first.exact and a.iterations == 0
+            ref = None if exact else (jn.default_q if q0 is None else q0)
+            return _result(robot, P, S, a, ref, threshold, (1, a.iterations), t_start)
+        done = (first, a)
+    starts = seeds(
+        robot, P, q0, n_restarts, rng_seed, analytic, first, done is not None
+    )
+    best, exact, counts = _search(P, S, policy, starts, done)
     ref = None if exact else (jn.default_q if q0 is None else q0)
     return _result(robot, P, S, best, ref, threshold, counts, t_start)
 
 
+def run_start(
+    P: Problem, S: Settings, policy: Any, s: Seed, run: Any, fast: bool
+) -> AttemptResult:
+    """Run one start: the FK check of a closed-form branch, else an attempt.
+
+    ``run``: the attempt (:func:`~planner.ik.kernel.fast_attempt` when ``fast``,
+    the default case, else :func:`~planner.ik.attempt.run_attempt`).
+    """
+    q = s.q if s.exact else s.q.copy()
+    if not s.exact:
+        P.joints.project(q)
+    a = check_exact(P, q, S) if s.exact and fast else None
+    if a is None or not a.converged:
+        a = run(P, q, policy, S, s.probe)
+    return a
+
+
 def _search(
-    P: Problem, S: Settings, policy: Any, starts: Iterator[Seed]
+    P: Problem,
+    S: Settings,
+    policy: Any,
+    starts: Iterator[Seed],
+    done: tuple[Seed, AttemptResult] | None = None,
 ) -> tuple[AttemptResult, bool, tuple[int, int]]:
     """Run attempts from the starts until one converges (or the budget ends).
+
+    ``done``: a start already run and its outcome, counted first.
 
     Returns:
         (the best attempt by ``pos_error/tol_pos + rot_error/tol_rot``, whether
@@ -286,15 +323,14 @@ def _search(
     best_score = math.inf
     best_exact = probe_rejected = False
     attempts = total_it = 0
-    for s in starts:
+    todo = starts if done is None else itertools.chain((done[0],), starts)
+    for s in todo:
         if s.retry and not probe_rejected:
             continue
-        q = s.q if s.exact else s.q.copy()
-        if not s.exact:
-            P.joints.project(q)
-        a = check_exact(P, q, S) if s.exact and fast else None
-        if a is None or not a.converged:
-            a = run(P, q, policy, S, s.probe)
+        if done is not None:
+            a, done = done[1], None
+        else:
+            a = run_start(P, S, policy, s, run, fast)
         if a.rejected:
             probe_rejected = True
             continue

@@ -228,6 +228,7 @@ def test_kernel_agrees_with_the_reference_attempt(name):
     from planner.ik.damping import ErrorDamping
     from planner.ik.kernel import fast_attempt
     from planner.ik.problem import FULL_ROWS, Problem, joints_of
+    from planner.ik.result import PendingSigma
 
     robot = models.CATALOG[name]()
     jn, _ = joints_of(robot)
@@ -259,7 +260,10 @@ def test_kernel_agrees_with_the_reference_attempt(name):
             np.testing.assert_allclose(a.q, b.q, rtol=0, atol=1e-9)
             assert a.pos_error == pytest.approx(b.pos_error, abs=1e-9)
             assert a.rot_error == pytest.approx(b.rot_error, abs=1e-9)
-            assert len(a.jacobians) == len(b.jacobians)
+            # the same σ_min (the kernel reads the end's Jacobian on demand)
+            sa = PendingSigma(a.jacobians, robot, a.at).value()
+            sb = PendingSigma(b.jacobians, robot, b.at).value()
+            assert sa == pytest.approx(sb, rel=1e-9, abs=1e-12)
             outcomes.add(a.converged)
     assert outcomes == {True, False}  # both kinds of ending were compared
 
