@@ -48,20 +48,21 @@ def check_transform(T: Any, name: str) -> Array:
     are the same: last row (0, 0, 0, 1), rotation orthonormal with det +1 (1e-6).
     """
     if type(T) is np.ndarray and T.dtype == np.float64 and T.shape == (4, 4):
-        (a, b, c, x), (d, e, f, y), (g, h, i, z), last = T.tolist()
-        tol = 1e-6
+        (a, b, c, x), (d, e, f, y), (g, h, i, z), (l0, l1, l2, l3) = T.tolist()
+        # (chained comparisons: -tol <= v <= tol is |v| <= tol without a call)
+        lo, hi, one_lo, one_hi = -1e-6, 1e-6, 1.0 - 1e-6, 1.0 + 1e-6
         if (
             math.isfinite(a + b + c + d + e + f + g + h + i + x + y + z)
-            and abs(last[0]) <= tol
-            and abs(last[1]) <= tol
-            and abs(last[2]) <= tol
-            and abs(last[3] - 1.0) <= tol
-            and abs(a * a + d * d + g * g - 1.0) <= tol
-            and abs(b * b + e * e + h * h - 1.0) <= tol
-            and abs(c * c + f * f + i * i - 1.0) <= tol
-            and abs(a * b + d * e + g * h) <= tol
-            and abs(a * c + d * f + g * i) <= tol
-            and abs(b * c + e * f + h * i) <= tol
+            and lo <= l0 <= hi
+            and lo <= l1 <= hi
+            and lo <= l2 <= hi
+            and one_lo <= l3 <= one_hi
+            and one_lo <= a * a + d * d + g * g <= one_hi
+            and one_lo <= b * b + e * e + h * h <= one_hi
+            and one_lo <= c * c + f * f + i * i <= one_hi
+            and lo <= a * b + d * e + g * h <= hi
+            and lo <= a * c + d * f + g * i <= hi
+            and lo <= b * c + e * f + h * i <= hi
             and a * (e * i - f * h) - b * (d * i - f * g) + c * (d * h - e * g) > 0
         ):
             return T

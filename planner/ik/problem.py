@@ -263,15 +263,21 @@ class Problem:
         self.data = data
         self.fid = robot.tool_frame_id
         self.T = T
-        self.p_t = T[:3, 3]
-        self.R_t = T[:3, :3]
         self._Td = None
         self.full = len(rows) == 6
         if self.full:
             self.rows, self.pos_rows, self.rot_rows = _FULL_INDEX
+            self.p_t = self.R_t = None  # (made on first use: _target_parts)
         else:
             self.rows, self.pos_rows, self.rot_rows = _row_index(rows)
+            self.p_t, self.R_t = T[:3, 3], T[:3, :3]
         self.joints = joints
+
+    def _target_parts(self) -> tuple[Array, Array]:
+        """Return the target's (3,) position and (3, 3) rotation (views of T)."""
+        if self.p_t is None:
+            self.p_t, self.R_t = self.T[:3, 3], self.T[:3, :3]
+        return self.p_t, self.R_t
 
     def target_se3(self) -> Any:
         """Return the target as a pinocchio SE3 (made on first use)."""
@@ -296,9 +302,8 @@ class Problem:
 
     def _world_error(self, M: Any) -> tuple[Array, float, float]:
         """Return the base-frame task error rows of the tool pose M and its norms²."""
-        e6 = np.concatenate(
-            [self.p_t - M.translation, pin.log3(self.R_t @ M.rotation.T)]
-        )
+        p_t, R_t = self._target_parts()
+        e6 = np.concatenate([p_t - M.translation, pin.log3(R_t @ M.rotation.T)])
         e = e6[self.rows]
         ep, er = e[self.pos_rows], e[self.rot_rows]
         return e, float(ep @ ep), float(er @ er)
@@ -329,7 +334,8 @@ class Problem:
         if not self.full:
             _, pe2, re2 = self._world_error(M)
             return pe2 + w_rot * re2
-        dp = self.p_t - M.translation
-        ct = 0.5 * (float(np.vdot(self.R_t, M.rotation)) - 1.0)
+        p_t, R_t = self._target_parts()
+        dp = p_t - M.translation
+        ct = 0.5 * (float(np.vdot(R_t, M.rotation)) - 1.0)
         th = math.acos(1.0 if ct > 1.0 else -1.0 if ct < -1.0 else ct)
         return float(dp @ dp) + w_rot * th * th
