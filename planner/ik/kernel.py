@@ -77,35 +77,40 @@ def _limited_step(
     P: Problem,
     max_step: float,
     dq: Array | None,
+    nl: list[float] | None,
 ) -> Array | None:
     """The active-set step of the reference; returns the next iterate or None.
 
-    ``dq``: the first pass's damped step when already solved (else None).
+    ``dq``: the first pass's damped step when already solved (else None);
+    ``nl``: ``q + dq`` as a list when that step is within ``max_step`` and
+    already known to leave the limits (else None).
     """
     jn = P.joints
     n = jn.n
     lo_l, hi_l, clip_j = jn.clo_l, jn.chi_l, jn.clip_j
     ms2 = max_step * max_step
+    ql = q.tolist()
     frozen = 0
-    for _ in range(3):
-        if dq is None:
-            dq = solve_damped(J, e, lam2)
-        s2 = float(dq.dot(dq))
-        if not s2 <= ms2:
-            if not math.isfinite(s2):
-                return None
-            big = max(map(abs, dq.tolist()))
-            if big > max_step:
-                dq *= max_step / big
-        qn = q + dq
-        if not clip_j:
-            return qn
-        nl = qn.tolist()
-        # one pass over the bounds (C-level map): the usual case, a step that
-        # stays inside the limits, needs no active-set work
-        if min(map(sub, nl, lo_l)) >= 0.0 and max(map(sub, nl, hi_l)) <= 0.0:
-            return qn
-        push = clip_pushed(nl, q.tolist(), clip_j, lo_l, hi_l)
+    for k in range(3):
+        if k or nl is None:
+            if dq is None:
+                dq = solve_damped(J, e, lam2)
+            s2 = float(dq.dot(dq))
+            if not s2 <= ms2:
+                if not math.isfinite(s2):
+                    return None
+                big = max(map(abs, dq.tolist()))
+                if big > max_step:
+                    dq *= max_step / big
+            qn = q + dq
+            if not clip_j:
+                return qn
+            nl = qn.tolist()
+            # one pass over the bounds (C-level map): the usual case, a step
+            # that stays inside the limits, needs no active-set work
+            if min(map(sub, nl, lo_l)) >= 0.0 and max(map(sub, nl, hi_l)) <= 0.0:
+                return qn
+        push = clip_pushed(nl, ql, clip_j, lo_l, hi_l)
         if not push or frozen + len(push) >= n:
             break
         if not frozen:
@@ -217,6 +222,7 @@ def fast_attempt(
             else:
                 _, x, info = _dposv(_dsyrk(1.0, J, lam2, eye), e, 0, 1)
                 dq = J.T.dot(x)
+            nl = None
             if info != 0:
                 dq = None  # (the active-set step falls back to the pseudo-inverse)
             elif float(dq.dot(dq)) <= ms2:
@@ -226,7 +232,7 @@ def fast_attempt(
                     if min(map(sub, nl, lo_l)) < 0.0 or max(map(sub, nl, hi_l)) > 0.0:
                         qn = None
             if qn is None:
-                qn = _limited_step(q, J, e, lam2, P, S.max_step, dq)
+                qn = _limited_step(q, J, e, lam2, P, S.max_step, dq, nl)
                 if qn is None:
                     break
         it += 1
