@@ -28,8 +28,8 @@ from scipy.linalg import blas, lapack
 
 from robots.validation import as_transform
 
-from .attempt import GN_E, AttemptResult, Settings, Stall, clip_pushed
-from .damping import ErrorDamping, solve_damped, unit
+from .attempt import GN_E, STALL_RATIO, AttemptResult, Settings, Stall, clip_pushed
+from .damping import ErrorDamping, solve_damped
 from .problem import Problem
 
 Array = NDArray[np.float64]
@@ -162,11 +162,7 @@ def fast_attempt(
     """
     model, data, fid, Td = P.model, P.data, P.fid, P.target_se3()
     jn = P.joints
-    m = min(jn.n, 6)
-    eye = unit(m)
-    square = jn.n == 6 and not jn.clip_j
-    one = jn.n == 1
-    joint_form = jn.n <= 6
+    eye, square, one, joint_form = jn.form
     clip_j, lo_l, hi_l = jn.clip_j, jn.clo_l, jn.chi_l
     c, w = policy.gain, policy.floor
     tp2, tr2, max_iter, deadline = S.tp2, S.tr2, S.max_iter, S.deadline
@@ -200,12 +196,15 @@ def fast_attempt(
             stall = Stall(jn, E)
         if it >= max_iter or (it & 7 == 7 and time.perf_counter() > deadline):
             break
-        go = stall.check(E, q)
-        if go is False:
-            break
-        if go is not True:
-            q, it = go, it + 1
-            continue
+        if E <= STALL_RATIO * stall.prev:
+            stall.prev, stall.count = E, 0  # (progress: Stall.check's first case)
+        else:
+            go = stall.check(E, q)
+            if go is False:
+                break
+            if go is not True:
+                q, it = go, it + 1
+                continue
         lam2 = c * E + w
         qn = None
         if square and E < GN_E and it:

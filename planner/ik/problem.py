@@ -28,6 +28,7 @@ import numpy as np
 import pinocchio as pin
 from numpy.typing import NDArray
 
+from .damping import unit
 from .nearest import near_constants
 
 Array = NDArray[np.float64]
@@ -70,6 +71,9 @@ class Joints:
         has_wrap: any joint wrapped.
         s_lo, s_span: (n,) ``robot.sampling_bounds()`` as low end and width.
         default_q: (n,) the robot's default configuration.
+        form: (identity of the damped Gram matrix, square Jacobian without
+            clipped joints, one joint, joint-space Gram ``JᵀJ`` (n ≤ 6)): the
+            kernel's per-robot constants.
     """
 
     n: int
@@ -88,6 +92,7 @@ class Joints:
     s_lo: Array
     s_span: Array
     default_q: Array
+    form: tuple[Array, bool, bool, bool]
 
     @classmethod
     def of(cls, robot: Any) -> Joints:
@@ -109,8 +114,9 @@ class Joints:
             j for j in clip_j if revolute[j] and span[j] >= TWO_PI - JUMP_GAP
         )
         s_lo, s_hi = robot.sampling_bounds()
+        n = int(robot.n)
         return cls(
-            n=int(robot.n),
+            n=n,
             lo=_frozen(lo),
             hi=_frozen(hi),
             wrap=_frozen(wrap).astype(bool),
@@ -126,6 +132,7 @@ class Joints:
             s_lo=_frozen(s_lo),
             s_span=_frozen(s_hi - s_lo),
             default_q=_frozen(robot.default_q),
+            form=(unit(min(n, 6)), n == 6 and not clip_j, n == 1, n <= 6),
         )
 
     def project(self, q: Array) -> bool:
