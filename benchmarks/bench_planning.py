@@ -12,8 +12,13 @@ meshes become convex hulls in ``robots.Scene`` (conservative). Scenes:
   the gripper between two boards.
 
 Pairs: seeded start/goal configurations, collision-free (on the meshes) with
-σ_min ≥ 2 × clearance, whose straight joint segment is not free. Planners, on
-the same pairs in the same run:
+σ_min ≥ 2 × clearance, whose straight joint segment is not free. A pair that
+provably has no path at all is replaced, and the count printed: its ends lie on
+either side of a "shoulder wall", an interval of the shoulder-lift angle q2 in
+which the upper arm is inside the ground plate whatever the other joints do
+(``shoulder_walls``: a geometric proof on the collision meshes, the same for
+every planner; the joint limits of ±π keep q2 from going round the other way).
+Planners, on the same pairs in the same run:
 
 * ``ours``: ``planner.plan`` (OMPL RRTConnect on the certified checks, default
   ``cross="allow"``), total time = search + smoothing + timing + verification;
@@ -221,8 +226,114 @@ def _pocket_config(robot, pocket, rng):
     return res.q if res.success else None
 
 
-def make_pairs(robot, scene, mesh, name, n_pairs, seed):
+def shoulder_walls(mesh, h=1e-3):
+    """Intervals of the shoulder-lift angle q2 in which every configuration collides.
+
+    A proof, independent of any planner, that some pairs have no path at all.
+    The bodies fixed to joint 2 (the upper arm) move only with joints 1 and 2,
+    and joint 1 turns about the world z axis through the base, which keeps
+    every point's height and its distance from that axis. The ground plate is
+    a box centred on that axis (half-sizes ``hx, hy, hz`` about ``(0, 0, cz)``),
+    so it contains the cylinder ``ρ < min(hx, hy)``, ``|z − cz| < hz``. At q2 (and
+    q1 = 0) an edge of the upper arm's collision mesh (a vertex counts as an
+    edge of length 0) whose two ends lie within radius ``min(hx, hy) − δ`` of the
+    axis, one below the slab's top by δ and the other above its bottom by δ,
+    has a point strictly inside the plate, for every q1 and whatever joints 3-6
+    do: the mesh collides there. With ``δ = r h / 2`` (r: the larger distance
+    of the edge's ends from joint 2's axis, which bounds how far any point of
+    the edge moves per radian of q2) the statement holds on the whole grid
+    cell ``[q2 − h/2, q2 + h/2]``.
+
+    Returns:
+        list of (lo, hi) [rad]: the union of the grid cells where it holds.
+    """
+    model, gm = mesh.model, mesh.gm
+    ground = next(g for g in gm.geometryObjects if g.name == GROUND[0])
+    half = np.array(ground.geometry.halfSide)
+    base = model.jointPlacements[1]
+    if not (
+        np.allclose(_joint_axis(model, 1), [0, 0, 1])
+        and np.allclose(base.rotation, np.eye(3))
+        and np.allclose(base.translation[:2], 0)
+        and np.allclose(ground.placement.rotation, np.eye(3))
+        and np.allclose(ground.placement.translation[:2], 0)
+        and model.parents[2] == 1
+    ):
+        raise RuntimeError("shoulder_walls: joint 1 must turn about the plate's axis")
+    cz, hz, rad_max = ground.placement.translation[2], half[2], min(half[:2])
+    data = model.createData()
+    cells = []
+    for g in gm.geometryObjects:
+        if g.parentJoint != 2 or not hasattr(g.geometry, "num_tris"):
+            continue
+        geo = g.geometry
+        V = np.array(geo.vertices())
+        V = V @ np.array(g.placement.rotation).T + g.placement.translation
+        tris = [geo.tri_indices(k) for k in range(geo.num_tris)]
+        tris = np.array([[t[0], t[1], t[2]] for t in tris])
+        E = np.vstack([tris[:, [0, 1]], tris[:, [1, 2]], tris[:, [0, 2]]])
+        E = np.vstack([E, np.repeat(np.arange(len(V))[:, None], 2, axis=1)])
+        axis = _joint_axis(model, 2)
+        r = np.linalg.norm(V - np.outer(V @ axis, axis), axis=1)
+        delta = np.maximum(r[E[:, 0]], r[E[:, 1]]) * h / 2
+        for q2 in np.arange(
+            model.lowerPositionLimit[1], model.upperPositionLimit[1], h
+        ):
+            q = pin.neutral(model)
+            q[1] = q2 + h / 2
+            pin.forwardKinematics(model, data, q)
+            M = data.oMi[2]
+            P = V @ np.array(M.rotation).T + M.translation
+            rho, z = np.hypot(P[:, 0], P[:, 1]), P[:, 2] - cz
+            z_lo = np.minimum(z[E[:, 0]], z[E[:, 1]])
+            z_hi = np.maximum(z[E[:, 0]], z[E[:, 1]])
+            inside = (
+                (z_lo < hz - delta)
+                & (z_hi > -hz + delta)
+                & (np.maximum(rho[E[:, 0]], rho[E[:, 1]]) < rad_max - delta)
+            )
+            if inside.any():
+                cells.append((q2, q2 + h))
+    walls = []
+    for lo, hi in sorted(cells):
+        if walls and lo <= walls[-1][1] + 1e-12:
+            walls[-1] = (walls[-1][0], hi)
+        else:
+            walls.append((lo, hi))
+    return walls
+
+
+def _joint_axis(model, j):
+    """Unit axis of revolute joint j in its own frame (from its motion subspace)."""
+    data = model.createData()
+    pin.computeJointJacobians(model, data, pin.neutral(model))
+    col = pin.getJointJacobian(model, data, j, pin.ReferenceFrame.LOCAL)[:, j - 1]
+    return col[3:] / np.linalg.norm(col[3:])
+
+
+def separated(qa, qb, walls, lim):
+    """True when every path qa → qb crosses a wall of :func:`shoulder_walls`.
+
+    Joint 2 cannot wrap around (``lim``: its limits span at most one turn), so
+    a path passes every q2 between its ends; a wall strictly between them is
+    crossed, and every configuration there collides.
+    """
+    lo, hi = sorted((qa[1], qb[1]))
+    if lim[1] - lim[0] > 2 * math.pi:
+        return False
+    return any(lo < a and b < hi for a, b in walls)
+
+
+def make_pairs(robot, scene, mesh, name, n_pairs, seed, walls=()):
+    """Seeded start/goal pairs; a pair without any path is replaced (and counted).
+
+    A pair whose ends are separated by a shoulder wall (:func:`separated`,
+    proved geometrically, independent of every planner) is replaced by one drawn
+    from a second generator, so the other pairs stay those of the same seed.
+    Returns (pairs, number replaced).
+    """
     rng = np.random.default_rng(seed)
+    spare = np.random.default_rng([seed, 1])
     sigma = lambda q: np.linalg.svd(robot.jacobian(q), compute_uv=False)[-1]  # noqa: E731
 
     def ok(q):
@@ -234,22 +345,30 @@ def make_pairs(robot, scene, mesh, name, n_pairs, seed):
             and not mesh.collides(q)
         )
 
-    def sample():
+    def sample(g):
         while True:
-            if name in POCKETS and rng.random() < 0.5:
+            if name in POCKETS and g.random() < 0.5:
                 pockets = POCKETS[name]
-                q = _pocket_config(robot, pockets[int(rng.integers(len(pockets)))], rng)
+                q = _pocket_config(robot, pockets[int(g.integers(len(pockets)))], g)
             else:
-                q = robot.random_q(rng)
+                q = robot.random_q(g)
             if ok(q):
                 return q
 
-    pairs = []
+    def draw(g):
+        while True:
+            qa, qb = sample(g), sample(g)
+            if not scene.check_motion(qa, qb):  # something in the way
+                return qa, qb
+
+    pairs, replaced = [], 0
     while len(pairs) < n_pairs:
-        qa, qb = sample(), sample()
-        if not scene.check_motion(qa, qb):  # something in the way
-            pairs.append((qa, qb))
-    return pairs
+        qa, qb = draw(rng)
+        while separated(qa, qb, walls, robot.qlim[1]):
+            replaced += 1
+            qa, qb = draw(spare)
+        pairs.append((qa, qb))
+    return pairs, replaced
 
 
 # ------------------------------------------------------------------- planners
@@ -443,13 +562,15 @@ def main() -> None:
         mesh = MeshChecker(obstacles)
         rp = build_roboplan(obstacles)
         aspects = Aspects(robot)
-        pairs = make_pairs(
+        walls = shoulder_walls(mesh)
+        pairs, replaced = make_pairs(
             robot,
             scene,
             mesh,
             name,
             args.pairs,
             args.seed + 1000 * list(SCENES).index(name),
+            walls,
         )
         n_diff = sum(aspects.differing(a, b) != [] for a, b in pairs)
         rows = {k: [] for k in totals}
@@ -492,6 +613,12 @@ def main() -> None:
                 f"{worst:>11.2e} {1e3 * np.median(t) if t else math.nan:>10.1f}  {ph}"
             )
         print(f"{name:9} ({n_diff} of {len(pairs)} pairs in different aspects)")
+        walls_txt = ", ".join(f"[{a:.3f}, {b:.3f}]" for a, b in walls)
+        print(
+            f"{name:9} ({replaced} pairs replaced: no path exists, start and goal on "
+            f"either side of a shoulder wall, q2 in {walls_txt} rad, where the upper "
+            "arm mesh is inside the ground plate for every q1; see shoulder_walls)"
+        )
         for k in totals:
             for i, (r, _) in enumerate(rows[k]):
                 if not r.ok:

@@ -28,6 +28,38 @@ change) and moves the tool point of the ``j < i`` columns by ``|δ|``:
 ``L_i = √i``; its stroke (``qlim``) adds to the distances ρ. The walk
 along a segment steps by ``(σ(q) − clearance) / Σ L_i |u_i|`` and fails where
 the margin falls below ``MIN_MARGIN``.
+
+**Second order** (serial arms of revolute joints, the tool on the last body;
+:func:`jacobian_curvature`). Along ``q(t) = q_a + t u`` Taylor's theorem with
+the integral remainder and Weyl's inequality give, from any sample ``t_0``,
+
+.. math::
+    \sigma(t_0 + s) \ge \sigma(t_0) - s \|\dot J(t_0)\|_2
+    - \tfrac{1}{2} s^2 \, |u|^\top K |u|,
+    \qquad \Big\|\frac{\partial^2 J}{\partial q_a \partial q_b}\Big\|_2 \le K_{ab},
+
+with the exact rate ``J̇(t_0) = Σ_i u_i ∂J/∂q_i`` (pinocchio's Jacobian time
+variation) and the curvature bound K derived from the columns
+``[ω_j × (p − c_j); ω_j]``: joint ``a < j`` turns column j rigidly (its
+derivative is ``ω_a ×`` the column), a joint ``a ≥ j`` moves only the tool
+point (derivative ``[ω_j × v_a; 0]``, ``v_a = ω_a × (p − c_a)``, ``‖v_a‖ ≤ ρ_a``);
+differentiating once more, every term is a cross product of unit axes and at
+most one ``v``, so
+
+.. math::
+    \|\partial_b \partial_a \text{col}_j\| \le
+    \begin{cases}
+    ([b<a] + [b<j]) \rho_j + [b \ge j] \rho_b \text{ (linear)},\;
+    [b<a] + [b<j] \text{ (angular)} & a < j \\
+    [b<j] \rho_a + [b<a] \rho_a + [b \ge a] \rho_b \text{ (linear)},\; 0
+    & a \ge j
+    \end{cases}
+
+(the Frobenius norm over the columns bounds the spectral norm; K is the
+smaller of the bounds for ``(a, b)`` and ``(b, a)``, the same derivative).
+The first joint's part of u is dropped: it turns J rigidly. The walk steps by
+the root ``s`` of that quadratic at the margin (at least the first-order
+step), about three times fewer samples on the UR5.
 """
 
 from __future__ import annotations
@@ -71,14 +103,11 @@ def _bisection_order(m: int) -> list[float]:
     return out
 
 
-def jacobian_lipschitz(robot: Any) -> Array:
-    """Return ``L`` (n,): ``‖J(q') − J(q)‖₂ ≤ Σ L_i |q'_i − q_i|`` for every q.
+def _tool_reach(robot: Any) -> Array:
+    """ρ (n,): a bound on the tool point's distance from each joint's axis [m].
 
-    Args:
-        robot: a :class:`robots.Robot`.
-
-    Returns:
-        (n,) bounds [m/rad, 1/rad mixed like J's entries].
+    The sum of the (constant) distances between consecutive joint origins from
+    joint i on, and the tool point; a prismatic joint's stroke adds to it.
     """
     n = robot.n
     model = robot.model
@@ -95,7 +124,20 @@ def jacobian_lipschitz(robot: Any) -> Array:
     for k, kind in enumerate(robot.joint_types):
         if kind != "revolute":
             gaps[k] += float(np.max(np.where(np.isfinite(lim[k]), lim[k], 1.0)))
-    rho = np.array([sum(gaps[j:]) for j in range(n)])
+    return np.array([sum(gaps[j:]) for j in range(n)])
+
+
+def jacobian_lipschitz(robot: Any) -> Array:
+    """Return ``L`` (n,): ``‖J(q') − J(q)‖₂ ≤ Σ L_i |q'_i − q_i|`` for every q.
+
+    Args:
+        robot: a :class:`robots.Robot`.
+
+    Returns:
+        (n,) bounds [m/rad, 1/rad mixed like J's entries].
+    """
+    n = robot.n
+    rho = _tool_reach(robot)
     L = np.empty(n)
     for i in range(n):
         if i == 0:
@@ -106,6 +148,42 @@ def jacobian_lipschitz(robot: Any) -> Array:
         else:
             L[i] = math.sqrt(i)
     return L
+
+
+def jacobian_curvature(robot: Any) -> Array | None:
+    """Return K (n, n): ``‖∂²J/∂q_a∂q_b‖₂ ≤ K_ab`` for every q, or None.
+
+    The bound of the module docstring, for a serial chain of revolute joints
+    with the tool on the last body (None for any other arm: its σ walk stays
+    first order).
+
+    Args:
+        robot: a :class:`robots.Robot`.
+
+    Returns:
+        (n, n) symmetric bounds [m/rad², 1/rad² mixed like J's entries], or None.
+    """
+    n, model = robot.n, robot.model
+    serial = model.nq == model.nv == n and model.njoints == n + 1
+    serial = serial and all(model.parents[j] == j - 1 for j in range(1, n + 1))
+    tool = model.frames[robot.tool_frame_id].parentJoint
+    if not serial or tool != n or any(k != "revolute" for k in robot.joint_types):
+        return None
+    rho = _tool_reach(robot)
+    K = np.empty((n, n))
+    for a in range(n):
+        for b in range(n):
+            total = 0.0
+            for j in range(n):
+                if a < j:
+                    lin = ((b < a) + (b < j)) * rho[j] + (b >= j) * rho[b]
+                    ang = float((b < a) + (b < j))
+                else:
+                    lin = (b < j) * rho[a] + (b < a) * rho[a] + (b >= a) * rho[b]
+                    ang = 0.0
+                total += lin**2 + ang**2
+            K[a, b] = math.sqrt(total)
+    return np.minimum(K, K.T)
 
 
 class Validity:
@@ -146,6 +224,7 @@ class Validity:
         lo, hi = robot.qlim[:, 0], robot.qlim[:, 1]
         self.lo, self.hi = lo, hi
         self.L = jacobian_lipschitz(robot)
+        self.K = jacobian_curvature(robot)
         self._model, self._tool = robot.model, robot.tool_frame_id
         self.rows = None if robot.task_rows is None else list(robot.task_rows)
         self.states_checked = 0
@@ -217,6 +296,8 @@ class Validity:
         rate = rate_factor * float(self.L @ np.abs(dq))
         if rate == 0.0:
             return self.sigma(qa) >= c
+        if rate_factor == 1.0 and self.K is not None:
+            return self._second_order_walk(qa, qb, c, rate)
         t = 0.0
         while True:
             self.states_checked += 1
@@ -224,6 +305,39 @@ class Validity:
             if margin < MIN_MARGIN:
                 return False
             t += margin / rate
+            if t >= 1.0:
+                self.states_checked += 1
+                return self.sigma(qb) >= c
+
+    def _smallest(self, J: Array, largest: bool = False) -> float:
+        """σ_min (or σ_max) of the task rows of J through its Gram matrix."""
+        if self.rows is not None:
+            J = J[self.rows]
+        G = J @ J.T if J.shape[0] <= J.shape[1] else J.T @ J
+        lam = _dsyev(G, compute_v=0)[0]
+        return math.sqrt(max(float(lam[-1] if largest else lam[0]), 0.0))
+
+    def _second_order_walk(self, qa: Array, qb: Array, c: float, rate: float) -> bool:
+        """The certified σ walk with the exact rate and the curvature bound K."""
+        dq = qb - qa
+        u = dq.copy()
+        u[0] = 0.0  # the first joint turns J rigidly
+        au = np.abs(u)
+        curv = float(au @ self.K @ au)
+        model, tool, data = self._model, self._tool, self.robot.data
+        t = 0.0
+        while True:
+            self.states_checked += 1
+            pin.computeJointJacobiansTimeVariation(model, data, qa + t * dq, u)
+            pin.updateFramePlacement(model, data, tool)
+            J = pin.getFrameJacobian(model, data, tool, _LWA).reshape(6, -1)
+            margin = self._smallest(J) - c
+            if margin < MIN_MARGIN:
+                return False
+            Jd = pin.getFrameJacobianTimeVariation(model, data, tool, _LWA)
+            r0 = self._smallest(Jd.reshape(6, -1), largest=True)
+            step = 2.0 * margin / (r0 + math.sqrt(r0 * r0 + 2.0 * curv * margin))
+            t += max(step, margin / rate)
             if t >= 1.0:
                 self.states_checked += 1
                 return self.sigma(qb) >= c

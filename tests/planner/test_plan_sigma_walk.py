@@ -1,0 +1,108 @@
+"""The second-order σ walk of planner.plan.validity against finite differences."""
+
+import numpy as np
+import pinocchio as pin
+import pytest
+
+from planner.plan.validity import Validity, jacobian_curvature
+from robots import Scene, models
+
+ALL_REVOLUTE = ["ur5", "puma560", "elbow_6dof", "panda"]
+
+
+def _sigma(robot, q):
+    return np.linalg.svd(robot.jacobian(q), compute_uv=False)[-1]
+
+
+@pytest.mark.parametrize("name", ALL_REVOLUTE)
+def test_curvature_bounds_every_mixed_second_derivative_of_j(name):
+    robot = models.CATALOG[name]()
+    K = jacobian_curvature(robot)
+    assert K is not None
+    np.testing.assert_array_equal(K, K.T)
+    rng = np.random.default_rng(3)
+    n, h = robot.n, 1e-4
+    E = np.eye(n) * h
+    J = robot.jacobian
+    worst = 0.0
+    for _ in range(40):
+        q = robot.random_q(rng)
+        for a in range(n):
+            for b in range(a, n):
+                # central mixed difference: error O(h²) ~ 1e-8 here
+                d2 = (
+                    J(q + E[a] + E[b])
+                    - J(q + E[a] - E[b])
+                    - J(q - E[a] + E[b])
+                    + J(q - E[a] - E[b])
+                ) / (4 * h * h)
+                norm = np.linalg.norm(d2, 2)
+                assert norm <= K[a, b] + 1e-6, (a, b, norm, K[a, b])
+                if K[a, b] > 0:
+                    worst = max(worst, norm / K[a, b])
+    assert worst > 0.3  # the bound is not vacuous
+
+
+def test_curvature_is_none_for_an_arm_with_a_prismatic_joint():
+    robot = models.cartesian_ppp()
+    assert "prismatic" in robot.joint_types
+    assert jacobian_curvature(robot) is None
+
+
+def test_frame_jacobian_time_variation_is_the_directional_derivative():
+    robot = models.ur5()
+    model, data = robot.model, robot.model.createData()
+    lwa = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
+    rng = np.random.default_rng(4)
+    for _ in range(20):
+        q, u = robot.random_q(rng), rng.normal(size=6)
+        pin.computeJointJacobiansTimeVariation(model, data, q, u)
+        Jd = pin.getFrameJacobianTimeVariation(model, data, robot.tool_frame_id, lwa)
+        h = 1e-6
+        fd = (robot.jacobian(q + h * u) - robot.jacobian(q - h * u)) / (2 * h)
+        np.testing.assert_allclose(Jd, fd, atol=1e-7)
+
+
+@pytest.mark.parametrize("name", ["ur5", "puma560"])
+def test_second_order_walk_agrees_with_dense_sampling(name):
+    robot = models.CATALOG[name]()
+    v = Validity(robot, Scene(robot), 0.01)
+    assert v.K is not None
+    rng = np.random.default_rng(5)
+    cleared = refuted = 0
+    for _ in range(120):
+        qa = robot.random_q(rng)
+        qb = qa.copy()
+        qb[4] = qa[4] * rng.uniform(-0.5, 1.5)  # sometimes through θ5 = 0
+        qb[2] += rng.normal() * 0.5
+        qb[1] += rng.normal() * 0.5
+        if v.sigma(qa) < 0.01 or v.sigma(qb) < 0.01:
+            continue
+        t = np.linspace(0, 1, 2001)
+        dense_min = min(_sigma(robot, qa + s * (qb - qa)) for s in t)
+        ok = v.sigma_clear(qa, qb)
+        assert ok == v.sigma_clear(qa, qb, rate_factor=1.0)
+        if ok:
+            cleared += 1
+            assert dense_min >= 0.01
+        if dense_min < 0.01:
+            refuted += 1
+            assert not ok
+        if dense_min > 0.01 + 2e-3:  # clear with room: certified, not refused
+            assert ok
+    assert cleared > 10 and refuted > 10
+
+
+def test_second_order_walk_takes_fewer_samples_than_the_first_order_one():
+    robot = models.ur5()
+    v = Validity(robot, Scene(robot), 0.01)
+    first = Validity(robot, Scene(robot), 0.01)
+    first.K = None  # the first-order walk of the same checks
+    rng = np.random.default_rng(6)
+    for _ in range(40):
+        qa, qb = robot.random_q(rng), robot.random_q(rng)
+        assert v.sigma_clear(qa, qb) == first.sigma_clear(qa, qb) or (
+            min(_sigma(robot, qa + s * (qb - qa)) for s in np.linspace(0, 1, 501))
+            < 0.01 + 2e-3
+        )
+    assert v.states_checked * 2 < first.states_checked
