@@ -15,7 +15,10 @@ Phases (each timed in ``metadata["plan"]["time"]``):
    checks; then every kept segment is certified (collision and σ_min), where
    one fails the path's own segments are, and a refuted one is replaced by a
    certified sub-search.
-4. **smoothing** — certified random shortcuts and a certified greedy pass.
+4. **smoothing** — random shortcuts and a greedy pass accepted on the lazy
+   checks, certifying only the segments the result keeps (and those a later
+   shortcut cuts), a refuted one replaced by the piece of path it had replaced
+   (:mod:`planner.plan.deferred`).
 5. **timing** — :func:`planner.through` (time-optimal along the spline through
    the waypoints; velocity, acceleration and torque limits, the torques of the
    scene's payload robot when something is attached).
@@ -49,9 +52,10 @@ from ..limits import Limits
 from ..through import through
 from ..trajectory import Trajectory
 from .aspects import Aspects, sign_rows
+from .deferred import lazy_smoothing
 from .goal import choose_goal
 from .search import check_planner, search
-from .smoothing import greedy, greedy_indices, random_shortcuts
+from .smoothing import greedy_indices
 from .validity import SEARCH_RATE_FACTOR, Validity
 from .verify import Verdict, refine, verify
 
@@ -225,7 +229,7 @@ class _Plan:
         W = res.waypoints
         if not res.direct and W.shape[0] > 2:
             rng = np.random.default_rng(seed)
-            W = greedy(random_shortcuts(W, v, rng, deadline=self.deadline), v)
+            W = lazy_smoothing(W, lazy, v, rng, deadline=self.deadline)
         self.timed("smoothing", t)
         return W
 

@@ -1,0 +1,136 @@
+"""Path shortening under the lazy checks, certifying only what the result keeps.
+
+The certified shortcuts of :mod:`planner.plan.smoothing` certify every
+shortcut they accept, also those a later shortcut replaces again. Here the
+random shortcuts and the greedy pass accept segments on the search's lazy
+checks (sampled collisions, scaled σ bound) and each accepted segment stays
+*pending*, remembering the piece of path it replaced (its *fallback*, a path
+from the same start to the same end whose segments are certified or pending in
+turn). A pending segment is certified (:meth:`Validity.motion`, the certified
+collision and σ_min checks) only
+
+* when a later shortcut starts or ends on it (a piece of it is kept: pieces of
+  certified segments are certified, pieces of pending ones would not be), or
+* when it is in the final path.
+
+A pending segment the certified checks refute is replaced by its fallback,
+whose pending segments are resolved the same way; the input path's segments
+are certified, so this ends with every segment of the result certified (or a
+piece of a certified segment), as valid as the input. Shortcuts that later
+shortcuts replace entirely are never certified. Deterministic for a given
+seed (the shortcut points come from a seeded generator).
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass
+
+import numpy as np
+from numpy.typing import NDArray
+
+from .smoothing import SHORTCUT_TRIES, _point, greedy_indices
+from .validity import Validity
+
+Array = NDArray[np.float64]
+
+
+@dataclass
+class _Path:
+    """Vertices V (m, n) and per segment None (certified) or its fallback path."""
+
+    V: Array
+    pend: list[_Path | None]
+
+    def resolve(self, k: int, certified: Validity) -> bool:
+        """Certify pending segment k; where refuted splice in its fallback.
+
+        Returns True when segment k is now certified (the path unchanged).
+        """
+        fb = self.pend[k]
+        if fb is None:
+            return True
+        if certified.motion(self.V[k], self.V[k + 1], precheck=False):
+            self.pend[k] = None
+            return True
+        self.V = np.vstack([self.V[: k + 1], fb.V[1:-1], self.V[k + 1 :]])
+        self.pend = self.pend[:k] + fb.pend + self.pend[k + 1 :]
+        self.drop_zero()
+        return False
+
+    def drop_zero(self) -> None:
+        """Remove zero-length segments (the next segment keeps its state)."""
+        keep = np.linalg.norm(np.diff(self.V, axis=0), axis=1) > 1e-9
+        if keep.all():
+            return
+        self.V = self.V[np.concatenate([[True], keep])]
+        self.pend = [p for p, k in zip(self.pend, keep, strict=True) if k]
+
+    def resolve_all(self, certified: Validity) -> None:
+        """Certify (or replace) every pending segment, first to last."""
+        k = 0
+        while k < len(self.pend):
+            if self.resolve(k, certified):
+                k += 1
+
+
+def _shortcut(
+    P: _Path, lazy: Validity, certified: Validity, rng: np.random.Generator
+) -> None:
+    """One random shortcut attempt on P (lazy acceptance, see module docstring)."""
+    V = P.V
+    cum = np.concatenate([[0.0], np.cumsum(np.linalg.norm(np.diff(V, axis=0), axis=1))])
+    x, y = np.sort(rng.uniform(0.0, cum[-1], 2))
+    i, a = _point(V, cum, x)
+    j, b = _point(V, cum, y)
+    if j <= i or min(lazy.sigma(a), lazy.sigma(b)) < lazy.state_clearance:
+        return
+    if not lazy.motion(a, b):
+        return
+    # a and b cut segments i and j: the pieces kept must be certified
+    if not (P.resolve(j, certified) and P.resolve(i, certified)):
+        return  # the path changed under a or b: the next attempt draws anew
+    fallback = _Path(
+        np.vstack([a, V[i + 1 : j + 1], b]), [None, *P.pend[i + 1 : j], None]
+    )
+    P.V = np.vstack([V[: i + 1], a[None], b[None], V[j + 1 :]])
+    P.pend = [*P.pend[:i], None, fallback, None, *P.pend[j + 1 :]]
+    P.drop_zero()
+
+
+def lazy_smoothing(
+    W: Array,
+    lazy: Validity,
+    certified: Validity,
+    rng: np.random.Generator,
+    tries: int = SHORTCUT_TRIES,
+    deadline: float = np.inf,
+) -> Array:
+    """Random shortcuts then the greedy pass, deferred certification.
+
+    Args:
+        W: (m, n) path whose segments ``certified`` accepts.
+        lazy: the search's checks of the leg.
+        certified: the leg's certified checks.
+        rng: seeded generator of the shortcut points.
+        tries: random shortcut attempts.
+        deadline: ``time.perf_counter()`` value after which no more shortcuts
+            are tried (the certification of what is kept always completes).
+
+    Returns:
+        (m', n) path from ``W[0]`` to ``W[-1]``, each segment accepted by
+        ``certified`` or a piece of a segment it accepted.
+    """
+    P = _Path(np.array(W, dtype=float), [None] * (len(W) - 1))
+    P.drop_zero()
+    for _ in range(tries):
+        if P.V.shape[0] < 3 or time.perf_counter() > deadline:
+            break
+        _shortcut(P, lazy, certified, rng)
+    keep = greedy_indices(P.V, lazy)
+    pend: list[_Path | None] = []
+    for i, j in zip(keep[:-1], keep[1:], strict=True):
+        pend.append(P.pend[i] if j == i + 1 else _Path(P.V[i : j + 1], P.pend[i:j]))
+    P = _Path(P.V[keep], pend)
+    P.resolve_all(certified)
+    return P.V
