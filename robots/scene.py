@@ -314,6 +314,22 @@ class Scene:
         broad = self._broad_phase()
         return bool(pin.computeCollisions(built.model, data, broad, q, True))
 
+    def first_collision(self, Q: Any) -> int:
+        """Return the index of the first row of ``Q`` (m, n) in collision, or -1.
+
+        :meth:`in_collision` row by row in the given order, stopping at the
+        first contact (one validation for all rows).
+        """
+        Q = as_array(Q, (None, self.base_robot.n), "Q")
+        built, data, _ = self._state()
+        if built.n_pairs == 0:
+            return -1
+        broad, model, test = self._broad_phase(), built.model, pin.computeCollisions
+        for k, q in enumerate(Q):
+            if test(model, data, broad, q, True):
+                return k
+        return -1
+
     def collisions(self, q: Any) -> list[tuple[str, str]]:
         """Return the colliding body pairs at ``q`` by name (each pair once)."""
         q = self._q(q)

@@ -369,9 +369,11 @@ class Validity:
         # cheap rejection first: a sampled configuration in collision refutes
         # the segment at once (the certified check would creep up to it)
         m = int(np.max(np.abs(qb - qa)) / PRECHECK_STEP) if precheck else 0
-        for u in _bisection_order(m):
-            self.states_checked += 1
-            if self.scene.in_collision(qa + u * (qb - qa)):
+        if m > 1:
+            u = np.array(_bisection_order(m))
+            hit = self.scene.first_collision(qa + u[:, None] * (qb - qa))
+            self.states_checked += u.size if hit < 0 else hit + 1
+            if hit >= 0:
                 return False
         c = self.clearance
         if self.state_clearance > c:
