@@ -64,6 +64,7 @@ step), about three times fewer samples on the UR5.
 
 from __future__ import annotations
 
+import functools
 import math
 from typing import Any
 
@@ -87,6 +88,14 @@ PRECHECK_STEP = 0.05
 
 _dsyev = lapack.dsyev
 _LWA = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
+
+
+@functools.lru_cache(maxsize=512)
+def _bisection_samples(m: int) -> Array:
+    """:func:`_bisection_order` as a read-only (k, 1) column (cached per m)."""
+    u = np.array(_bisection_order(m))[:, None]
+    u.setflags(write=False)
+    return u
 
 
 def _bisection_order(m: int) -> list[float]:
@@ -370,8 +379,8 @@ class Validity:
         # the segment at once (the certified check would creep up to it)
         m = int(np.max(np.abs(qb - qa)) / PRECHECK_STEP) if precheck else 0
         if m > 1:
-            u = np.array(_bisection_order(m))
-            hit = self.scene.first_collision(qa + u[:, None] * (qb - qa))
+            u = _bisection_samples(m)
+            hit = self.scene.first_collision(qa + u * (qb - qa))
             self.states_checked += u.size if hit < 0 else hit + 1
             if hit >= 0:
                 return False
