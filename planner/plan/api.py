@@ -16,9 +16,8 @@ Phases (each timed in ``metadata["plan"]["time"]``):
    one fails the path's own segments are, and a refuted one is replaced by a
    certified sub-search.
 4. **smoothing** — random shortcuts and a greedy pass accepted on the lazy
-   checks, certifying only the segments the result keeps (and those a later
-   shortcut cuts), a refuted one replaced by the piece of path it had replaced
-   (:mod:`planner.plan.deferred`).
+   checks, certifying only the segments the result keeps, a refuted one
+   replaced by the piece of path it had replaced (:mod:`planner.plan.deferred`).
 5. **timing** — :func:`planner.through` (time-optimal along the spline through
    the waypoints; velocity, acceleration and torque limits, the torques of the
    scene's payload robot when something is attached).

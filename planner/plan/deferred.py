@@ -7,11 +7,10 @@ checks (sampled collisions, scaled σ bound) and each accepted segment stays
 *pending*, remembering the piece of path it replaced (its *fallback*, a path
 from the same start to the same end whose segments are certified or pending in
 turn). A pending segment is certified (:meth:`Validity.motion`, the certified
-collision and σ_min checks) only
-
-* when a later shortcut starts or ends on it (a piece of it is kept: pieces of
-  certified segments are certified, pieces of pending ones would not be), or
-* when it is in the final path.
+collision and σ_min checks) only when it is in the final path. Pieces of
+certified segments are certified, pieces of pending ones would not be: a
+shortcut whose random end falls on a pending segment starts (or ends) at that
+segment's end vertex instead, so no piece of a pending segment is ever kept.
 
 A pending segment the certified checks refute is replaced by its fallback,
 whose pending segments are resolved the same way; the input path's segments
@@ -83,15 +82,21 @@ def _shortcut(
     x, y = np.sort(rng.uniform(0.0, cum[-1], 2))
     i, a = _point(V, cum, x)
     j, b = _point(V, cum, y)
-    if j <= i or min(lazy.sigma(a), lazy.sigma(b)) < lazy.state_clearance:
+    if j <= i:
+        return
+    # only pieces of certified segments are kept: on a pending segment the
+    # shortcut starts at its start (ends at its end) instead
+    if P.pend[i] is not None:
+        a = V[i]
+    if P.pend[j] is not None:
+        b = V[j + 1]
+    if min(lazy.sigma(a), lazy.sigma(b)) < lazy.state_clearance:
         return
     if not lazy.motion(a, b):
         return
-    # a and b cut segments i and j: the pieces kept must be certified
-    if not (P.resolve(j, certified) and P.resolve(i, certified)):
-        return  # the path changed under a or b: the next attempt draws anew
     fallback = _Path(
-        np.vstack([a, V[i + 1 : j + 1], b]), [None, *P.pend[i + 1 : j], None]
+        np.vstack([a, V[i + 1 : j + 1], b]),
+        P.pend[i : j + 1],
     )
     P.V = np.vstack([V[: i + 1], a[None], b[None], V[j + 1 :]])
     P.pend = [*P.pend[:i], None, fallback, None, *P.pend[j + 1 :]]
