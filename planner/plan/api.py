@@ -16,13 +16,15 @@ Phases (each timed in ``metadata["plan"]["time"]``):
    one fails the path's own segments are, and a refuted one is replaced by a
    certified sub-search.
 4. **smoothing** — random shortcuts and a greedy pass accepted on the lazy
-   checks, certifying only the segments the result keeps, a refuted one
-   replaced by the piece of path it had replaced (:mod:`planner.plan.deferred`).
+   checks; the segments they add stay pending, each remembering the piece of
+   path it replaced (:mod:`planner.plan.deferred`).
 5. **timing** — :func:`planner.through` (time-optimal along the spline through
    the waypoints; velocity, acceleration and torque limits, the torques of the
    scene's payload robot when something is attached).
-6. **verification** — the timed trajectory is checked (:mod:`planner.plan.verify`)
-   and, where it fails, the waypoints are refined and the motion retimed.
+6. **verification** — the spline the timed trajectory follows is certified
+   (:mod:`planner.plan.verify`); where it fails, the pending segments there
+   are certified (a refuted one replaced by the piece it had replaced) and the
+   waypoints refined.
 """
 
 from __future__ import annotations
@@ -51,7 +53,7 @@ from ..limits import Limits
 from ..through import through
 from ..trajectory import Trajectory
 from .aspects import Aspects, sign_rows
-from .deferred import lazy_smoothing
+from .deferred import PendingPath, deferred_smoothing
 from .goal import choose_goal
 from .search import check_planner, search
 from .smoothing import greedy_indices
@@ -181,14 +183,17 @@ class _Plan:
     def timed(self, name: str, t: float) -> None:
         self.phase[name] = self.phase.get(name, 0.0) + time.perf_counter() - t
 
-    def leg(self, qa: Array, qb: Array, seed: int | None, cap: float = np.inf) -> Array:
-        """Search one leg (direct segment or OMPL), shorten it, certify it.
+    def leg(
+        self, qa: Array, qb: Array, seed: int | None, cap: float = np.inf
+    ) -> PendingPath:
+        """Search one leg (direct segment or OMPL), certify it, shorten it.
 
         Lazy first: the search and its greedy shortcut accept motions on the
         sampled pre-check (and the σ walk with the scaled bound); then the
         path is certified segment by segment (:meth:`_repair`; a path that
         cannot be repaired is replaced by a certified search from the start),
-        and shortened by certified random shortcuts.
+        and shortened by shortcuts left pending
+        (:func:`planner.plan.deferred.deferred_smoothing`).
         """
         t = time.perf_counter()
         clear = self.base.clearance
@@ -226,11 +231,12 @@ class _Plan:
             )
         t = time.perf_counter()
         W = res.waypoints
+        path = PendingPath.of(W)
         if not res.direct and W.shape[0] > 2:
             rng = np.random.default_rng(seed)
-            W = lazy_smoothing(W, lazy, v, rng, deadline=self.deadline)
+            path = deferred_smoothing(W, lazy, v, rng, deadline=self.deadline)
         self.timed("smoothing", t)
-        return W
+        return path
 
     def _repair(
         self, W: Array, keep: list[int], v: Validity, seed: int | None
@@ -306,7 +312,7 @@ def _chains(P: _Plan, qs: Array, qg: Array, rng: np.random.Generator) -> Any:
 
 def _legs(
     P: _Plan, qs: Array, qg: Array, kinds: list[str], rng: np.random.Generator
-) -> tuple[list[Array], int]:
+) -> tuple[list[PendingPath], int]:
     """Plan the legs (and crossings); return their waypoints and the crossing count.
 
     With crossings, each candidate chain gets legs searched with at most
@@ -340,18 +346,47 @@ def _legs(
     )
 
 
+def _resolve_near(path: PendingPath, relax: Array, k: int) -> Array | None:
+    """Resolve the pending segments k − 1 .. k + 1 (the ones refine splits).
+
+    Returns the new relax flags when a refuted one was replaced by its
+    fallback (the path changed: verify again), else None (all certified).
+    """
+    for j in range(min(k + 1, len(path.pend) - 1), max(k - 1, 0) - 1, -1):
+        m = len(path.pend)
+        if not path.resolve(j):
+            grown = len(path.pend) - m  # segment j became 1 + grown segments
+            return np.concatenate([relax[:j], [relax[j]] * (1 + grown), relax[j + 1 :]])
+    return None
+
+
 def _verify_and_time(
-    P: _Plan, W: Array, relax: Array, want: dict[str, int] | None
+    P: _Plan, path: PendingPath, relax: Array, want: dict[str, int] | None
 ) -> tuple[Trajectory, Verdict, int, Array, Array]:
-    """Certify the spline through W (refining W where needed), then time it."""
+    """Certify the spline through the path (refining it where needed), time it.
+
+    The verification certifies the curve itself, so the path's pending
+    segments (:mod:`planner.plan.deferred`) are resolved only next to where it
+    fails, before that piece is refined.
+    """
     rounds = 0
     for rounds in range(MAX_REFINE + 1):  # noqa: B007 - reported after the loop
-        t = time.perf_counter()
-        verdict = verify(W, P.base, P.aspects, relax, want)
-        P.timed("verification", t)
+        while True:
+            t = time.perf_counter()
+            verdict = verify(path.V, P.base, P.aspects, relax, want)
+            P.timed("verification", t)
+            k = verdict.segment or 0
+            spliced = None if verdict.ok else _resolve_near(path, relax, k)
+            if spliced is None:
+                break
+            relax = spliced
         if verdict.ok:
             break
-        W, relax = refine(W, relax, verdict.segment or 0)
+        W, relax = refine(path.V, relax, k)
+        pend: list[PendingPath | None] = []
+        for j, p in enumerate(path.pend):  # split segments were resolved: certified
+            pend += [None, None] if abs(j - k) <= 1 else [p]
+        path = PendingPath(W, pend)
     else:
         raise PlanningError(
             f"the spline through the waypoints failed verification ({verdict.reason} "
@@ -359,6 +394,7 @@ def _verify_and_time(
             "refinements",
             reason=verdict.reason,
         )
+    W = path.V
     t = time.perf_counter()
     traj = through(
         _payload_robot(P.scene, P.robot),
@@ -482,12 +518,12 @@ def plan(
             kinds=kinds,
         )
     parts, _ = _legs(P, qs, qg, kinds, rng)
-    W = np.vstack(parts)
-    relax = np.zeros(W.shape[0] - 1, dtype=bool)
-    for i in np.cumsum([p.shape[0] for p in parts[:-1]]):
+    path = PendingPath.join(parts)
+    relax = np.zeros(path.V.shape[0] - 1, dtype=bool)
+    for i in np.cumsum([p.V.shape[0] for p in parts[:-1]]):
         relax[i - 1] = True  # the segment from one leg's end to the next's start
     want = None if P.aspects is None else {k: int(k in kinds) for k in P.aspects.kinds}
-    traj, verdict, rounds, W, relax = _verify_and_time(P, W, relax, want)
+    traj, verdict, rounds, W, relax = _verify_and_time(P, path, relax, want)
     crossings = _crossing_report(P, traj, relax)
     P.phase["total"] = time.perf_counter() - P.t0
     meta = {

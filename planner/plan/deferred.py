@@ -15,7 +15,10 @@ segment's end vertex instead, so no piece of a pending segment is ever kept.
 A pending segment the certified checks refute is replaced by its fallback,
 whose pending segments are resolved the same way; the input path's segments
 are certified, so this ends with every segment of the result certified (or a
-piece of a certified segment), as valid as the input. Shortcuts that later
+piece of a certified segment), as valid as the input. :func:`planner.plan`
+leaves the final path's pending segments for the verification of the spline
+through it (which certifies the curve itself) and resolves only those next to
+where that fails. Shortcuts that later
 shortcuts replace entirely are never certified. Deterministic for a given
 seed (the shortcut points come from a seeded generator).
 """
@@ -35,13 +38,32 @@ Array = NDArray[np.float64]
 
 
 @dataclass
-class _Path:
-    """Vertices V (m, n) and per segment None (certified) or its fallback path."""
+class PendingPath:
+    """Vertices V (m, n); per segment None (certified) or its fallback path.
+
+    A fallback is the PendingPath from the segment's start to its end that it
+    replaced, with ``checks``: the certified checks of its leg.
+    """
 
     V: Array
-    pend: list[_Path | None]
+    pend: list[PendingPath | None]
+    checks: Validity | None = None
 
-    def resolve(self, k: int, certified: Validity) -> bool:
+    @classmethod
+    def of(cls, W: Array) -> PendingPath:
+        """A path whose segments are all certified."""
+        return cls(np.array(W, dtype=float), [None] * (len(W) - 1))
+
+    @classmethod
+    def join(cls, parts: list[PendingPath]) -> PendingPath:
+        """The parts one after the other (each joining segment certified)."""
+        V = np.vstack([p.V for p in parts])
+        pend: list[PendingPath | None] = []
+        for k, p in enumerate(parts):
+            pend += p.pend + ([None] if k < len(parts) - 1 else [])
+        return cls(V, pend)
+
+    def resolve(self, k: int) -> bool:
         """Certify pending segment k; where refuted splice in its fallback.
 
         Returns True when segment k is now certified (the path unchanged).
@@ -49,7 +71,8 @@ class _Path:
         fb = self.pend[k]
         if fb is None:
             return True
-        if certified.motion(self.V[k], self.V[k + 1], precheck=False):
+        assert fb.checks is not None
+        if fb.checks.motion(self.V[k], self.V[k + 1], precheck=False):
             self.pend[k] = None
             return True
         self.V = np.vstack([self.V[: k + 1], fb.V[1:-1], self.V[k + 1 :]])
@@ -65,16 +88,17 @@ class _Path:
         self.V = self.V[np.concatenate([[True], keep])]
         self.pend = [p for p, k in zip(self.pend, keep, strict=True) if k]
 
-    def resolve_all(self, certified: Validity) -> None:
-        """Certify (or replace) every pending segment, first to last."""
+    def resolve_all(self) -> Array:
+        """Certify (or replace) every pending segment, first to last; return V."""
         k = 0
         while k < len(self.pend):
-            if self.resolve(k, certified):
+            if self.resolve(k):
                 k += 1
+        return self.V
 
 
 def _shortcut(
-    P: _Path, lazy: Validity, certified: Validity, rng: np.random.Generator
+    P: PendingPath, lazy: Validity, certified: Validity, rng: np.random.Generator
 ) -> None:
     """One random shortcut attempt on P (lazy acceptance, see module docstring)."""
     V = P.V
@@ -94,13 +118,49 @@ def _shortcut(
         return
     if not lazy.motion(a, b):
         return
-    fallback = _Path(
-        np.vstack([a, V[i + 1 : j + 1], b]),
-        P.pend[i : j + 1],
+    fallback = PendingPath(
+        np.vstack([a, V[i + 1 : j + 1], b]), P.pend[i : j + 1], certified
     )
     P.V = np.vstack([V[: i + 1], a[None], b[None], V[j + 1 :]])
     P.pend = [*P.pend[:i], None, fallback, None, *P.pend[j + 1 :]]
     P.drop_zero()
+
+
+def deferred_smoothing(
+    W: Array,
+    lazy: Validity,
+    certified: Validity,
+    rng: np.random.Generator,
+    tries: int = SHORTCUT_TRIES,
+    deadline: float = np.inf,
+) -> PendingPath:
+    """Random shortcuts then the greedy pass, the new segments left pending.
+
+    Args:
+        W: (m, n) path whose segments ``certified`` accepts.
+        lazy: the search's checks of the leg.
+        certified: the leg's certified checks.
+        rng: seeded generator of the shortcut points.
+        tries: random shortcut attempts.
+        deadline: ``time.perf_counter()`` value after which no more shortcuts
+            are tried.
+
+    Returns:
+        the shortened path from ``W[0]`` to ``W[-1]``; its pending segments
+        are certified (or replaced) by :meth:`PendingPath.resolve`.
+    """
+    P = PendingPath.of(W)
+    P.drop_zero()
+    for _ in range(tries):
+        if P.V.shape[0] < 3 or time.perf_counter() > deadline:
+            break
+        _shortcut(P, lazy, certified, rng)
+    keep = greedy_indices(P.V, lazy)
+    pend: list[PendingPath | None] = []
+    for i, j in zip(keep[:-1], keep[1:], strict=True):
+        jump = PendingPath(P.V[i : j + 1], P.pend[i:j], certified)
+        pend.append(P.pend[i] if j == i + 1 else jump)
+    return PendingPath(P.V[keep], pend)
 
 
 def lazy_smoothing(
@@ -111,31 +171,10 @@ def lazy_smoothing(
     tries: int = SHORTCUT_TRIES,
     deadline: float = np.inf,
 ) -> Array:
-    """Random shortcuts then the greedy pass, deferred certification.
-
-    Args:
-        W: (m, n) path whose segments ``certified`` accepts.
-        lazy: the search's checks of the leg.
-        certified: the leg's certified checks.
-        rng: seeded generator of the shortcut points.
-        tries: random shortcut attempts.
-        deadline: ``time.perf_counter()`` value after which no more shortcuts
-            are tried (the certification of what is kept always completes).
+    """:func:`deferred_smoothing` with every pending segment resolved.
 
     Returns:
         (m', n) path from ``W[0]`` to ``W[-1]``, each segment accepted by
         ``certified`` or a piece of a segment it accepted.
     """
-    P = _Path(np.array(W, dtype=float), [None] * (len(W) - 1))
-    P.drop_zero()
-    for _ in range(tries):
-        if P.V.shape[0] < 3 or time.perf_counter() > deadline:
-            break
-        _shortcut(P, lazy, certified, rng)
-    keep = greedy_indices(P.V, lazy)
-    pend: list[_Path | None] = []
-    for i, j in zip(keep[:-1], keep[1:], strict=True):
-        pend.append(P.pend[i] if j == i + 1 else _Path(P.V[i : j + 1], P.pend[i:j]))
-    P = _Path(P.V[keep], pend)
-    P.resolve_all(certified)
-    return P.V
+    return deferred_smoothing(W, lazy, certified, rng, tries, deadline).resolve_all()

@@ -81,3 +81,28 @@ def test_first_collision_is_the_first_row_in_collision():
     assert scene.first_collision(Q) == expected
     free = Q[~np.array(hits)]
     assert scene.first_collision(free) == -1
+
+
+def test_resolving_next_to_a_failure_keeps_the_crossing_flags_aligned():
+    from planner.plan.api import _resolve_near
+    from planner.plan.deferred import PendingPath, deferred_smoothing
+
+    robot, scene, v, W = _setup()
+    lazy = _AcceptAll(robot, scene, 0.01)
+    path = deferred_smoothing(W, lazy, v, np.random.default_rng(1))
+    assert any(p is not None for p in path.pend)
+    # a certified (crossing) segment joined at the end keeps its flag, last
+    step = PendingPath.of(path.V[-1:] + np.array([[0.01, 0, 0, 0, 0, 0]]))
+    path = PendingPath.join([path, step])
+    relax = np.zeros(len(path.pend), dtype=bool)
+    relax[-1] = True
+    for _ in range(50):  # resolve everything, a neighbourhood at a time
+        k = next((j for j, p in enumerate(path.pend) if p is not None), None)
+        if k is None:
+            break
+        out = _resolve_near(path, relax, k)
+        if out is not None:
+            relax = out
+        assert relax.shape == (len(path.pend),) and relax[-1] and relax.sum() == 1
+    assert all(p is None for p in path.pend)
+    assert _dense_ok(robot, scene, path.V, 0.01)
