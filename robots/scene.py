@@ -319,6 +319,9 @@ class Scene:
 
         :meth:`in_collision` row by row in the given order, stopping at the
         first contact (one validation for all rows).
+
+        Raises:
+            InvalidArgument: Q not an (m, n) array of finite numbers.
         """
         Q = as_array(Q, (None, self.base_robot.n), "Q")
         built, data, _ = self._state()

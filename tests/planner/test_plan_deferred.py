@@ -1,11 +1,13 @@
 """Deferred certification of the smoothing shortcuts against dense sampling."""
 
 import numpy as np
+import pytest
 
 from planner.plan.deferred import lazy_smoothing
 from planner.plan.search import search
 from planner.plan.validity import Validity
 from robots import Box, Scene, models
+from robots.errors import InvalidArgument
 
 
 class _AcceptAll(Validity):
@@ -81,6 +83,10 @@ def test_first_collision_is_the_first_row_in_collision():
     assert scene.first_collision(Q) == expected
     free = Q[~np.array(hits)]
     assert scene.first_collision(free) == -1
+    with pytest.raises(InvalidArgument, match="Q must be"):
+        scene.first_collision(Q[:, :5])
+    with pytest.raises(InvalidArgument, match="finite"):
+        scene.first_collision(np.full((2, 6), np.nan))
 
 
 def test_resolving_next_to_a_failure_keeps_the_crossing_flags_aligned():
