@@ -256,12 +256,20 @@ class Validity:
         return math.sqrt(max(float(_dsyev(G, compute_v=0)[0][0]), 0.0))
 
     def sigmas(self, Q: Array) -> Array:
-        """Return σ_min at each row of ``Q`` (m, n), by one batched SVD."""
-        jac = self.robot.jacobian
-        Js = np.array([jac(q) for q in Q])
+        """Return σ_min at each row of ``Q`` (m, n), by one batched eigensolve.
+
+        As :meth:`sigma`: the square roots of the smallest eigenvalues of the
+        Gram matrices (rows of Q already validated).
+        """
+        model, data, tool = self._model, self.robot.data, self._tool
+        jac = pin.computeFrameJacobian
+        Js = np.array([jac(model, data, q, tool, _LWA) for q in Q])
+        Js = Js.reshape(len(Q), 6, -1)
         if self.rows is not None:
             Js = Js[:, self.rows]
-        return np.linalg.svd(Js, compute_uv=False)[:, -1]
+        Jt = np.swapaxes(Js, 1, 2)
+        G = Js @ Jt if Js.shape[1] <= Js.shape[2] else Jt @ Js
+        return np.sqrt(np.maximum(np.linalg.eigvalsh(G)[:, 0], 0.0))
 
     def state(self, q: Array) -> bool:
         """Return True when ``q`` is valid (limits, clearance, collision-free).

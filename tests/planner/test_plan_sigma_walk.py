@@ -106,3 +106,15 @@ def test_second_order_walk_takes_fewer_samples_than_the_first_order_one():
             < 0.01 + 2e-3
         )
     assert v.states_checked * 2 < first.states_checked
+
+
+@pytest.mark.parametrize("name", ["ur5", "panda", "planar_2r", "puma560"])
+def test_batched_sigmas_match_the_svd_of_each_jacobian(name):
+    robot = models.CATALOG[name]()
+    v = Validity(robot, Scene(robot), 0.01)
+    rng = np.random.default_rng(9)
+    Q = np.array([robot.random_q(rng) for _ in range(200)])
+    rows = slice(None) if robot.task_rows is None else list(robot.task_rows)
+    ref = [np.linalg.svd(robot.jacobian(q)[rows], compute_uv=False)[-1] for q in Q]
+    np.testing.assert_allclose(v.sigmas(Q), ref, atol=1e-9)
+    np.testing.assert_allclose([v.sigma(q) for q in Q[:20]], ref[:20], atol=1e-9)
