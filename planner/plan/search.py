@@ -55,6 +55,11 @@ PLANNERS = tuple(
 
 #: Fraction of each joint range the search keeps away from the limits.
 LIMIT_MARGIN = 0.005
+#: Longest motion [rad, Euclidean in joint space] a planner adds in one step
+#: (``setRange``, where the planner has one). OMPL's default, a fifth of the
+#: space's extent, is about 3 rad on a six-joint ±π box: such long edges cost
+#: many pre-check samples and are refuted more often by the certified checks.
+SEARCH_RANGE = 1.0
 
 ou.setLogLevel(ou.LOG_NONE)
 
@@ -182,7 +187,10 @@ def search(
         start[i] = float(q_a[i])
         goal[i] = float(q_b[i])
     ss.setStartAndGoalStates(start, goal)
-    ss.setPlanner(getattr(og, planner)(si))
+    algorithm = getattr(og, planner)(si)
+    if hasattr(algorithm, "setRange"):
+        algorithm.setRange(SEARCH_RANGE)
+    ss.setPlanner(algorithm)
     remaining = max(budget - (time.perf_counter() - t0), 1e-3)
     status = ss.solve(remaining)
     text = status.asString()

@@ -112,3 +112,11 @@ def test_resolving_next_to_a_failure_keeps_the_crossing_flags_aligned():
         assert relax.shape == (len(path.pend),) and relax[-1] and relax.sum() == 1
     assert all(p is None for p in path.pend)
     assert _dense_ok(robot, scene, path.V, 0.01)
+
+
+def test_search_steps_are_at_most_the_search_range():
+    from planner.plan.search import SEARCH_RANGE
+
+    robot, scene, v, W = _setup()  # a certified RRTConnect path around the plate
+    steps = np.linalg.norm(np.diff(W, axis=0), axis=1)
+    assert len(W) > 3 and steps.max() <= SEARCH_RANGE + 1e-9
