@@ -16,7 +16,7 @@ from typing import Any
 
 import numpy as np
 from numpy.typing import NDArray
-from scipy.interpolate import CubicSpline
+from scipy.linalg import solve_banded
 
 from robots.errors import InvalidArgument
 from robots.validation import as_array
@@ -77,10 +77,7 @@ class JointPath:
         self.knots = knots_v
         self.length = float(knots_v[-1])
         self.n = W.shape[1]
-        spline = CubicSpline(knots_v, W, bc_type="clamped")
-        # scipy: c[k, i] multiplies (s - x_i)^(3-k); we store ascending powers.
-        self.coeffs = np.ascontiguousarray(np.transpose(spline.c[::-1], (1, 0, 2)))
-        self._spline = spline
+        self.coeffs = clamped_coeffs(knots_v, W)
 
     def piece(self, s: Array) -> Array:
         """Return the index of the spline piece containing each ``s``."""
@@ -100,6 +97,36 @@ class JointPath:
         dq = c[:, 1] + ds * (2 * c[:, 2] + 3 * ds * c[:, 3])
         ddq = 2 * c[:, 2] + 6 * ds * c[:, 3]
         return q, dq, ddq
+
+
+def clamped_coeffs(knots: Array, W: Array) -> Array:
+    r"""Coefficients (m−1, 4, n) of the clamped cubic spline through ``W`` (m, n).
+
+    Ascending powers of ``s − knots[k]`` on piece ``k``; ``q′ = 0`` at both ends.
+    The knot slopes ``d_k`` solve the tridiagonal system ``h_k d_{k−1} + 2 (h_{k−1}
+    + h_k) d_k + h_{k−1} d_{k+1} = 3 (h_k δ_{k−1} + h_{k−1} δ_k)`` (``h_k`` the
+    piece lengths, ``δ_k`` the chord slopes; the system of
+    ``scipy.interpolate.CubicSpline(..., bc_type="clamped")``), solved banded by
+    ``scipy.linalg.solve_banded``; then ``c_2 = (3 δ_k − 2 d_k − d_{k+1}) / h_k``
+    and ``c_3 = (d_k + d_{k+1} − 2 δ_k) / h_k²``.
+    """
+    h = np.diff(knots)[:, None]
+    delta = np.diff(W, axis=0) / h
+    m = W.shape[0]
+    d = np.zeros_like(W)
+    if m > 2:
+        ab = np.zeros((3, m - 2))
+        ab[0, 1:] = h[: m - 3, 0]  # superdiagonal: h_{k-1} multiplies d_{k+1}
+        ab[1] = 2.0 * (h[:-1, 0] + h[1:, 0])
+        ab[2, :-1] = h[2:, 0]  # subdiagonal: h_k multiplies d_{k-1}
+        rhs = 3.0 * (h[1:] * delta[:-1] + h[:-1] * delta[1:])
+        d[1:-1] = solve_banded((1, 1), ab, rhs, check_finite=False)
+    c = np.empty((m - 1, 4, W.shape[1]))
+    c[:, 0] = W[:-1]
+    c[:, 1] = d[:-1]
+    c[:, 2] = (3.0 * delta - 2.0 * d[:-1] - d[1:]) / h
+    c[:, 3] = (d[:-1] + d[1:] - 2.0 * delta) / (h * h)
+    return c
 
 
 def eased_knots(chord: Array, blend: float) -> Array:
