@@ -40,6 +40,7 @@ from .stages import (
     Stages,
     TorqueTerms,
     followable,
+    implied_rows,
     stage_rows,
     xvel_bound,
 )
@@ -265,7 +266,14 @@ def topp(
         ).reshape(N, -1)
         xvel = followable(xvel, xvel_mid)
         rows = stage_rows(
-            ps.pts, delta, acc, scales.acc, ps.tau_pts, tau, scales.tau, xvel_mid
+            ps.pts,
+            delta,
+            acc,
+            scales.acc,
+            ps.tau_pts,
+            tau,
+            scales.tau,
+            implied_rows(xvel, xvel_mid),
         )
         bad = rounds.solve(rows, xvel)
         if bad >= 0 or rounds.sol is None:

@@ -144,6 +144,25 @@ def followable(xvel: Array, xvel_mid: Array) -> Array:
     return xvel * scale
 
 
+def implied_rows(xvel: Array, xvel_mid: Array) -> Array:
+    r"""The interior velocity bounds, +inf where the grid-point bounds imply them.
+
+    ``x`` is linear in f on an interval and every solution keeps ``x_i ≤
+    xvel_i`` at the grid points (the controllable sets lie below ``xvel``), so
+    ``x(f) ≤ (1 − f) xvel_i + f xvel_{i+1}``. Where that chord lies at or below
+    ``xvel_mid`` at every interior fraction (as :func:`followable` arranges), the
+    interior rows ``x + 2 f Δ u ≤ xvel_mid(f)`` cut nothing: dropping them (an
+    infinite bound) leaves the feasible set, hence the solution, unchanged and
+    shortens the stages' line lists.
+    """
+    k = xvel_mid.shape[1]
+    fr = np.arange(1, k + 1) / (k + 1)
+    with np.errstate(invalid="ignore"):
+        chord = (1.0 - fr) * xvel[:-1, None] + fr * xvel[1:, None]
+        implied = (chord <= xvel_mid).all(axis=1)
+    return np.where(implied[:, None], _INF, xvel_mid)
+
+
 class LineSet:
     """Per-stage lists of lines ``(a, b)`` stored flat, for the Python passes.
 

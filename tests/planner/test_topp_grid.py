@@ -1,0 +1,50 @@
+"""planner.topp speed paths: each against the full formulation or dense sampling."""
+
+from __future__ import annotations
+
+import sys
+
+import numpy as np
+import pytest
+
+from planner import Limits
+from planner.limits import resolve
+from planner.spline import JointPath
+from planner.topp import topp
+from robots import models
+
+V = np.array([3.0, 2.5, 3.0, 3.5, 3.5, 4.0])
+A = np.array([15.0, 12.0, 15.0, 20.0, 20.0, 25.0])
+TAU = np.array([60.0, 60.0, 30.0, 6.0, 6.0, 6.0])
+
+
+def _paths(seed, count, torque=False):
+    rng = np.random.default_rng(seed)
+    out = []
+    for _ in range(count):
+        W = rng.uniform(-2.0, 2.0, (8, 6))
+        if torque:
+            W[:, 1] = rng.uniform(-2.5, -0.6, 8)
+        out.append(JointPath(W))
+    return out
+
+
+@pytest.mark.parametrize("torque", [False, True])
+def test_dropping_implied_velocity_rows_leaves_the_solution_unchanged(
+    monkeypatch, torque
+) -> None:
+    robot = models.ur5()
+    lim = resolve(
+        Limits(velocity=V, acceleration=A, torque=TAU if torque else np.inf), robot
+    )
+    solve_mod = sys.modules["planner.topp.solve"]
+    for path in _paths(21, 3, torque):
+        kw = {"robot": robot if torque else None, "n_grid": 150}
+        fast = topp(path, lim, **kw)
+        with monkeypatch.context() as m:
+            # the full formulation: every interior velocity row imposed
+            m.setattr(solve_mod, "implied_rows", lambda xvel, xvel_mid: xvel_mid)
+            full = topp(path, lim, **kw)
+        np.testing.assert_allclose(fast.x, full.x, rtol=1e-12, atol=1e-12)
+        np.testing.assert_allclose(fast.u, full.u, rtol=1e-12, atol=1e-9)
+        assert fast.iterations == full.iterations
