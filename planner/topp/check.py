@@ -372,42 +372,50 @@ class Checker:
         return Ratios(ra, rv, rt)
 
 
-#: first-solve margin per unit of :func:`curvature_margin`'s feature (fitted:
-#: the first-round acceleration overshoot of the benchmark paths stayed below
-#: 0.45 times it on grids of 150 to 400 intervals)
+#: first-solve acceleration margin per unit of :func:`curvature_feature`
+#: (acceleration imposed at the interval ends: the chord excess of the f² term
+#: is up to a quarter of it; fitted on the benchmark paths, see CURVATURE_GAIN)
+ACC_CURVATURE_GAIN = 2.0
+#: the same for torque (imposed at the ends and the midpoint: a sixteenth;
+#: the first-round acceleration overshoot of the benchmark paths imposed at three
+#: fractions stayed below 0.45 times the feature on grids of 150-400 intervals)
 CURVATURE_GAIN = 0.5
 #: largest first-solve margin from the curvature term
 MAX_MARGIN = 5e-3
 
 
-def curvature_margin(polys: IntervalPolys, speed: float) -> Array:
-    r"""Expected relative in-interval overshoot of the first solve, (N,).
+def curvature_feature(polys: IntervalPolys, speed: float) -> Array:
+    r"""Scale of the relative in-interval overshoot of the first solve, (N,).
 
     Between the imposed fractions the acceleration (and torque) of an interval
     is a polynomial in f whose curvature term is ``15 c_3 Δ² u`` (``c_3`` the
     path's cubic coefficient): its excess over the imposed samples is of order
     ``|c_3| Δ² / ‖q′‖``, i.e. ``|α2| / (3 ‖q′‖)`` with ``α2 = 3 c_3 Δ²``.
     ``speed`` is a typical ``‖q′‖`` of the path (1 in the chord-length
-    parameter). A heuristic: the continuous check decides.
+    parameter). Only a margin for the first solve: the continuous check decides.
     """
-    feat = np.abs(polys.a2).max(axis=1, initial=0.0) / (3.0 * speed)
-    return np.minimum(CURVATURE_GAIN * feat, MAX_MARGIN)
+    return np.abs(polys.a2).max(axis=1, initial=0.0) / (3.0 * speed)
 
 
 class Scales:
     """Per-stage factors on the limits, lowered where the check finds overshoot.
 
-    The first solve uses ``1 − max(margin, extra)`` (``extra``: per stage, the
-    expected in-interval overshoot, see :func:`curvature_margin`), so that one
-    solve usually passes on coarse grids too.
+    The first solve uses ``1 − margin``, and on acceleration and torque ``1 −
+    max(margin, gain · feature)`` (``feature`` per stage, see
+    :func:`curvature_feature`; at most :data:`MAX_MARGIN`), so that one solve
+    usually passes on coarse grids too.
     """
 
-    def __init__(self, N: int, margin: float, extra: Array | None = None) -> None:
-        m = np.full(N, margin) if extra is None else np.maximum(extra, margin)
-        self.acc = 1.0 - m
+    def __init__(self, N: int, margin: float, feature: Array | None = None) -> None:
+        f = np.zeros(N) if feature is None else feature
+
+        def first(gain: float) -> Array:
+            return 1.0 - np.maximum(np.minimum(gain * f, MAX_MARGIN), margin)
+
+        self.acc = first(ACC_CURVATURE_GAIN)
         self.vel = np.full(N + 1, 1.0 - margin)
         self.vel_mid = np.full(N, 1.0 - margin)
-        self.tau = 1.0 - m
+        self.tau = first(CURVATURE_GAIN)
 
     def tighten(self, r: Ratios, tol: float) -> None:
         """Scale the offending intervals' limits by about twice their overshoot.

@@ -30,7 +30,7 @@ from ..checks import require_finite_acceleration
 from ..errors import InfeasibleTrajectory, PlanningError
 from ..limits import ResolvedLimits
 from ..spline import JointPath
-from .check import Checker, Ratios, Scales, curvature_margin
+from .check import Checker, Ratios, Scales, curvature_feature
 from .dynamics import BatchDynamics
 from .passes import Solution, solve
 from .stages import (
@@ -251,7 +251,7 @@ def topp(
     ps = _sample(s, checker, dyn)
     chord = float(np.linalg.norm(np.diff(path.waypoints, axis=0), axis=1).sum())
     speed = chord / path.length if path.length > 0 else 1.0
-    scales = Scales(N, margin, curvature_margin(checker.polys, speed))
+    scales = Scales(N, margin, curvature_feature(checker.polys, speed))
     if ps.terms is not None and ps.mid is not None:
         checker.terms = (ps.terms, ps.mid)
     check = _IncrementalCheck(checker)

@@ -1,13 +1,17 @@
 r"""TOPP-RA stages in closed form: the lines ``u ≷ α + β x`` of every grid interval.
 
-On interval ``i`` (length ``Δ_i``) the constraints are imposed at the fractions
-:data:`FRACS` of the interval, where ``x(f) = x + 2 f Δ u`` (TOPP-RA's
-"interpolation" discretisation). Every constraint is a two-sided row ``lo ≤ A u +
-B x ≤ hi`` that gives one lower and one upper line in the ``(x, u)`` plane. The
-stage's feasible ``x`` is the set where the largest lower line lies below the
-smallest upper line: an interval found in closed form from all (lower, upper)
-pairs. Because every constraint (velocity, acceleration, torque) is 2-D linear,
-this is exact — no LP solver tolerance can leak past the limits.
+On interval ``i`` (length ``Δ_i``) the constraints are imposed at fractions of
+the interval, where ``x(f) = x + 2 f Δ u`` (TOPP-RA's "interpolation"
+discretisation): acceleration at its ends (:data:`ACC_FRACS`; between them
+``q̈(f)`` departs from the chord of the end values only by its small ``f²`` term,
+``15 c_3 Δ² u``), torque at :data:`FRACS`, velocity at the grid points and at
+:data:`VFRACS`; the continuous check (:mod:`.check`) decides what lies between.
+Every constraint is a two-sided row ``lo ≤ A u + B x ≤ hi`` that gives one
+lower and one upper line in the ``(x, u)`` plane. The stage's feasible ``x`` is
+the set where the largest lower line lies below the smallest upper line: an
+interval found in closed form from all (lower, upper) pairs. Because every
+constraint (velocity, acceleration, torque) is 2-D linear, this is exact — no LP
+solver tolerance can leak past the limits.
 """
 
 from __future__ import annotations
@@ -20,8 +24,10 @@ from numpy.typing import NDArray
 
 Array = NDArray[np.float64]
 
-#: fractions of each interval where acceleration and torque are imposed
+#: fractions of each interval where torque is imposed (and the path sampled)
 FRACS = (0.0, 0.5, 1.0)
+#: fractions where acceleration is imposed
+ACC_FRACS = (0.0, 1.0)
 #: interior fractions where the velocity bound is imposed
 VFRACS = np.array([0.25, 0.5, 0.75])
 
@@ -64,7 +70,8 @@ def stage_rows(
     """Two-sided rows ``lo ≤ A u + B x ≤ hi`` of every stage.
 
     Args:
-        pts: ``(q′, q″)`` at each fraction of :data:`FRACS`, (N, n) each.
+        pts: ``(q′, q″)`` at each fraction of :data:`FRACS`, (N, n) each
+            (acceleration uses those at :data:`ACC_FRACS`).
         delta: (N,) interval lengths.
         acc: (n,) acceleration limits.
         acc_scale: (N,) factor on ``acc`` per stage.
@@ -77,6 +84,8 @@ def stage_rows(
     As, Bs, los, his = [], [], [], []
     two_d = 2 * delta[:, None]
     for f, (dq, ddq) in zip(FRACS, pts, strict=False):
+        if f not in ACC_FRACS:
+            continue
         As.append(dq + f * two_d * ddq)
         Bs.append(ddq)
         los.append(-amax)

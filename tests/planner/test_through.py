@@ -194,7 +194,9 @@ def test_tightening_rounds_keep_the_limits_on_dense_samples(monkeypatch) -> None
     # a path whose first solve overshoots between grid points (the tightening
     # rounds re-solve only the affected stages, warm-started from the previous
     # one); without the curvature margin the first solve uses the flat margin
-    monkeypatch.setattr(sys.modules["planner.topp.check"], "CURVATURE_GAIN", 0.0)
+    check_mod = sys.modules["planner.topp.check"]
+    monkeypatch.setattr(check_mod, "CURVATURE_GAIN", 0.0)
+    monkeypatch.setattr(check_mod, "ACC_CURVATURE_GAIN", 0.0)
     robot = models.ur5()
     v = np.array([3.0, 2.5, 3.0, 3.5, 3.5, 4.0])
     a = np.array([15.0, 12.0, 15.0, 20.0, 20.0, 25.0])

@@ -48,3 +48,39 @@ def test_dropping_implied_velocity_rows_leaves_the_solution_unchanged(
         np.testing.assert_allclose(fast.x, full.x, rtol=1e-12, atol=1e-12)
         np.testing.assert_allclose(fast.u, full.u, rtol=1e-12, atol=1e-9)
         assert fast.iterations == full.iterations
+
+
+def _rnea(robot, q, qd, qdd):
+    """τ (m, n) by one ``pin.rnea`` per sample on the robot's model (the oracle)."""
+    import pinocchio as pin
+
+    data = robot.model.createData()
+    return np.array(
+        [pin.rnea(robot.model, data, *x) for x in zip(q, qd, qdd, strict=True)]
+    )
+
+
+@pytest.mark.parametrize("n_grid", [40, 120, 250])
+def test_limits_hold_between_grid_points_on_coarse_grids(n_grid) -> None:
+    # acceleration is imposed at the interval ends only, torque at three
+    # fractions: whatever lies between is the continuous check's to catch
+    from planner import through
+
+    robot = models.ur5()
+    tol = 1e-6
+    for k, path in enumerate(_paths(30 + n_grid, 2, torque=True)):
+        torque = TAU if k else np.inf
+        lim = Limits(velocity=V, acceleration=A, torque=torque)
+        traj = through(robot, path.waypoints, lim, n_grid=n_grid)
+        fine = through(robot, path.waypoints, lim, n_grid=2000).duration
+        # piecewise-constant s̈ loses O(1/n_grid) of the time (≈ 4.5 / n_grid
+        # relative on such paths), and no grid can beat the fine one by more
+        # than the fine grid's own loss
+        assert fine * (1 - 5 / 2000) <= traj.duration <= fine * (1 + 6 / n_grid)
+        t = np.linspace(0.0, traj.duration, int(traj.duration * 20000) + 1)
+        q, qd, qdd = traj.sample(t)
+        assert (np.abs(qd) <= V * (1 + tol)).all()
+        assert (np.abs(qdd) <= A * (1 + tol)).all()
+        if k:
+            tau = _rnea(robot, q[::4], qd[::4], qdd[::4])
+            assert (np.abs(tau) <= TAU * (1 + tol)).all()
