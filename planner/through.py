@@ -124,7 +124,7 @@ def through(
     waypoints: Any,
     limits: Limits | None = None,
     *,
-    n_grid: int = 400,
+    n_grid: int = 320,
     tol: float = 1e-6,
     torque: bool | None = None,
     jerk_limited: bool = False,

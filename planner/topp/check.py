@@ -251,6 +251,7 @@ class Checker:
         self.terms = terms
         self._piece = path.piece(0.5 * (s[:-1] + s[1:]))
         self._d0 = s[:-1] - path.knots[self._piece]
+        self._coeffs = path.coeffs[self._piece]
         self._quarters: tuple[Array, Array, Array] | None = None
 
     def _path_at(self, idx: Array, f: Array) -> tuple[Array, Array, Array]:
@@ -266,9 +267,14 @@ class Checker:
 
     def path_at_fractions(self, fracs: Array) -> tuple[Array, Array, Array]:
         """q, q′, q″ (N, k, n) at the fractions ``fracs`` (k,) of every interval."""
-        N, k = self.delta.shape[0], fracs.size
-        idx = np.repeat(np.arange(N), k)
-        out = tuple(v.reshape(N, k, -1) for v in self._path_at(idx, np.tile(fracs, N)))
+        c = self._coeffs  # (N, 4, n), broadcast over the fractions
+        d = (self._d0[:, None] + fracs[None, :] * self.delta)[:, :, None]
+        c0, c1, c2, c3 = (c[:, None, j] for j in range(4))
+        out = (
+            c0 + d * (c1 + d * (c2 + d * c3)),
+            c1 + d * (2 * c2 + 3 * d * c3),
+            2 * c2 + 6 * d * c3,
+        )
         quarters = [np.flatnonzero(fracs == f) for f in TORQUE_FRACS[[1, 3]]]
         if all(w.size for w in quarters):
             # kept for the torque check's quarter points (the same values)

@@ -77,13 +77,13 @@ class ToppResult:
 def grid(path: JointPath, n_grid: int) -> Array:
     """Grid containing every knot, with intervals of near-equal length."""
     L = path.length
-    per = np.maximum(2, np.ceil(np.diff(path.knots) / L * n_grid).astype(int))
-    parts = [
-        np.linspace(path.knots[k], path.knots[k + 1], per[k] + 1)[:-1]
-        for k in range(per.size)
-    ]
-    parts.append(np.array([L]))
-    return np.concatenate(parts)
+    kn = path.knots
+    per = np.maximum(2, np.ceil(np.diff(kn) / L * n_grid).astype(int))
+    # the points of piece k: knots[k] + j (knots[k+1] - knots[k]) / per[k], j < per[k]
+    piece = np.repeat(np.arange(per.size), per)
+    j = np.arange(piece.size) - np.repeat(np.cumsum(per) - per, per)
+    step = (kn[1:] - kn[:-1]) / per
+    return np.append(kn[piece] + j * step[piece], L)
 
 
 def _times(s: Array, x: Array) -> Array:

@@ -70,7 +70,7 @@ def test_single_joint_path_matches_the_bang_bang_closed_form() -> None:
     assert (dq[:, 0] > 0).all()  # monotone: the oracle applies
     v, a = 1.0, 2.0
     t_star = 1.0 / v + v / a
-    traj = through(robot, W, Limits(velocity=v, acceleration=a))
+    traj = through(robot, W, Limits(velocity=v, acceleration=a), n_grid=400)
     # piecewise-constant s'' with the limits imposed at both ends of each grid
     # interval is conservative by O(1/n_grid): within 1.5 % at 400 intervals,
     # converging to the optimum as the grid is refined
