@@ -62,6 +62,16 @@ def check_path_within_qlim(path: JointPath, robot: Any, tol: float = 1e-9) -> No
     ql = getattr(robot, "qlim", None)
     if ql is None:
         return
+    # a cheap enclosure first: a cubic piece lies in the hull of its Bernstein
+    # control points q_k, q_k + h q′_k / 3, q_{k+1} − h q′_{k+1} / 3, q_{k+1}
+    W = path.waypoints
+    h3 = np.diff(path.knots)[:, None] / 3.0
+    _, dq, _ = path.evaluate(path.knots)
+    ctrl = np.stack([W[:-1], W[:-1] + h3 * dq[:-1], W[1:] - h3 * dq[1:], W[1:]])
+    if (ctrl.min(axis=0) >= ql[:, 0] - tol).all() and (
+        ctrl.max(axis=0) <= ql[:, 1] + tol
+    ).all():
+        return
     for q in _spline_extrema(path):
         bad = (q < ql[None, :, 0] - tol) | (q > ql[None, :, 1] + tol)
         if bad.any():

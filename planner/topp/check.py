@@ -265,18 +265,23 @@ class Checker:
         q = c[:, 0] + d * (c1 + d * (c2 + d * c3))
         return q, c1 + d * (2 * c2 + 3 * d * c3), 2 * c2 + 6 * d * c3
 
-    def path_at_fractions(self, fracs: Array) -> tuple[Array, Array, Array]:
-        """q, q′, q″ (N, k, n) at the fractions ``fracs`` (k,) of every interval."""
+    def path_at_fractions(
+        self, fracs: Array, with_q: bool = True
+    ) -> tuple[Array, Array, Array]:
+        """q, q′, q″ (N, k, n) at the fractions ``fracs`` (k,) of every interval.
+
+        ``with_q=False``: q is not computed (an empty array in its place).
+        """
         c = self._coeffs  # (N, 4, n), broadcast over the fractions
         d = (self._d0[:, None] + fracs[None, :] * self.delta)[:, :, None]
         c0, c1, c2, c3 = (c[:, None, j] for j in range(4))
         out = (
-            c0 + d * (c1 + d * (c2 + d * c3)),
+            c0 + d * (c1 + d * (c2 + d * c3)) if with_q else np.empty((0, 0, 0)),
             c1 + d * (2 * c2 + 3 * d * c3),
             2 * c2 + 6 * d * c3,
         )
         quarters = [np.flatnonzero(fracs == f) for f in TORQUE_FRACS[[1, 3]]]
-        if all(w.size for w in quarters):
+        if with_q and all(w.size for w in quarters):
             # kept for the torque check's quarter points (the same values)
             cols = [int(w[0]) for w in quarters]
             self._quarters = tuple(v[:, cols] for v in out)

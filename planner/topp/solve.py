@@ -115,10 +115,12 @@ def _sample(s: Array, checker: Checker, dyn: BatchDynamics | None) -> _PathSampl
     N = s.size - 1
     q, dq, ddq = checker.path.evaluate(s)
     assert FRACS == (0.0, 0.5, 1.0) and np.array_equal(VFRACS, [0.25, 0.5, 0.75])
-    qf, dqf, ddqf = checker.path_at_fractions(np.array([0.0, 0.25, 0.5, 0.75, 1.0]))
-    qm, dqm, ddqm = qf[:, 2], dqf[:, 2], ddqf[:, 2]
+    qf, dqf, ddqf = checker.path_at_fractions(
+        np.array([0.0, 0.25, 0.5, 0.75, 1.0]), with_q=dyn is not None
+    )
     terms = mid = tau_pts = None
     if dyn is not None:
+        qm, dqm, ddqm = qf[:, 2], dqf[:, 2], ddqf[:, 2]
         both = dyn.path_terms(
             np.concatenate([q, qm]),
             np.concatenate([dq, dqm]),

@@ -39,3 +39,30 @@ def test_joint_path_interpolates_clamped_and_c2() -> None:
     start = [c[1:, 0], c[1:, 1], 2 * c[1:, 2]]
     for a, b in zip(end, start, strict=True):
         np.testing.assert_allclose(a, b, atol=1e-10)
+
+
+def test_qlim_check_of_the_spline_agrees_with_dense_sampling() -> None:
+    # the enclosure shortcut and the exact extrema against 20 001 samples per path
+    from planner import InfeasibleTrajectory
+    from planner.through import check_path_within_qlim
+    from robots import models
+
+    robot = models.ur5()
+    lo, hi = robot.qlim[:, 0], robot.qlim[:, 1]
+    rng = np.random.default_rng(8)
+    seen = {True: 0, False: 0}
+    for _ in range(60):
+        W = rng.uniform(0.9 * lo, 0.9 * hi, (5, 6))
+        path = JointPath(W)
+        q, _, _ = path.evaluate(np.linspace(0.0, path.length, 20001))
+        over = max((q - hi).max(), (lo - q).max())
+        if abs(over) < 1e-6:
+            continue  # too close to call by sampling
+        try:
+            check_path_within_qlim(path, robot)
+            refused = False
+        except InfeasibleTrajectory:
+            refused = True
+        assert refused == (over > 0), over
+        seen[refused] += 1
+    assert seen[True] >= 5 and seen[False] >= 5
