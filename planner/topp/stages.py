@@ -32,6 +32,8 @@ ACC_FRACS = (0.0, 1.0)
 VFRACS = np.array([0.25, 0.5, 0.75])
 
 _INF = np.inf
+#: relative slack of :func:`implied_rows`' chord test
+IMPLIED_SLACK = 1e-12
 
 
 @dataclass(frozen=True)
@@ -158,7 +160,8 @@ def implied_rows(xvel: Array, xvel_mid: Array) -> Array:
 
     ``x`` is linear in f on an interval and every solution keeps ``x_i ≤
     xvel_i`` at the grid points (the controllable sets lie below ``xvel``), so
-    ``x(f) ≤ (1 − f) xvel_i + f xvel_{i+1}``. Where that chord lies at or below
+    ``x(f) ≤ (1 − f) xvel_i + f xvel_{i+1}`` (with ``x_0 = x_N = 0``: at rest at
+    the ends). Where that chord lies at or below
     ``xvel_mid`` at every interior fraction (as :func:`followable` arranges), the
     interior rows ``x + 2 f Δ u ≤ xvel_mid(f)`` cut nothing: dropping them (an
     infinite bound) leaves the feasible set, hence the solution, unchanged and
@@ -166,9 +169,13 @@ def implied_rows(xvel: Array, xvel_mid: Array) -> Array:
     """
     k = xvel_mid.shape[1]
     fr = np.arange(1, k + 1) / (k + 1)
+    top = xvel.copy()
+    top[[0, -1]] = 0.0  # at rest at both ends: x_0 = x_N = 0
     with np.errstate(invalid="ignore"):
-        chord = (1.0 - fr) * xvel[:-1, None] + fr * xvel[1:, None]
-        implied = (chord <= xvel_mid).all(axis=1)
+        chord = (1.0 - fr) * top[:-1, None] + fr * top[1:, None]
+        # the slack absorbs the rounding of followable's scaling (an ulp; the
+        # continuous check measures the velocity exactly, far below tol)
+        implied = (chord <= xvel_mid * (1.0 + IMPLIED_SLACK)).all(axis=1)
     return np.where(implied[:, None], _INF, xvel_mid)
 
 
