@@ -58,9 +58,7 @@ def _backward(
     """
     slo, shi, c2hi, c2lo, has_lw1 = st.slo, st.shi, st.c2hi, st.c2lo, st.has_lw1
     a1u, b1u, s1u = st.up1.a, st.up1.b, st.up1.start
-    a1l, b1l, s1l = st.lw1.a, st.lw1.b, st.lw1.start
-    a2u, b2u, s2u = st.up2.a, st.up2.b, st.up2.start
-    a2l, b2l, s2l = st.lw2.a, st.lw2.b, st.lw2.start
+    lw1 = up2 = lw2 = None  # built when first needed
     kmin, kmax = st.N + 1, -1
     y_hi, y_lo = khi[top + 1], klo[top + 1]
     reached0 = True
@@ -75,6 +73,9 @@ def _backward(
         if v < hi_i:
             hi_i = v
         if has_lw1[i]:
+            if lw1 is None:
+                lw1 = st.lines("lw1")
+                a1l, b1l, s1l = lw1.a, lw1.b, lw1.start
             k0, k1 = s1l[i], s1l[i + 1]
             v = max([a1l[k] * y_hi + b1l[k] for k in range(k0, k1)])
             if v > lo_i:
@@ -85,6 +86,10 @@ def _backward(
             if c2lo[i] > lo_i:
                 lo_i = c2lo[i]
         else:
+            if up2 is None or lw2 is None:
+                up2, lw2 = st.lines("up2"), st.lines("lw2")
+                a2u, b2u, s2u = up2.a, up2.b, up2.start
+                a2l, b2l, s2l = lw2.a, lw2.b, lw2.start
             k0, k1 = s2u[i], s2u[i + 1]
             v = min([a2u[k] * y_lo + b2u[k] for k in range(k0, k1)])
             if v < hi_i:

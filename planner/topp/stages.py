@@ -344,6 +344,10 @@ def _stage_bounds(
     return sxlo, sxhi
 
 
+#: the line sets of :class:`Stages` built on first use
+_LAZY = ("lw1", "up2", "lw2")
+
+
 class Stages:
     """Stage lines ``u ≥ il + sl x`` (lower) and ``u ≤ iu + su x`` (upper).
 
@@ -377,11 +381,20 @@ class Stages:
         self.c2hi, self.c2lo = [0.0] * N, [0.0] * N
         self.has_lw1 = [False] * N
         self.up1: LineSet
-        self.lw1: LineSet
-        self.up2: LineSet
-        self.lw2: LineSet
         self.upper: LineSet
         self.lower: LineSet
+        # built on first use (the backward pass needs them on few stages, often
+        # on none): name -> LineSet, or the (mask, a, b, fill) to build it from
+        self._lazy: dict[str, Any] = {}
+
+    def lines(self, name: str) -> LineSet:
+        """The line set ``"lw1"``, ``"up2"`` or ``"lw2"`` (built on first use)."""
+        got = self._lazy.get(name)
+        if got is None:  # built eagerly
+            return getattr(self, name)
+        if not isinstance(got, LineSet):
+            got = self._lazy[name] = LineSet(*got)
+        return got
 
     def _lines(
         self, sel: Any, lo: Array, hi: Array
@@ -446,7 +459,10 @@ class Stages:
             for k, v in new.items():
                 setattr(self, k, v)
             for k, (mask, a, b, fill) in lines.items():
-                setattr(self, k, LineSet(mask, a, b, fill))
+                if k in _LAZY:
+                    self._lazy[k] = (mask, a, b, fill)
+                else:
+                    setattr(self, k, LineSet(mask, a, b, fill))
             return
         rows = idx.tolist()
         for k, v in new.items():
@@ -454,4 +470,5 @@ class Stages:
             for j, i in enumerate(rows):
                 dst[i] = v[j]
         for k, (mask, a, b, _) in lines.items():
-            getattr(self, k).replace(idx, mask, a, b)
+            ls = self.lines(k) if k in _LAZY else getattr(self, k)
+            ls.replace(idx, mask, a, b)

@@ -84,3 +84,31 @@ def test_limits_hold_between_grid_points_on_coarse_grids(n_grid) -> None:
         if k:
             tau = _rnea(robot, q[::4], qd[::4], qdd[::4])
             assert (np.abs(tau) <= TAU * (1 + tol)).all()
+
+
+def test_lazy_line_sets_give_the_eager_solution(monkeypatch) -> None:
+    # the backward pass builds some line sets only when a stage needs them; built
+    # eagerly (the reference) the solution must be the same, tightening included
+    robot = models.ur5()
+    lim = resolve(Limits(velocity=V, acceleration=A, torque=TAU), robot)
+    check_mod = sys.modules["planner.topp.check"]
+    monkeypatch.setattr(check_mod, "CURVATURE_GAIN", 0.0)
+    monkeypatch.setattr(check_mod, "ACC_CURVATURE_GAIN", 0.0)
+    stages_mod = sys.modules["planner.topp.stages"]
+    built = []
+    lines = stages_mod.Stages.lines
+    monkeypatch.setattr(
+        stages_mod.Stages, "lines", lambda st, k: built.append(k) or lines(st, k)
+    )
+    lazy_built = set()
+    for path in _paths(41, 3, torque=True):
+        built.clear()
+        lazy = topp(path, lim, robot=robot, n_grid=120)
+        lazy_built |= set(built)
+        with monkeypatch.context() as m:
+            m.setattr(stages_mod, "_LAZY", ())
+            eager = topp(path, lim, robot=robot, n_grid=120)
+        np.testing.assert_array_equal(lazy.x, eager.x)
+        np.testing.assert_array_equal(lazy.u, eager.u)
+        assert lazy.iterations == eager.iterations
+    assert {"lw1", "up2", "lw2"} <= lazy_built  # the lazy builds did happen
