@@ -212,8 +212,8 @@ class Checker:
 
     Torque on interval i is a known function of the fraction f: ``τ(f) =
     rnea(q(s), q′(s) ṡ, q′(s) u + q″(s) x)`` with ``x(f) = χ0 + χ1 f``. It is
-    evaluated exactly at :data:`TORQUE_FRACS` (the ends and the midpoint from
-    the stage terms, the quarter points by RNEA); wherever a joint comes within
+    evaluated exactly at :data:`TORQUE_FRACS` (the ends from the stage terms,
+    the interior points by RNEA); wherever a joint comes within
     :data:`REFINE_BAND` of its limit, the maximum of ``|τ_j(f)|`` near the best
     sample is located by successive parabolic interpolation on the exact
     expression (one RNEA per step), and the largest value seen is the ratio.
@@ -228,8 +228,8 @@ class Checker:
         vel: (n,) velocity limits; ``acc`` and ``tau`` likewise (inf: none).
         dynamics: the robot's batch dynamics for torque limits (None: no
             torque check).
-        terms: torque terms at the grid points (N+1 rows) and at the interval
-            midpoints (N rows), as computed for the stages.
+        terms: torque terms at the grid points (N+1 rows), as computed for the
+            stages.
     """
 
     def __init__(
@@ -240,7 +240,7 @@ class Checker:
         acc: Array,
         tau: Array,
         dynamics: BatchDynamics | None,
-        terms: tuple[TorqueTerms, TorqueTerms] | None = None,
+        terms: TorqueTerms | None = None,
     ) -> None:
         self.path, self.s = path, s
         self.vel, self.acc, self.tau, self.dynamics = vel, acc, tau, dynamics
@@ -252,7 +252,7 @@ class Checker:
         self._piece = path.piece(0.5 * (s[:-1] + s[1:]))
         self._d0 = s[:-1] - path.knots[self._piece]
         self._coeffs = path.coeffs[self._piece]
-        self._quarters: tuple[Array, Array, Array] | None = None
+        self._inner: tuple[Array, Array, Array] | None = None
 
     def _path_at(self, idx: Array, f: Array) -> tuple[Array, Array, Array]:
         """q, q′, q″ (m, n) at fraction ``f`` of intervals ``idx`` (m,) each.
@@ -280,20 +280,24 @@ class Checker:
             c1 + d * (2 * c2 + 3 * d * c3),
             2 * c2 + 6 * d * c3,
         )
-        quarters = [np.flatnonzero(fracs == f) for f in TORQUE_FRACS[[1, 3]]]
-        if with_q and all(w.size for w in quarters):
-            # kept for the torque check's quarter points (the same values)
-            cols = [int(w[0]) for w in quarters]
-            self._quarters = tuple(v[:, cols] for v in out)
+        inner = [np.flatnonzero(fracs == f) for f in TORQUE_FRACS[1:-1]]
+        if with_q and all(w.size for w in inner):
+            # kept for the torque check's interior points (the same values)
+            cols = [int(w[0]) for w in inner]
+            self._inner = tuple(v[:, cols] for v in out)
         return out  # type: ignore[return-value]
 
-    def _quarter_path(self, idx: Array) -> tuple[Array, Array, Array]:
-        """q, q′, q″ (2m, n) at the quarter then three-quarter points of ``idx``."""
-        if self._quarters is None:
-            both = np.concatenate([idx, idx])
-            return self._path_at(both, np.repeat(TORQUE_FRACS[[1, 3]], idx.size))
+    def _inner_path(self, idx: Array) -> tuple[Array, Array, Array]:
+        """q, q′, q″ (3m, n) at the interior :data:`TORQUE_FRACS` of ``idx``.
+
+        Rows: every interval at the first interior fraction, then the second, ...
+        """
+        k = TORQUE_FRACS.size - 2
+        if self._inner is None:
+            rows = np.tile(idx, k)
+            return self._path_at(rows, np.repeat(TORQUE_FRACS[1:-1], idx.size))
         return tuple(  # type: ignore[return-value]
-            np.concatenate([v[idx, 0], v[idx, 1]]) for v in self._quarters
+            np.concatenate([v[idx, j] for j in range(k)]) for v in self._inner
         )
 
     def _torque_at(
@@ -318,19 +322,18 @@ class Checker:
     def _torque_samples(self, idx: Array, x: Array, u: Array) -> Array:
         """|τ| / τ_max at :data:`TORQUE_FRACS` of intervals ``idx``, (m, 5, n)."""
         assert self.terms is not None
-        grid, mid = self.terms
+        grid = self.terms
         uu = u[idx, None]
         x0 = x[idx, None]
         x1 = x[idx + 1, None]
-        xm = np.maximum(x0 + u[idx, None] * self.delta[idx], 0.0)
         t0 = grid.a[idx] * uu + grid.b[idx] * x0 + grid.c[idx]
         t1 = grid.a[idx + 1] * uu + grid.b[idx + 1] * x1 + grid.c[idx + 1]
-        tm = mid.a[idx] * uu + mid.b[idx] * xm + mid.c[idx]
-        both = np.concatenate([idx, idx])
-        fq = np.repeat(TORQUE_FRACS[[1, 3]], idx.size)
-        tq = self._torque_at(both, fq, x, u, self._quarter_path(idx))
-        tq = tq.reshape(2, idx.size, -1)
-        return np.stack([t0, tq[0], tm, tq[1], t1], axis=1) / self.tau
+        k = TORQUE_FRACS.size - 2
+        rows = np.tile(idx, k)
+        fq = np.repeat(TORQUE_FRACS[1:-1], idx.size)
+        tq = self._torque_at(rows, fq, x, u, self._inner_path(idx))
+        tq = tq.reshape(k, idx.size, -1)
+        return np.stack([t0, *tq, t1], axis=1) / self.tau
 
     def _torque_ratio(self, idx: Array, x: Array, u: Array) -> Array:
         """Worst |τ_j| / τ_max,j per interval of ``idx`` (refined near limits)."""
@@ -384,15 +387,17 @@ class Checker:
 
 
 #: first-solve acceleration margin per unit of :func:`curvature_feature`
-#: (acceleration imposed at the interval ends: the chord excess of the f² term
-#: is up to a quarter of it; fitted on the benchmark paths, see CURVATURE_GAIN)
+#: (imposed at the interval ends, the first-round overshoot of the benchmark
+#: paths stayed below 1.98 times the feature on grids of 150-400 intervals)
 ACC_CURVATURE_GAIN = 2.0
-#: the same for torque (imposed at the ends and the midpoint: a sixteenth;
-#: the first-round acceleration overshoot of the benchmark paths imposed at three
-#: fractions stayed below 0.45 times the feature on grids of 150-400 intervals)
-CURVATURE_GAIN = 0.5
-#: largest first-solve margin from the curvature term
+#: the same for torque (also imposed at the ends)
+TAU_CURVATURE_GAIN = 2.0
+#: largest first-solve acceleration margin from the curvature term
 MAX_MARGIN = 5e-3
+#: largest first-solve torque margin from the curvature term (smaller: on
+#: coarse grids a large margin that the check accepts would keep the motion
+#: that far below its torque limits)
+MAX_TAU_MARGIN = 1e-3
 
 
 def curvature_feature(polys: IntervalPolys, speed: float) -> Array:
@@ -413,20 +418,21 @@ class Scales:
 
     The first solve uses ``1 − margin``, and on acceleration and torque ``1 −
     max(margin, gain · feature)`` (``feature`` per stage, see
-    :func:`curvature_feature`; at most :data:`MAX_MARGIN`), so that one solve
-    usually passes on coarse grids too.
+    :func:`curvature_feature`; at most :data:`MAX_MARGIN` and
+    :data:`MAX_TAU_MARGIN`), so that one solve usually passes on coarse grids
+    too.
     """
 
     def __init__(self, N: int, margin: float, feature: Array | None = None) -> None:
         f = np.zeros(N) if feature is None else feature
 
-        def first(gain: float) -> Array:
-            return 1.0 - np.maximum(np.minimum(gain * f, MAX_MARGIN), margin)
+        def first(gain: float, cap: float) -> Array:
+            return 1.0 - np.maximum(np.minimum(gain * f, cap), margin)
 
-        self.acc = first(ACC_CURVATURE_GAIN)
+        self.acc = first(ACC_CURVATURE_GAIN, MAX_MARGIN)
         self.vel = np.full(N + 1, 1.0 - margin)
         self.vel_mid = np.full(N, 1.0 - margin)
-        self.tau = first(CURVATURE_GAIN)
+        self.tau = first(TAU_CURVATURE_GAIN, MAX_TAU_MARGIN)
 
     def tighten(self, r: Ratios, tol: float) -> None:
         """Scale the offending intervals' limits by about twice their overshoot.

@@ -34,7 +34,7 @@ from .check import Checker, Ratios, Scales, curvature_feature
 from .dynamics import BatchDynamics
 from .passes import Solution, solve
 from .stages import (
-    FRACS,
+    ACC_FRACS,
     VFRACS,
     StageRows,
     Stages,
@@ -99,43 +99,34 @@ class _PathSamples:
 
     q: Array  # (N+1, n) at the grid points
     dq: Array
-    pts: list[tuple[Array, Array]]  # (q′, q″) at FRACS, (N, n) each
+    pts: list[tuple[Array, Array]]  # (q′, q″) at ACC_FRACS, (N, n) each
     dqv: Array  # (N, len(VFRACS), n): q′ where velocity is imposed
     terms: TorqueTerms | None  # torque terms at the grid points
-    mid: TorqueTerms | None  # at the interval midpoints
-    tau_pts: list[TorqueTerms] | None  # and at FRACS
+    tau_pts: list[TorqueTerms] | None  # and at each interval's ACC_FRACS
 
 
 def _sample(s: Array, checker: Checker, dyn: BatchDynamics | None) -> _PathSamples:
     """The path at the grid points and inside every interval.
 
-    Inside: on the interval's own spline piece, at :data:`FRACS` and
-    :data:`VFRACS`, in one vectorised evaluation.
+    Inside: on the interval's own spline piece, at :data:`ACC_FRACS` and
+    :data:`VFRACS`, in one vectorised evaluation (q only with torque limits:
+    the torque check's interior points).
     """
-    N = s.size - 1
     q, dq, ddq = checker.path.evaluate(s)
-    assert FRACS == (0.0, 0.5, 1.0) and np.array_equal(VFRACS, [0.25, 0.5, 0.75])
-    qf, dqf, ddqf = checker.path_at_fractions(
+    assert ACC_FRACS == (0.0, 1.0) and np.array_equal(VFRACS, [0.25, 0.5, 0.75])
+    _, dqf, ddqf = checker.path_at_fractions(
         np.array([0.0, 0.25, 0.5, 0.75, 1.0]), with_q=dyn is not None
     )
-    terms = mid = tau_pts = None
+    terms = tau_pts = None
     if dyn is not None:
-        qm, dqm, ddqm = qf[:, 2], dqf[:, 2], ddqf[:, 2]
-        both = dyn.path_terms(
-            np.concatenate([q, qm]),
-            np.concatenate([dq, dqm]),
-            np.concatenate([ddq, ddqm]),
-        )
-        terms = both.rows(slice(0, N + 1))
-        mid = both.rows(slice(N + 1, None))
-        tau_pts = [terms.rows(slice(0, -1)), mid, terms.rows(slice(1, None))]
+        terms = dyn.path_terms(q, dq, ddq)
+        tau_pts = [terms.rows(slice(0, -1)), terms.rows(slice(1, None))]
     return _PathSamples(
         q,
         dq,
-        [(dqf[:, k], ddqf[:, k]) for k in (0, 2, 4)],
+        [(dqf[:, k], ddqf[:, k]) for k in (0, 4)],
         dqf[:, 1:4],
         terms,
-        mid,
         tau_pts,
     )
 
@@ -254,8 +245,7 @@ def topp(
     chord = float(np.linalg.norm(np.diff(path.waypoints, axis=0), axis=1).sum())
     speed = chord / path.length if path.length > 0 else 1.0
     scales = Scales(N, margin, curvature_feature(checker.polys, speed))
-    if ps.terms is not None and ps.mid is not None:
-        checker.terms = (ps.terms, ps.mid)
+    checker.terms = ps.terms
     check = _IncrementalCheck(checker)
     rounds = _Rounds(s)
     worst = np.inf

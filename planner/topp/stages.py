@@ -2,10 +2,11 @@ r"""TOPP-RA stages in closed form: the lines ``u ≷ α + β x`` of every grid i
 
 On interval ``i`` (length ``Δ_i``) the constraints are imposed at fractions of
 the interval, where ``x(f) = x + 2 f Δ u`` (TOPP-RA's "interpolation"
-discretisation): acceleration at its ends (:data:`ACC_FRACS`; between them
-``q̈(f)`` departs from the chord of the end values only by its small ``f²`` term,
-``15 c_3 Δ² u``), torque at :data:`FRACS`, velocity at the grid points and at
-:data:`VFRACS`; the continuous check (:mod:`.check`) decides what lies between.
+discretisation): acceleration and torque at its ends (:data:`ACC_FRACS`; between
+them ``q̈(f)`` departs from the chord of the end values only by its small ``f²``
+term, ``15 c_3 Δ² u``, and torque by a term of the same order), velocity at the
+grid points and at :data:`VFRACS`; the continuous check (:mod:`.check`)
+decides what lies between.
 Every constraint is a two-sided row ``lo ≤ A u + B x ≤ hi`` that gives one
 lower and one upper line in the ``(x, u)`` plane. The stage's feasible ``x`` is
 the set where the largest lower line lies below the smallest upper line: an
@@ -24,9 +25,7 @@ from numpy.typing import NDArray
 
 Array = NDArray[np.float64]
 
-#: fractions of each interval where torque is imposed (and the path sampled)
-FRACS = (0.0, 0.5, 1.0)
-#: fractions where acceleration is imposed
+#: fractions of each interval where acceleration and torque are imposed
 ACC_FRACS = (0.0, 1.0)
 #: interior fractions where the velocity bound is imposed
 VFRACS = np.array([0.25, 0.5, 0.75])
@@ -72,8 +71,7 @@ def stage_rows(
     """Two-sided rows ``lo ≤ A u + B x ≤ hi`` of every stage.
 
     Args:
-        pts: ``(q′, q″)`` at each fraction of :data:`FRACS`, (N, n) each
-            (acceleration uses those at :data:`ACC_FRACS`).
+        pts: ``(q′, q″)`` at each fraction of :data:`ACC_FRACS`, (N, n) each.
         delta: (N,) interval lengths.
         acc: (n,) acceleration limits.
         acc_scale: (N,) factor on ``acc`` per stage.
@@ -85,16 +83,14 @@ def stage_rows(
     amax = acc[None, :] * acc_scale[:, None]
     As, Bs, los, his = [], [], [], []
     two_d = 2 * delta[:, None]
-    for f, (dq, ddq) in zip(FRACS, pts, strict=False):
-        if f not in ACC_FRACS:
-            continue
+    for f, (dq, ddq) in zip(ACC_FRACS, pts, strict=True):
         As.append(dq + f * two_d * ddq)
         Bs.append(ddq)
         los.append(-amax)
         his.append(amax)
     if tau_pts is not None:
         tm = tau[None, :] * tau_scale[:, None]
-        for f, terms in zip(FRACS, tau_pts, strict=False):
+        for f, terms in zip(ACC_FRACS, tau_pts, strict=True):
             As.append(terms.a + f * two_d * terms.b)
             Bs.append(terms.b)
             los.append(-tm - terms.c)

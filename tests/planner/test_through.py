@@ -195,7 +195,7 @@ def test_tightening_rounds_keep_the_limits_on_dense_samples(monkeypatch) -> None
     # rounds re-solve only the affected stages, warm-started from the previous
     # one); without the curvature margin the first solve uses the flat margin
     check_mod = sys.modules["planner.topp.check"]
-    monkeypatch.setattr(check_mod, "CURVATURE_GAIN", 0.0)
+    monkeypatch.setattr(check_mod, "TAU_CURVATURE_GAIN", 0.0)
     monkeypatch.setattr(check_mod, "ACC_CURVATURE_GAIN", 0.0)
     robot = models.ur5()
     v = np.array([3.0, 2.5, 3.0, 3.5, 3.5, 4.0])

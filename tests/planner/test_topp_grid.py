@@ -92,7 +92,7 @@ def test_lazy_line_sets_give_the_eager_solution(monkeypatch) -> None:
     robot = models.ur5()
     lim = resolve(Limits(velocity=V, acceleration=A, torque=TAU), robot)
     check_mod = sys.modules["planner.topp.check"]
-    monkeypatch.setattr(check_mod, "CURVATURE_GAIN", 0.0)
+    monkeypatch.setattr(check_mod, "TAU_CURVATURE_GAIN", 0.0)
     monkeypatch.setattr(check_mod, "ACC_CURVATURE_GAIN", 0.0)
     stages_mod = sys.modules["planner.topp.stages"]
     built = []
