@@ -68,6 +68,11 @@ def _backward(
         k0, k1 = s1u[i], s1u[i + 1]
         if k1 - k0 == 1:
             v = a1u[k0] * y_hi + b1u[k0]
+        elif k1 - k0 == 2:
+            v = a1u[k0] * y_hi + b1u[k0]
+            w = a1u[k0 + 1] * y_hi + b1u[k0 + 1]
+            if w < v:
+                v = w
         else:
             v = min([a1u[k] * y_hi + b1u[k] for k in range(k0, k1)])
         if v < hi_i:
@@ -144,6 +149,11 @@ def _forward(
         k0, k1 = su[i], su[i + 1]
         if k1 - k0 == 1:
             v = au[k0] + bu[k0] * xi
+        elif k1 - k0 == 2:  # the two-line case without a list (same value)
+            v = au[k0] + bu[k0] * xi
+            w = au[k0 + 1] + bu[k0 + 1] * xi
+            if w < v:
+                v = w
         else:
             v = min([au[k] + bu[k] * xi for k in range(k0, k1)])
         if v < umax:
@@ -152,6 +162,11 @@ def _forward(
         k0, k1 = sl[i], sl[i + 1]
         if k1 - k0 == 1:
             v = al[k0] + bl[k0] * xi
+        elif k1 - k0 == 2:
+            v = al[k0] + bl[k0] * xi
+            w = al[k0 + 1] + bl[k0 + 1] * xi
+            if w > v:
+                v = w
         else:
             v = max([al[k] + bl[k] * xi for k in range(k0, k1)])
         if v > umin:
