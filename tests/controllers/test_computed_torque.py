@@ -36,11 +36,6 @@ class DCgOnly:
 
 
 @pytest.fixture(scope="module")
-def ur5():
-    return models.ur5()
-
-
-@pytest.fixture(scope="module")
 def ur5_ref(ur5):
     q0 = ur5.default_q
     return Quintic(q0, q0 + np.array([0.5, -0.4, 0.6, 0.5, -0.5, 0.8]), 1.5)

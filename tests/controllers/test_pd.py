@@ -8,20 +8,9 @@ import pytest
 
 from controllers import PD, ComputedTorque, PDGravity, Quintic, simulate, tuning
 from robots import ArmtrackError, models
+from tests.support.references import Hold
 
 G0 = 9.81
-
-
-class Hold:
-    """A constant set-point."""
-
-    def __init__(self, q, duration):
-        self.q = np.asarray(q, float)
-        self.duration = float(duration)
-
-    def sample(self, t):
-        shape = np.shape(t) + self.q.shape
-        return np.broadcast_to(self.q, shape).copy(), np.zeros(shape), np.zeros(shape)
 
 
 def gravity_2r(q, l1=1.0, lc1=0.5, lc2=0.5, m1=1.0, m2=1.0):

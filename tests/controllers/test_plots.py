@@ -2,8 +2,6 @@
 
 from __future__ import annotations
 
-import subprocess
-import sys
 from pathlib import Path
 from types import SimpleNamespace
 from typing import Any
@@ -15,6 +13,7 @@ from PIL import Image
 import robots
 from controllers import plots
 from robots import ArmtrackError
+from tests.support.processes import assert_prints_ok
 
 #: a blank (single-colour) PNG has std 0; a plot with axes, text and lines is far above
 MIN_PIXEL_STD = 20.0
@@ -122,11 +121,7 @@ def test_matplotlib_is_loaded_lazily_and_pyplot_never() -> None:
         "assert 'matplotlib.pyplot' not in sys.modules\n"
         "print('ok')\n"
     )
-    res = subprocess.run(
-        [sys.executable, "-c", code], capture_output=True, text=True, timeout=60
-    )
-    assert res.returncode == 0, res.stderr
-    assert res.stdout.strip() == "ok"
+    assert_prints_ok(code)
 
 
 @pytest.mark.parametrize(

@@ -5,36 +5,7 @@ import pytest
 
 from controllers import PD, ComputedTorque, PDGravity, SimulationDiverged, simulate
 from robots import ArmtrackError, models
-
-
-class Sine:
-    """q = q0 + a sin(w t) per joint, analytic derivatives."""
-
-    def __init__(self, q0, a, w, duration):
-        self.q0 = np.asarray(q0, float)
-        self.a, self.w = (np.broadcast_to(x, self.q0.shape) for x in (a, w))
-        self.duration = float(duration)
-
-    def sample(self, t):
-        t = np.asarray(t, float)[..., None]
-        s, c = np.sin(self.w * t), np.cos(self.w * t)
-        return (
-            self.q0 + self.a * s,
-            self.a * self.w * c,
-            -self.a * self.w**2 * s,
-        )
-
-
-class Hold:
-    """A constant set-point."""
-
-    def __init__(self, q, duration):
-        self.q = np.asarray(q, float)
-        self.duration = float(duration)
-
-    def sample(self, t):
-        shape = np.shape(t) + self.q.shape
-        return np.broadcast_to(self.q, shape).copy(), np.zeros(shape), np.zeros(shape)
+from tests.support.references import Hold, Sine
 
 
 def trapezoid(y, t):
@@ -48,11 +19,6 @@ def energy(robot, q, qd):
             for a, b in zip(q, qd, strict=True)
         ]
     )
-
-
-@pytest.fixture(scope="module")
-def ur5():
-    return models.ur5()
 
 
 def test_free_plant_conserves_energy_with_rk4(ur5):

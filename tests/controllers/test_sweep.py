@@ -9,20 +9,7 @@ import pytest
 
 from controllers import ComputedTorque, PDGravity, simulate, sweep
 from robots import ArmtrackError, models
-
-
-class Sine:
-    """q = q0 + a sin(w t), analytic derivatives."""
-
-    def __init__(self, q0, a, w, duration):
-        self.q0 = np.asarray(q0, float)
-        self.a, self.w = float(a), float(w)
-        self.duration = float(duration)
-
-    def sample(self, t):
-        t = np.asarray(t, float)[..., None] * np.ones_like(self.q0)
-        s, c = np.sin(self.w * t), np.cos(self.w * t)
-        return self.q0 + self.a * s, self.a * self.w * c, -self.a * self.w**2 * s
+from tests.support.references import Sine
 
 
 def make_pdg(model, kp, kd):

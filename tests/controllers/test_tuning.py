@@ -8,18 +8,7 @@ import pytest
 
 from controllers import ComputedTorque, PDGravity, simulate, tuning
 from robots import ArmtrackError, models
-
-
-class Hold:
-    """A constant set-point."""
-
-    def __init__(self, q, duration):
-        self.q = np.asarray(q, float)
-        self.duration = float(duration)
-
-    def sample(self, t):
-        shape = np.shape(t) + self.q.shape
-        return np.broadcast_to(self.q, shape).copy(), np.zeros(shape), np.zeros(shape)
+from tests.support.references import Hold
 
 
 @pytest.mark.parametrize(("wn", "zeta"), [(10.0, 0.7), (5.0, 1.0), (20.0, 1.5)])

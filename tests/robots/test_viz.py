@@ -6,7 +6,6 @@ import base64
 import os
 import re
 import socket
-import subprocess
 import sys
 import time
 import urllib.request
@@ -20,19 +19,10 @@ import pytest
 import robots
 from robots import ArmtrackError
 from robots.viz import ROOT, Viewer, scene_html, sigma_colors
+from tests.support.processes import assert_prints_ok
+from tests.support.viz import STL, mesh_urdf, transforms
 
 POSE_TOL = 1e-9  # scene transforms are FK evaluated in float64, sent as float64
-
-STL = """solid tri
-facet normal 0 0 1
- outer loop
-  vertex 0 0 0
-  vertex 0.1 0 0
-  vertex 0 0.1 0
- endloop
-endfacet
-endsolid tri
-"""
 
 
 class SmoothMove:
@@ -56,15 +46,6 @@ class ScalarOnly(SmoothMove):
         if np.ndim(t) != 0:
             raise TypeError("scalar t only")
         return super().sample(t)
-
-
-def transforms(v: Viewer) -> dict[str, np.ndarray]:
-    """Path -> 4x4 matrix of every set_transform in the scene."""
-    out = {}
-    for cmd in v.commands():
-        if cmd["type"] == "set_transform":
-            out[cmd["path"]] = np.array(cmd["matrix"], dtype=float).reshape(4, 4).T
-    return out
 
 
 def objects(v: Viewer) -> dict[str, dict[str, Any]]:
@@ -108,11 +89,7 @@ def test_import_robots_and_robots_viz_do_not_import_meshcat() -> None:
         "assert 'meshcat' in sys.modules\n"
         "print('ok')\n"
     )
-    res = subprocess.run(
-        [sys.executable, "-c", code], capture_output=True, text=True, timeout=60
-    )
-    assert res.returncode == 0, res.stderr
-    assert res.stdout.strip() == "ok"
+    assert_prints_ok(code)
 
 
 # -------------------------------------------------------------- DH geometry
@@ -217,29 +194,11 @@ def test_urdf_primitive_visuals_are_placed_like_pinocchio(tmp_path: Path) -> Non
         assert geom["height"] == pytest.approx(2 * half)
 
 
-def _mesh_urdf(tmp_path: Path, meshes: list[str]) -> Path:
-    visuals = "".join(
-        f'<visual><geometry><mesh filename="{m}" scale="2 2 2"/></geometry>'
-        '<material name="red"><color rgba="1 0 0 1"/></material></visual>'
-        for m in meshes
-    )
-    text = (
-        '<robot name="meshy"><link name="base"/>'
-        f'<link name="l1">{visuals}</link>'
-        '<joint name="j1" type="revolute"><parent link="base"/><child link="l1"/>'
-        '<origin xyz="0 0 0.2"/><axis xyz="0 1 0"/>'
-        '<limit lower="-1" upper="1" effort="1" velocity="1"/></joint></robot>'
-    )
-    path = tmp_path / "meshy.urdf"
-    path.write_text(text)
-    return path
-
-
 def test_urdf_mesh_files_become_meshcat_meshes_and_missing_ones_warn(
     tmp_path: Path,
 ) -> None:
     (tmp_path / "tri.stl").write_text(STL)
-    path = _mesh_urdf(tmp_path, ["tri.stl", "missing.stl"])
+    path = mesh_urdf(tmp_path, ["tri.stl", "missing.stl"], styled=True)
     robot = robots.from_urdf(str(path))
     with pytest.warns(UserWarning, match="missing.stl"):
         v = Viewer(robot)
@@ -255,7 +214,7 @@ def test_urdf_mesh_files_become_meshcat_meshes_and_missing_ones_warn(
 
 def test_urdf_without_visuals_gets_stick_geometry(tmp_path: Path) -> None:
     (tmp_path / "tri.stl").write_text(STL)
-    path = _mesh_urdf(tmp_path, [])
+    path = mesh_urdf(tmp_path, [], styled=True)
     robot = robots.from_urdf(str(path))
     v = Viewer(robot)
     assert v.geometry_source == "stick"

@@ -10,16 +10,9 @@ import pytest
 import robots
 from robots import ArmtrackError, Box, Capsule, Cylinder, Scene, Sphere
 from robots.viz import ROOT, Viewer
+from tests.support.viz import transforms
 
 POSE_TOL = 1e-9
-
-
-def transforms(v: Viewer) -> dict[str, np.ndarray]:
-    out = {}
-    for cmd in v.commands():
-        if cmd["type"] == "set_transform":
-            out[cmd["path"]] = np.array(cmd["matrix"], dtype=float).reshape(4, 4).T
-    return out
 
 
 def props(v: Viewer) -> dict[tuple[str, str], Any]:

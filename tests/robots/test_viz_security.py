@@ -11,35 +11,9 @@ import pytest
 import robots
 from robots import ArmtrackError
 from robots.viz import Viewer
+from tests.support.viz import STL, mesh_urdf
 
-STL = """solid tri
-facet normal 0 0 1
- outer loop
-  vertex 0 0 0
-  vertex 0.1 0 0
-  vertex 0 0.1 0
- endloop
-endfacet
-endsolid tri
-"""
 SECRET = STL.replace("solid tri", "solid SECRET_MARKER_7f3a")
-
-
-def _mesh_urdf(folder: Path, meshes: list[str]) -> Path:
-    visuals = "".join(
-        f'<visual><geometry><mesh filename="{m}"/></geometry></visual>' for m in meshes
-    )
-    text = (
-        '<robot name="meshy"><link name="base"/>'
-        f'<link name="l1">{visuals}</link>'
-        '<joint name="j1" type="revolute"><parent link="base"/><child link="l1"/>'
-        '<origin xyz="0 0 0.2"/><axis xyz="0 1 0"/>'
-        '<limit lower="-1" upper="1" effort="1" velocity="1"/></joint></robot>'
-    )
-    folder.mkdir(parents=True, exist_ok=True)
-    path = folder / "meshy.urdf"
-    path.write_text(text)
-    return path
 
 
 def _embedded(v: Viewer) -> bytes:
@@ -99,7 +73,7 @@ def test_meshes_outside_the_urdf_folder_are_not_embedded(
         "absolute": str(secret),
         "file_uri": f"file://{secret}",
     }[form]
-    path = _mesh_urdf(folder, ["tri.stl", uri])
+    path = mesh_urdf(folder, ["tri.stl", uri])
     robot = robots.from_urdf(str(path))
     with pytest.warns(UserWarning, match="outside the URDF's folder"):
         v = Viewer(robot)
@@ -117,7 +91,7 @@ def test_a_symlink_inside_the_folder_pointing_outside_is_not_followed(
     folder.mkdir()
     (folder / "link.stl").symlink_to(secret)
     (folder / "tri.stl").write_text(STL)
-    robot = robots.from_urdf(str(_mesh_urdf(folder, ["tri.stl", "link.stl"])))
+    robot = robots.from_urdf(str(mesh_urdf(folder, ["tri.stl", "link.stl"])))
     with pytest.warns(UserWarning, match="outside"):
         v = Viewer(robot)
     assert b"SECRET_MARKER_7f3a" not in _embedded(v)
@@ -128,7 +102,7 @@ def test_meshes_in_given_package_dirs_are_embedded(tmp_path: Path) -> None:
     pkg.mkdir(parents=True)
     (pkg / "part.stl").write_text(SECRET)
     folder = tmp_path / "robot"
-    path = _mesh_urdf(folder, ["package://arm_description/meshes/part.stl"])
+    path = mesh_urdf(folder, ["package://arm_description/meshes/part.stl"])
     robot = robots.from_urdf(str(path))
     with pytest.warns(UserWarning, match="not found"):
         Viewer(robot)  # no package_dirs: the package cannot be resolved
@@ -140,7 +114,7 @@ def test_ros_layout_package_uri_resolves_in_its_own_package(tmp_path: Path) -> N
     root = tmp_path / "arm_description"
     (root / "meshes").mkdir(parents=True)
     (root / "meshes" / "part.stl").write_text(STL)
-    path = _mesh_urdf(root / "urdf", ["package://arm_description/meshes/part.stl"])
+    path = mesh_urdf(root / "urdf", ["package://arm_description/meshes/part.stl"])
     v = Viewer(robots.from_urdf(str(path)))
     assert v.geometry_source == "urdf"
     assert b"solid tri" in _embedded(v)

@@ -1,0 +1,29 @@
+"""Catalog names and random states shared by the robot, planner and IK tests."""
+
+from __future__ import annotations
+
+from collections.abc import Iterator
+
+import numpy as np
+
+from robots import Robot
+
+#: the serial catalog robots (``models.CATALOG`` keys) built from DH tables
+SERIAL_MODELS = [
+    "planar_2r",
+    "planar_3r",
+    "cartesian_ppp",
+    "elbow_6dof",
+    "ur5",
+    "puma560",
+    "panda",
+]
+
+
+def random_states(
+    robot: Robot, count: int, seed: int
+) -> Iterator[tuple[np.ndarray, np.ndarray]]:
+    """Yield ``count`` pairs (q, q̇): ``robot.random_q`` and standard normal q̇ (n,)."""
+    rng = np.random.default_rng(seed)
+    for _ in range(count):
+        yield robot.random_q(rng), rng.normal(size=robot.n)
