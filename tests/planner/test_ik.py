@@ -9,6 +9,7 @@ from planner import ik
 from planner.ik import adaptive_damping, dls_step, sdls_step
 from planner.ik.analytic import analytic_solutions, elbow_ik, ur_ik
 from robots import ArmtrackError, models
+from tests.support.arms import SERIAL_MODELS as SERIAL
 
 TOL_POS, TOL_ROT = 1e-6, 1e-6
 
@@ -56,17 +57,6 @@ def test_2r_ik_finds_both_elbow_branches_of_the_closed_form(x, y):
 
 
 # --------------------------------------------------------------- round trips
-SERIAL = [
-    "planar_2r",
-    "planar_3r",
-    "cartesian_ppp",
-    "elbow_6dof",
-    "ur5",
-    "puma560",
-    "panda",
-]
-
-
 @pytest.mark.parametrize("name", SERIAL)
 @pytest.mark.parametrize("analytic", [True, False])
 def test_round_trip_fk_ik_fk(name, analytic):

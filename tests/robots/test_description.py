@@ -7,16 +7,7 @@ import pytest
 
 from robots import ArmtrackError, models
 from robots.description import from_file, resolve_robot, to_file
-
-NAMES = [
-    "planar_2r",
-    "planar_3r",
-    "cartesian_ppp",
-    "elbow_6dof",
-    "ur5",
-    "puma560",
-    "panda",
-]
+from tests.support.arms import SERIAL_MODELS, random_states
 
 
 def _same_robot(a, b):
@@ -25,16 +16,14 @@ def _same_robot(a, b):
     np.testing.assert_allclose(a.vlim, b.vlim)
     np.testing.assert_allclose(a.tau_lim, b.tau_lim)
     np.testing.assert_allclose(a.alim, b.alim)
-    rng = np.random.default_rng(0)
-    for _ in range(3):
-        q, qd = a.random_q(rng), rng.normal(size=a.n)
+    for q, qd in random_states(a, count=3, seed=0):
         np.testing.assert_allclose(a.fk(q), b.fk(q), atol=1e-12)
         np.testing.assert_allclose(a.mass_matrix(q), b.mass_matrix(q), atol=1e-12)
         np.testing.assert_allclose(a.coriolis(q, qd), b.coriolis(q, qd), atol=1e-12)
         np.testing.assert_allclose(a.gravity(q), b.gravity(q), atol=1e-12)
 
 
-@pytest.mark.parametrize("name", NAMES)
+@pytest.mark.parametrize("name", SERIAL_MODELS)
 def test_round_trip_through_a_file(name, tmp_path):
     robot = models.CATALOG[name]()
     path = to_file(robot, tmp_path / "r.yaml")

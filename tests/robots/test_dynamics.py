@@ -9,19 +9,11 @@ import pytest
 
 from robots import ArmtrackError, DHLink, from_dh, models, perturb
 from robots.errors import SingularMassMatrix
+from tests.support.arms import SERIAL_MODELS
 
 RNG_SEED = 7
 ID_TOL = 1e-9  # identities that hold to rounding
 FD_TOL = 1e-6  # finite-difference oracles
-MODELS = [
-    "planar_2r",
-    "planar_3r",
-    "cartesian_ppp",
-    "elbow_6dof",
-    "ur5",
-    "puma560",
-    "panda",
-]
 
 
 def _states(robot, count=8, seed=RNG_SEED):
@@ -40,7 +32,7 @@ def _dD_dq(robot, q, h=1e-6):
     return out
 
 
-@pytest.mark.parametrize("name", MODELS)
+@pytest.mark.parametrize("name", SERIAL_MODELS)
 def test_mass_matrix_is_symmetric_positive_definite(name):
     robot = models.CATALOG[name]()
     for q, _, _ in _states(robot):
@@ -49,7 +41,7 @@ def test_mass_matrix_is_symmetric_positive_definite(name):
         assert np.linalg.eigvalsh(D).min() > 0
 
 
-@pytest.mark.parametrize("name", MODELS)
+@pytest.mark.parametrize("name", SERIAL_MODELS)
 def test_christoffel_symbols_match_the_definition(name):
     # c_ijk = 1/2 (d d_kj/d q_i + d d_ki/d q_j - d d_ij/d q_k), D from finite differences
     robot = models.CATALOG[name]()
@@ -63,7 +55,7 @@ def test_christoffel_symbols_match_the_definition(name):
         np.testing.assert_allclose(robot.christoffel(q), c_def, atol=FD_TOL)
 
 
-@pytest.mark.parametrize("name", MODELS)
+@pytest.mark.parametrize("name", SERIAL_MODELS)
 def test_christoffel_contracted_with_qd_is_coriolis(name):
     robot = models.CATALOG[name]()
     for q, qd, _ in _states(robot):
@@ -73,7 +65,7 @@ def test_christoffel_contracted_with_qd_is_coriolis(name):
         )
 
 
-@pytest.mark.parametrize("name", MODELS)
+@pytest.mark.parametrize("name", SERIAL_MODELS)
 def test_ddot_minus_two_c_is_skew_symmetric(name):
     robot = models.CATALOG[name]()
     h = 1e-6
@@ -85,7 +77,7 @@ def test_ddot_minus_two_c_is_skew_symmetric(name):
         np.testing.assert_allclose(N + N.T, 0, atol=FD_TOL)
 
 
-@pytest.mark.parametrize("name", MODELS)
+@pytest.mark.parametrize("name", SERIAL_MODELS)
 def test_inverse_dynamics_equals_d_qdd_plus_c_qd_plus_g(name):
     robot = models.CATALOG[name]()
     for q, qd, qdd in _states(robot):
@@ -98,7 +90,7 @@ def test_inverse_dynamics_equals_d_qdd_plus_c_qd_plus_g(name):
         )
 
 
-@pytest.mark.parametrize("name", MODELS)
+@pytest.mark.parametrize("name", SERIAL_MODELS)
 def test_forward_inverse_round_trip(name):
     robot = models.CATALOG[name]()
     for q, qd, qdd in _states(robot):
@@ -106,7 +98,7 @@ def test_forward_inverse_round_trip(name):
         np.testing.assert_allclose(robot.forward_dynamics(q, qd, tau), qdd, atol=1e-8)
 
 
-@pytest.mark.parametrize("name", MODELS)
+@pytest.mark.parametrize("name", SERIAL_MODELS)
 def test_gravity_is_gradient_of_potential_energy(name):
     robot = models.CATALOG[name]()
     h = 1e-6
@@ -215,30 +207,21 @@ def test_cartesian_ppp_closed_form_dynamics():
 
 def test_motor_inertia_is_reflected_through_the_gear_ratio_squared():
     def arm(jm, gr):
+        # two links of length a along x, their COM halfway along
         return from_dh(
             [
                 DHLink(
-                    0.5,
+                    a,
                     0,
                     0,
                     0,
-                    mass=1.0,
-                    com=(-0.25, 0, 0),
-                    inertia=np.diag([0, 0.02, 0.02]),
+                    mass=m,
+                    com=(-a / 2, 0, 0),
+                    inertia=np.diag([0, i_rod, i_rod]),
                     motor_inertia=jm,
                     gear_ratio=gr,
-                ),
-                DHLink(
-                    0.4,
-                    0,
-                    0,
-                    0,
-                    mass=0.8,
-                    com=(-0.2, 0, 0),
-                    inertia=np.diag([0, 0.01, 0.01]),
-                    motor_inertia=jm,
-                    gear_ratio=gr,
-                ),
+                )
+                for a, m, i_rod in ((0.5, 1.0, 0.02), (0.4, 0.8, 0.01))
             ]
         )
 

@@ -11,20 +11,10 @@ from erd import robot_file, share_dir
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from robots import (
-    ArmtrackError,
-    Box,
-    Capsule,
-    DHLink,
-    Scene,
-    Sphere,
-    from_dh,
-    from_urdf,
-    models,
-)
+from robots import ArmtrackError, DHLink, Scene, from_dh, from_urdf, models
 from robots.distance import REPORT_TOL
 from robots.motion_check import DISTANCE_FLOOR, geometry_radii, pair_radii
-from robots.shapes import support_points
+from robots.shapes import Box, Capsule, Sphere, support_points
 
 RESOLUTION = 1e-4  # dense re-check: no point moves more than 0.1 mm per sample
 BOUND_RTOL = 1e-9

@@ -18,6 +18,7 @@ from erd import robot_file, share_dir
 
 from planner import ik, pick_and_place, ptp, through
 from robots import from_urdf, models
+from tests.support.arms import random_states
 
 TOL = 1e-12
 BAXTER_LEFT = ["left_s0", "left_s1", "left_e0", "left_e1", "left_w0", "left_w1"]
@@ -315,9 +316,7 @@ def test_to_urdf_round_trip_of_a_loaded_robot(loaded):
     assert back.n == robot.n
     np.testing.assert_array_equal(back.viscous, robot.viscous)
     np.testing.assert_array_equal(back.coulomb, robot.coulomb)
-    rng = np.random.default_rng(4)
-    for _ in range(3):
-        q, v = robot.random_q(rng), rng.normal(size=robot.n)
+    for q, v in random_states(robot, count=3, seed=4):
         np.testing.assert_allclose(back.fk(q), robot.fk(q), atol=1e-12)
         np.testing.assert_allclose(
             back.mass_matrix(q), robot.mass_matrix(q), atol=1e-12
