@@ -4,8 +4,9 @@ The battery is split per package (``tests/robots/test_bad_input_robots.py``,
 ``tests/planner/test_bad_input_planner.py``,
 ``tests/controllers/test_bad_input_controllers.py``,
 ``tests/armtrack/test_bad_input_cli.py``); each file holds one :class:`Battery`, a
-table of ``(id, call, expected, match)``. ``call(tmp)`` gets a fresh temporary
-directory (for the file cases) and must raise ``expected`` — a
+table of ``(id, call, expected, match)`` (the robots, configurations and trajectory
+the cases call with are in ``tests/bad_input_arms.py``). ``call(tmp)`` gets a fresh
+temporary directory (for the file cases) and must raise ``expected`` — a
 ``robots.ArmtrackError`` subclass, hence a ``ValueError`` — with a message matching
 ``match``, which names the offending argument. CLI cases use the marker
 :data:`EXIT2`: ``armtrack.cli.main([...])`` must *return* 2 and print one
@@ -26,8 +27,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from planner import ptp
-from robots import ArmtrackError, models
+from robots import ArmtrackError
 
 FAIL_FAST_S = 15.0  # a hang guard [s]: the bombs it catches ran 70-400 s; the first
 # use of the five-bar model derives its equations with sympy (~3 s on a loaded core)
@@ -35,16 +35,6 @@ EXIT2 = "exit-2"  # marker: a CLI case, main() must return 2
 NAN = float("nan")
 INF = float("inf")
 HUGE_INT = 10**309  # a Python int that overflows a float
-
-# shared fixtures of the battery files
-UR5 = models.ur5()
-R2 = models.planar_2r()
-PANDA = models.panda()
-ELBOW = models.elbow_6dof()
-Q_UR5 = np.array([0.1, -1.2, 1.3, -1.6, -1.5, 0.2])
-Q_R2 = np.array([0.3, 0.6])
-T_UR5 = UR5.fk(Q_UR5)
-TRAJ_R2 = ptp(R2, [0.0, 0.0], [0.4, -0.3])
 
 
 class _BytesPath:

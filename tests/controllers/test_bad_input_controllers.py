@@ -15,14 +15,11 @@ from controllers import PD, ComputedTorque, PDGravity, simulate
 from robots.errors import (
     InvalidArgument,
 )
+from tests.bad_input_arms import Q_R2, R2, TRAJ_R2, UR5
 from tests.bad_input_support import (
     HUGE_INT,
     INF,
     NAN,
-    Q_R2,
-    R2,
-    TRAJ_R2,
-    UR5,
     BadShapeRef,
     Battery,
     NoSample,

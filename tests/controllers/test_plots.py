@@ -14,28 +14,10 @@ import robots
 from controllers import plots
 from robots import ArmtrackError
 from tests.support.processes import assert_prints_ok
+from tests.support.references import SmoothMove
 
 #: a blank (single-colour) PNG has std 0; a plot with axes, text and lines is far above
 MIN_PIXEL_STD = 20.0
-
-
-class SmoothMove:
-    """Rest-to-rest cubic motion between two configurations (duration, sample)."""
-
-    def __init__(self, q0: Any, q1: Any, duration: float) -> None:
-        self.q0 = np.asarray(q0, dtype=float)
-        self.q1 = np.asarray(q1, dtype=float)
-        self.duration = duration
-
-    def sample(self, t: Any) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        T = self.duration
-        u = np.clip(np.asarray(t, dtype=float) / T, 0.0, 1.0)[..., None]
-        dq = self.q1 - self.q0
-        return (
-            self.q0 + (3 * u**2 - 2 * u**3) * dq,
-            (6 * u - 6 * u**2) / T * dq,
-            (6 - 12 * u) / T**2 * dq,
-        )
 
 
 def assert_png_not_blank(path: str, expected: Path) -> np.ndarray:

@@ -29,19 +29,12 @@ from planner.trajectory import TrajectoryFileError
 from robots.errors import (
     InvalidArgument,
 )
+from tests.bad_input_arms import ELBOW, PANDA, Q_R2, Q_UR5, R2, T_UR5, TRAJ_R2, UR5
 from tests.bad_input_support import (
-    ELBOW,
     FAIL_FAST_S,
     HUGE_INT,
     INF,
     NAN,
-    PANDA,
-    Q_R2,
-    Q_UR5,
-    R2,
-    T_UR5,
-    TRAJ_R2,
-    UR5,
     Battery,
     write,
 )

@@ -27,15 +27,10 @@ from robots.errors import (
     InvalidDHTable,
     InvalidURDF,
 )
+from tests.bad_input_arms import PANDA, Q_R2, Q_UR5, R2, TRAJ_R2, UR5
 from tests.bad_input_support import (
     INF,
     NAN,
-    PANDA,
-    Q_R2,
-    Q_UR5,
-    R2,
-    TRAJ_R2,
-    UR5,
     URDF_OK,
     YAML_OK,
     BadShapeRef,
@@ -481,124 +476,70 @@ case(
     InvalidDescription,
     "no such description file",
 )
-case(
-    "yaml-syntax",
-    lambda t: from_file(yaml_file(t, "links: [ {a: 1, \n")),
-    InvalidDescription,
-    "not valid YAML",
-)
-case(
-    "yaml-python-tag",
-    lambda t: from_file(yaml_file(t, "!!python/object/apply:os.system ['true']\n")),
-    InvalidDescription,
-    "not valid YAML",
-)
-case(
-    "yaml-top-list",
-    lambda t: from_file(yaml_file(t, "- a\n- b\n")),
-    InvalidDescription,
-    "top level must be a mapping",
-)
-case(
-    "yaml-unknown-key",
-    lambda t: from_file(yaml_file(t, YAML_OK + "colour: red\n")),
-    InvalidDescription,
-    r"unknown key\(s\) \['colour'\]",
-)
-case(
-    "yaml-no-links",
-    lambda t: from_file(yaml_file(t, "name: x\nlinks: []\n")),
-    InvalidDescription,
-    "links must be a non-empty list",
-)
-case(
-    "yaml-link-not-mapping",
-    lambda t: from_file(yaml_file(t, "links:\n  - 3\n")),
-    InvalidDescription,
-    r"links\[0\]: must be a mapping",
-)
-case(
-    "yaml-unknown-field",
-    lambda t: from_file(
-        yaml_file(t, YAML_OK.replace("mass: 1}", "mass: 1, colour: 2}", 1))
+#: (id, description file text, match): ``from_file`` must refuse the file
+BAD_YAML = [
+    ("yaml-syntax", "links: [ {a: 1, \n", "not valid YAML"),
+    ("yaml-python-tag", "!!python/object/apply:os.system ['true']\n", "not valid YAML"),
+    ("yaml-top-list", "- a\n- b\n", "top level must be a mapping"),
+    ("yaml-unknown-key", YAML_OK + "colour: red\n", r"unknown key\(s\) \['colour'\]"),
+    ("yaml-no-links", "name: x\nlinks: []\n", "links must be a non-empty list"),
+    ("yaml-link-not-mapping", "links:\n  - 3\n", r"links\[0\]: must be a mapping"),
+    (
+        "yaml-unknown-field",
+        YAML_OK.replace("mass: 1}", "mass: 1, colour: 2}", 1),
+        r"links\[0\]: unknown field\(s\) \['colour'\]",
     ),
-    InvalidDescription,
-    r"links\[0\]: unknown field\(s\) \['colour'\]",
-)
-case(
-    "yaml-missing-field",
-    lambda t: from_file(yaml_file(t, "links:\n  - {a: 1, alpha: 0}\n")),
-    InvalidDescription,
-    r"links\[0\]: missing field\(s\) \['d'\]",
-)
-case(
-    "yaml-joint-unknown",
-    lambda t: from_file(
-        yaml_file(t, YAML_OK.replace("mass: 1}", "mass: 1, joint: ball}", 1))
+    (
+        "yaml-missing-field",
+        "links:\n  - {a: 1, alpha: 0}\n",
+        r"links\[0\]: missing field\(s\) \['d'\]",
     ),
-    InvalidDescription,
-    r"links\[0\]\.joint",
-)
-case(
-    "yaml-mass-negative",
-    lambda t: from_file(yaml_file(t, YAML_OK.replace("mass: 1}", "mass: -3}"))),
-    InvalidDescription,
-    r"links\[0\]\.mass",
-)
-case(
-    "yaml-mass-nan",
-    lambda t: from_file(yaml_file(t, YAML_OK.replace("mass: 1}", "mass: .nan}"))),
-    InvalidDescription,
-    r"links\[0\]\.mass",
-)
-case(
-    "yaml-inertia-indefinite",
-    lambda t: from_file(
-        yaml_file(t, YAML_OK.replace("mass: 1}", "mass: 1, inertia: [1, -1, 1]}"))
+    (
+        "yaml-joint-unknown",
+        YAML_OK.replace("mass: 1}", "mass: 1, joint: ball}", 1),
+        r"links\[0\]\.joint",
     ),
-    InvalidDescription,
-    r"links\[0\]\.inertia",
-)
-case(
-    "yaml-qlim-reversed",
-    lambda t: from_file(
-        yaml_file(t, YAML_OK.replace("mass: 1}", "mass: 1, qlim: [2, -2]}"))
+    (
+        "yaml-mass-negative",
+        YAML_OK.replace("mass: 1}", "mass: -3}"),
+        r"links\[0\]\.mass",
     ),
-    InvalidDescription,
-    r"links\[0\]\.qlim",
-)
-case(
-    "yaml-alpha-string",
-    lambda t: from_file(yaml_file(t, YAML_OK.replace("alpha: 0", "alpha: ninety", 1))),
-    InvalidDescription,
-    r"links\[0\]\.alpha: DHLink.alpha must be a real number",
-)
-case(
-    "yaml-angle-unit",
-    lambda t: from_file(yaml_file(t, "angle_unit: grad\n" + YAML_OK)),
-    InvalidDescription,
-    "angle_unit must be 'rad' or 'deg'",
-)
-case(
-    "yaml-convention",
-    lambda t: from_file(yaml_file(t, "convention: craig\n" + YAML_OK)),
-    InvalidDescription,
-    "convention",
-)
-case(
-    "yaml-gravity-length",
-    lambda t: from_file(yaml_file(t, "gravity: [0, -9.81]\n" + YAML_OK)),
-    InvalidDescription,
-    "gravity",
-)
-case(
-    "yaml-base-scaled",
-    lambda t: from_file(
-        yaml_file(t, "base: [[2,0,0,0],[0,2,0,0],[0,0,2,0],[0,0,0,1]]\n" + YAML_OK)
+    ("yaml-mass-nan", YAML_OK.replace("mass: 1}", "mass: .nan}"), r"links\[0\]\.mass"),
+    (
+        "yaml-inertia-indefinite",
+        YAML_OK.replace("mass: 1}", "mass: 1, inertia: [1, -1, 1]}"),
+        r"links\[0\]\.inertia",
     ),
-    InvalidDescription,
-    "base",
-)
+    (
+        "yaml-qlim-reversed",
+        YAML_OK.replace("mass: 1}", "mass: 1, qlim: [2, -2]}"),
+        r"links\[0\]\.qlim",
+    ),
+    (
+        "yaml-alpha-string",
+        YAML_OK.replace("alpha: 0", "alpha: ninety", 1),
+        r"links\[0\]\.alpha: DHLink.alpha must be a real number",
+    ),
+    (
+        "yaml-angle-unit",
+        "angle_unit: grad\n" + YAML_OK,
+        "angle_unit must be 'rad' or 'deg'",
+    ),
+    ("yaml-convention", "convention: craig\n" + YAML_OK, "convention"),
+    ("yaml-gravity-length", "gravity: [0, -9.81]\n" + YAML_OK, "gravity"),
+    (
+        "yaml-base-scaled",
+        "base: [[2,0,0,0],[0,2,0,0],[0,0,2,0],[0,0,0,1]]\n" + YAML_OK,
+        "base",
+    ),
+]
+for _id, _text, _match in BAD_YAML:
+    case(
+        _id,
+        lambda t, text=_text: from_file(yaml_file(t, text)),
+        InvalidDescription,
+        _match,
+    )
 case(
     "yaml-binary-file",
     lambda t: from_file(write(t, "bin.yaml", b"\xff\xfe\x00\x81" * 64)),

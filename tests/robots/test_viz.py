@@ -20,23 +20,10 @@ import robots
 from robots import ArmtrackError
 from robots.viz import ROOT, Viewer, scene_html, sigma_colors
 from tests.support.processes import assert_prints_ok
+from tests.support.references import SmoothMove
 from tests.support.viz import STL, mesh_urdf, transforms
 
 POSE_TOL = 1e-9  # scene transforms are FK evaluated in float64, sent as float64
-
-
-class SmoothMove:
-    """Rest-to-rest cubic motion between two configurations (duration, sample)."""
-
-    def __init__(self, q0: Any, q1: Any, duration: float) -> None:
-        self.q0 = np.asarray(q0, dtype=float)
-        self.q1 = np.asarray(q1, dtype=float)
-        self.duration = duration
-
-    def sample(self, t: Any) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        u = np.clip(np.asarray(t, dtype=float) / self.duration, 0.0, 1.0)[..., None]
-        q = self.q0 + (3 * u**2 - 2 * u**3) * (self.q1 - self.q0)
-        return q, np.zeros_like(q), np.zeros_like(q)
 
 
 class ScalarOnly(SmoothMove):

@@ -33,3 +33,23 @@ class Sine:
         t = np.asarray(t, float)[..., None]
         s, c = np.sin(self.w * t), np.cos(self.w * t)
         return self.q0 + self.a * s, self.a * self.w * c, -self.a * self.w**2 * s
+
+
+class SmoothMove:
+    """Rest-to-rest cubic motion between two configurations (duration, sample)."""
+
+    def __init__(self, q0: Any, q1: Any, duration: float) -> None:
+        self.q0 = np.asarray(q0, dtype=float)
+        self.q1 = np.asarray(q1, dtype=float)
+        self.duration = duration
+
+    def sample(self, t: Any) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Return (q, q̇, q̈), each of shape ``np.shape(t) + (n,)``."""
+        T = self.duration
+        u = np.clip(np.asarray(t, dtype=float) / T, 0.0, 1.0)[..., None]
+        dq = self.q1 - self.q0
+        return (
+            self.q0 + (3 * u**2 - 2 * u**3) * dq,
+            (6 * u - 6 * u**2) / T * dq,
+            (6 - 12 * u) / T**2 * dq,
+        )
