@@ -167,78 +167,23 @@ case(
     "q0 must be finite",
 )
 case("ik-q0-string", lambda t: ik(UR5, T_UR5, "zero"), InvalidArgument, "q0 must be")
-case(
-    "ik-tol_pos-zero",
-    lambda t: ik(UR5, T_UR5, tol_pos=0.0),
-    InvalidArgument,
-    "tol_pos must be > 0",
-)
-case(
-    "ik-tol_rot-negative",
-    lambda t: ik(UR5, T_UR5, tol_rot=-1e-6),
-    InvalidArgument,
-    "tol_rot must be > 0",
-)
-case(
-    "ik-tol_pos-nan",
-    lambda t: ik(UR5, T_UR5, tol_pos=NAN),
-    InvalidArgument,
-    "tol_pos must be finite",
-)
-case(
-    "ik-max_iter-zero",
-    lambda t: ik(UR5, T_UR5, max_iter=0),
-    InvalidArgument,
-    "max_iter must be an integer >= 1",
-)
-case(
-    "ik-max_iter-float",
-    lambda t: ik(UR5, T_UR5, max_iter=2.5),
-    InvalidArgument,
-    "max_iter",
-)
-case(
-    "ik-restarts-negative",
-    lambda t: ik(UR5, T_UR5, restarts=-1),
-    InvalidArgument,
-    "restarts must be an integer >= 0",
-)
-case(
-    "ik-damping-unknown",
-    lambda t: ik(UR5, T_UR5, damping="heavy"),
-    InvalidArgument,
-    "damping must be one of",
-)
-case(
-    "ik-max_step-zero",
-    lambda t: ik(UR5, T_UR5, max_step=0.0),
-    InvalidArgument,
-    "max_step must be > 0",
-)
-case(
-    "ik-time_budget-negative",
-    lambda t: ik(UR5, T_UR5, time_budget=-1.0),
-    InvalidArgument,
-    "time_budget must be > 0",
-)
-case(
-    "ik-singular_threshold-nan",
-    lambda t: ik(UR5, T_UR5, singular_threshold=NAN),
-    InvalidArgument,
-    "singular_threshold",
-)
-case(
-    "ik-lam-negative",
-    lambda t: ik(UR5, T_UR5, damping="fixed", lam=-0.1),
-    InvalidArgument,
-    "lam must be >= 0",
-)
-case(
-    "ik-mask-length",
-    lambda t: ik(UR5, T_UR5, mask=[True] * 3),
-    InvalidArgument,
-    "mask must be 6 booleans",
-)
+#: (id, keyword arguments, match): ``ik(UR5, T_UR5, **kwargs)`` must refuse them
+BAD_IK_KWARGS = [
+    ("ik-tol_pos-zero", {"tol_pos": 0.0}, "tol_pos must be > 0"),
+    ("ik-tol_rot-negative", {"tol_rot": -1e-6}, "tol_rot must be > 0"),
+    ("ik-tol_pos-nan", {"tol_pos": NAN}, "tol_pos must be finite"),
+    ("ik-max_iter-zero", {"max_iter": 0}, "max_iter must be an integer >= 1"),
+    ("ik-max_iter-float", {"max_iter": 2.5}, "max_iter"),
+    ("ik-restarts-negative", {"restarts": -1}, "restarts must be an integer >= 0"),
+    ("ik-damping-unknown", {"damping": "heavy"}, "damping must be one of"),
+    ("ik-max_step-zero", {"max_step": 0.0}, "max_step must be > 0"),
+    ("ik-time_budget-negative", {"time_budget": -1.0}, "time_budget must be > 0"),
+    ("ik-singular_threshold-nan", {"singular_threshold": NAN}, "singular_threshold"),
+    ("ik-lam-negative", {"damping": "fixed", "lam": -0.1}, "lam must be >= 0"),
+    ("ik-mask-length", {"mask": [True] * 3}, "mask must be 6 booleans"),
+]
+for _id, _kwargs, _match in BAD_IK_KWARGS:
+    case(_id, lambda t, kw=_kwargs: ik(UR5, T_UR5, **kw), InvalidArgument, _match)
 case(
     "ik-2r-target-scaled",
     lambda t: ik(R2, _with(R2.fk(Q_R2), _scaled)),

@@ -343,33 +343,25 @@ case(
     "inertia must be > 0",
 )
 case("perturb-model-string", lambda t: perturb("ur5"), InvalidArgument, "model must be")
-case(
-    "planar_2r-l1-negative", lambda t: models.planar_2r(l1=-1.0), InvalidArgument, "l1"
-)
-case("planar_2r-m2-nan", lambda t: models.planar_2r(m2=NAN), InvalidArgument, "m2")
-case(
-    "planar_2r-I1-negative", lambda t: models.planar_2r(I1=-0.1), InvalidArgument, "I1"
-)
-case(
-    "planar_2r-g0-string", lambda t: models.planar_2r(g0="earth"), InvalidArgument, "g0"
-)
-case("planar_3r-l3-inf", lambda t: models.planar_3r(l3=INF), InvalidArgument, "l3")
-case(
-    "remote_2link-m1-negative",
-    lambda t: models.remote_2link(m1=-1.0),
-    ArmtrackError,
-    "m1",
-)
-case("five_bar-l1-nan", lambda t: models.five_bar(l1=NAN), ArmtrackError, "l1")
-case(
-    "cartesian_ppp-m3-negative",
-    lambda t: models.cartesian_ppp(m3=-2.0),
-    ArmtrackError,
-    "m3",
-)
-case(
-    "elbow_6dof-a2-string", lambda t: models.elbow_6dof(a2="half"), ArmtrackError, "a2"
-)
+#: (id, catalog factory, keyword, bad value, error): the error names the keyword
+BAD_FACTORY_ARGS = [
+    ("planar_2r-l1-negative", "planar_2r", "l1", -1.0, InvalidArgument),
+    ("planar_2r-m2-nan", "planar_2r", "m2", NAN, InvalidArgument),
+    ("planar_2r-I1-negative", "planar_2r", "I1", -0.1, InvalidArgument),
+    ("planar_2r-g0-string", "planar_2r", "g0", "earth", InvalidArgument),
+    ("planar_3r-l3-inf", "planar_3r", "l3", INF, InvalidArgument),
+    ("remote_2link-m1-negative", "remote_2link", "m1", -1.0, ArmtrackError),
+    ("five_bar-l1-nan", "five_bar", "l1", NAN, ArmtrackError),
+    ("cartesian_ppp-m3-negative", "cartesian_ppp", "m3", -2.0, ArmtrackError),
+    ("elbow_6dof-a2-string", "elbow_6dof", "a2", "half", ArmtrackError),
+]
+for _id, _factory, _key, _value, _error in BAD_FACTORY_ARGS:
+    case(
+        _id,
+        lambda t, f=_factory, kw={_key: _value}: getattr(models, f)(**kw),
+        _error,
+        _key,
+    )
 case(
     "remote_2link-mass_matrix-nan",
     lambda t: models.remote_2link().mass_matrix([NAN, 0.0]),
