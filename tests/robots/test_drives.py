@@ -76,15 +76,23 @@ def _energies_five_bar(q, qd, P, g0=9.81):
     return K, V
 
 
+# ------------------------------------------------------------------- energies
+@pytest.mark.parametrize(
+    ("factory", "params", "energies"),
+    [
+        pytest.param(models.remote_2link, REMOTE, _energies_remote, id="remote_2link"),
+        pytest.param(models.five_bar, FIVE, _energies_five_bar, id="five_bar"),
+    ],
+)
+def test_energies_match_the_link_kinematics(factory, params, energies):
+    arm = factory(**params)
+    for q, qd, _ in _states():
+        K, V = energies(q, qd, params)
+        assert arm.kinetic_energy(q, qd) == pytest.approx(K, abs=ID_TOL)
+        assert arm.potential_energy(q) == pytest.approx(V, abs=ID_TOL)
+
+
 # --------------------------------------------------------------- remote_2link
-def test_remote_energies_match_the_link_kinematics():
-    arm = models.remote_2link(**REMOTE)
-    for p, pd, _ in _states():
-        K, V = _energies_remote(p, pd, REMOTE)
-        assert arm.kinetic_energy(p, pd) == pytest.approx(K, abs=ID_TOL)
-        assert arm.potential_energy(p) == pytest.approx(V, abs=ID_TOL)
-
-
 def test_remote_mass_matrix_closed_form():
     arm = models.remote_2link(**REMOTE)
     P = REMOTE
@@ -134,14 +142,6 @@ def test_remote_equals_the_direct_drive_arm_in_absolute_coordinates():
 
 
 # ------------------------------------------------------------------- five_bar
-def test_five_bar_energies_match_the_link_kinematics():
-    arm = models.five_bar(**FIVE)
-    for q, qd, _ in _states():
-        K, V = _energies_five_bar(q, qd, FIVE)
-        assert arm.kinetic_energy(q, qd) == pytest.approx(K, abs=ID_TOL)
-        assert arm.potential_energy(q) == pytest.approx(V, abs=ID_TOL)
-
-
 def test_five_bar_mass_matrix_closed_form():
     arm = models.five_bar(**FIVE)
     P = FIVE
