@@ -17,7 +17,7 @@ import math
 from dataclasses import dataclass, field, replace
 
 import numpy as np
-from hypothesis import HealthCheck, settings
+from hypothesis import HealthCheck, Phase, settings
 from hypothesis import strategies as st
 
 from robots import DHLink, Robot, from_dh
@@ -28,20 +28,33 @@ from robots import DHLink, Robot, from_dh
 SPECIAL_ANGLES = (0.0, math.pi / 2, -math.pi / 2, math.pi, -math.pi)
 
 
-def bounded(max_examples: int) -> settings:
+def bounded(
+    max_examples: int,
+    *,
+    shrink: bool = True,
+    suppress: tuple[HealthCheck, ...] = (
+        HealthCheck.too_slow,
+        HealthCheck.data_too_large,
+    ),
+) -> settings:
     """Return reproducible, bounded hypothesis settings.
 
     ``derandomize`` fixes the examples for a given test function; ``database=None``
     keeps the shared tree free of ``.hypothesis`` directories. Robot construction
     draws many numbers, so ``too_slow``/``data_too_large`` would fire on 7-joint
-    chains although each example is only a few milliseconds.
+    chains although each example is only a few milliseconds (the default
+    ``suppress``). ``shrink=False`` runs only the explicit and generated examples:
+    for tests whose examples are slow and whose failure message already prints the
+    whole example.
     """
+    phases = {} if shrink else {"phases": (Phase.explicit, Phase.generate)}
     return settings(
         max_examples=max_examples,
         deadline=None,
         derandomize=True,
         database=None,
-        suppress_health_check=[HealthCheck.too_slow, HealthCheck.data_too_large],
+        suppress_health_check=list(suppress),
+        **phases,
     )
 
 

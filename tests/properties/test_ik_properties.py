@@ -21,11 +21,13 @@ import time
 
 import numpy as np
 import pinocchio as pin
-from hypothesis import HealthCheck, Phase, given, note, settings
+from hypothesis import HealthCheck, given, note, settings
 from hypothesis import strategies as st
 
 from planner import Limits, ik, ik_step
 from robots import models
+
+from . import strategies
 
 NEAR = 1e-7  # distance of the stressed joint from its singular value [rad]
 BUDGET_S = 0.5  # time_budget given to ik [s]
@@ -58,18 +60,13 @@ STATS = {"calls": 0, "success": 0, "reachable_calls": 0, "reachable_success": 0}
 
 
 def bounded(max_examples: int) -> settings:
-    return settings(
-        max_examples=max_examples,
-        deadline=None,
-        derandomize=True,
-        database=None,
-        phases=(Phase.explicit, Phase.generate),  # no shrinking: examples print in full
-        suppress_health_check=[HealthCheck.too_slow],
+    # no shrinking: examples print in full
+    return strategies.bounded(
+        max_examples, shrink=False, suppress=(HealthCheck.too_slow,)
     )
 
 
-def fin(lo: float, hi: float) -> st.SearchStrategy[float]:
-    return st.floats(lo, hi, allow_nan=False, allow_infinity=False)
+fin = strategies.finite
 
 
 @st.composite

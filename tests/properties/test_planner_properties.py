@@ -22,12 +22,14 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from hypothesis import HealthCheck, Phase, assume, example, given, settings
+from hypothesis import HealthCheck, assume, example, given, settings
 from hypothesis import strategies as st
 from scipy.interpolate import CubicSpline
 
 from planner import InfeasibleTrajectory, Limits, ptp, through
 from robots import models
+
+from . import strategies
 
 LIMIT_RTOL = 1e-6  # allowed relative overshoot of any limit (issue 8)
 SAMPLE_DT = 1e-3  # dense sampling step [s] (>= 1 kHz)
@@ -46,20 +48,16 @@ OVERSHOOTS: list[tuple[str, str, str, float, str]] = []
 
 
 def bounded(max_examples: int) -> settings:
-    return settings(
-        max_examples=max_examples,
-        deadline=None,
-        derandomize=True,
-        database=None,
-        # no shrinking: one TOPP example costs up to ~1 s and the failure message
-        # already carries the full example (limits and waypoints, 17 digits)
-        phases=(Phase.explicit, Phase.generate),
-        suppress_health_check=[HealthCheck.too_slow, HealthCheck.filter_too_much],
+    # no shrinking: one TOPP example costs up to ~1 s and the failure message
+    # already carries the full example (limits and waypoints, 17 digits)
+    return strategies.bounded(
+        max_examples,
+        shrink=False,
+        suppress=(HealthCheck.too_slow, HealthCheck.filter_too_much),
     )
 
 
-def fin(lo: float, hi: float) -> st.SearchStrategy[float]:
-    return st.floats(lo, hi, allow_nan=False, allow_infinity=False)
+fin = strategies.finite
 
 
 # ------------------------------------------------------------- strategies
@@ -107,10 +105,13 @@ def worst_ratio(x: np.ndarray, limit: np.ndarray) -> float:
     return float((np.abs(x[:, finite]) / limit[finite]).max() - 1.0)
 
 
-def check_limits(
-    traj, robot, lim, *, jerk: bool, torque: bool, test: str, name: str, example: str
-):
-    """Assert every limited quantity stays within LIMIT_RTOL; record the worst."""
+def check_limits(traj, case, *, jerk: bool, torque: bool, test: str):
+    """Assert every limited quantity stays within LIMIT_RTOL; record the worst.
+
+    ``case`` is ``(name, robot, lim, W)`` as drawn by :func:`cases`.
+    """
+    name, robot, lim, W = case
+    example = describe(name, lim, W)
     r = lim.resolve(robot)
     t = dense_times(traj.duration)
     q, qd, qdd = traj.sample(t)
@@ -223,16 +224,7 @@ def test_ptp_never_exceeds_velocity_acceleration_or_jerk_limits(case):
     name, robot, lim, W = case
     traj = ptp(robot, W[0], W[1], lim)
     check_clamping_and_boundaries(traj, W[0], W[1])
-    q = check_limits(
-        traj,
-        robot,
-        lim,
-        jerk=True,
-        torque=False,
-        test="ptp",
-        name=name,
-        example=describe(name, lim, W),
-    )
+    q = check_limits(traj, case, jerk=True, torque=False, test="ptp")
     # rest to rest, ruckig's profile is monotone per joint: it stays between the ends
     assert position_excess(q, robot) <= QLIM_ATOL
 
@@ -284,44 +276,32 @@ def through_or_certified_qlim_infeasible(robot, W, lim, **kw):
         return None
 
 
-@bounded(100)
-@given(cases(waypoints=True, torque_2r=True))
-def test_through_never_exceeds_velocity_acceleration_or_torque_limits(case):
+def check_through(case, *, jerk_limited: bool, test: str) -> None:
+    """Check ``through`` on a drawn case: ends, waypoints and limits.
+
+    Jerk is checked on the jerk-limited chain, torque on the TOPP motion; a
+    justified qlim refusal discards the example.
+    """
     name, robot, lim, W = case
-    traj = through_or_certified_qlim_infeasible(robot, W, lim)
+    traj = through_or_certified_qlim_infeasible(
+        robot, W, lim, jerk_limited=jerk_limited
+    )
     assume(traj is not None)
     check_clamping_and_boundaries(traj, W[0], W[-1])
     check_waypoints(traj, W)
-    check_limits(
-        traj,
-        robot,
-        lim,
-        jerk=False,
-        torque=True,
-        test="through",
-        name=name,
-        example=describe(name, lim, W),
-    )
+    check_limits(traj, case, jerk=jerk_limited, torque=not jerk_limited, test=test)
+
+
+@bounded(100)
+@given(cases(waypoints=True, torque_2r=True))
+def test_through_never_exceeds_velocity_acceleration_or_torque_limits(case):
+    check_through(case, jerk_limited=False, test="through")
 
 
 @bounded(60)
 @given(cases(waypoints=True))
 def test_through_jerk_limited_never_exceeds_velocity_acceleration_or_jerk(case):
-    name, robot, lim, W = case
-    traj = through_or_certified_qlim_infeasible(robot, W, lim, jerk_limited=True)
-    assume(traj is not None)
-    check_clamping_and_boundaries(traj, W[0], W[-1])
-    check_waypoints(traj, W)
-    check_limits(
-        traj,
-        robot,
-        lim,
-        jerk=True,
-        torque=False,
-        test="through_jerk",
-        name=name,
-        example=describe(name, lim, W),
-    )
+    check_through(case, jerk_limited=True, test="through_jerk")
 
 
 @bounded(50)
@@ -388,27 +368,11 @@ def _fallback_stress() -> None:
             jerk=rng.uniform(5.0, 500.0, n),
         )
         W = rng.uniform(robot.qlim[:, 0], robot.qlim[:, 1], (4, n))
-        ex = describe(name, lim, W)
-        check_limits(
-            ptp(robot, W[0], W[1], lim),
-            robot,
-            lim,
-            jerk=True,
-            torque=False,
-            test="ptp",
-            name=name,
-            example=ex,
-        )
-        check_limits(
-            through(robot, W, lim),
-            robot,
-            lim,
-            jerk=False,
-            torque=True,
-            test="through",
-            name=name,
-            example=ex,
-        )
+        case = (name, robot, lim, W)
+        traj = ptp(robot, W[0], W[1], lim)
+        check_limits(traj, case, jerk=True, torque=False, test="ptp")
+        traj = through(robot, W, lim)
+        check_limits(traj, case, jerk=False, torque=True, test="through")
 
 
 def test_worst_limit_overshoot_is_within_tolerance():

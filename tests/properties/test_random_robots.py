@@ -113,14 +113,14 @@ def mag(*arrays) -> float:
 @given(robots_with_states())
 def test_fk_all_equals_product_of_elementary_transforms(sample):
     case, q, _, _ = sample
-    robot = case.robot
-    frames = robot.fk_all(q)
     oracle = oracle_frames(case, q)
     tol = FK_RTOL * case.reach(q)
+    frames = case.robot.fk_all(q)
     assert frames.shape == (case.n, 4, 4)
     for i in range(case.n):
         np.testing.assert_allclose(frames[i], oracle[i + 1], rtol=0, atol=tol)
-    np.testing.assert_allclose(robot.fk(q), oracle[-1] @ case.tool, rtol=0, atol=tol)
+    tool = oracle[-1] @ case.tool
+    np.testing.assert_allclose(case.robot.fk(q), tool, rtol=0, atol=tol)
 
 
 @bounded(40)
