@@ -22,11 +22,6 @@ DT = 1e-3
 ON_PATH = 2e-5  # m: spline through 5 mm IK samples vs the exact line/arc
 
 
-@pytest.fixture(scope="module")
-def ur5():
-    return models.ur5()
-
-
 def _q_ur5():
     return np.array([0.1, -1.47, 1.67, -1.47, -1.47, 0.1])
 

@@ -19,11 +19,6 @@ Q0 = np.array([0.0, -1.6, 1.6, -1.57, -1.57, 0.0])
 RATE = 2000.0  # Hz, dense re-check
 
 
-@pytest.fixture(scope="module")
-def ur5():
-    return models.ur5()
-
-
 def _translate(T: np.ndarray, d) -> np.ndarray:
     out = T.copy()
     out[:3, 3] += d

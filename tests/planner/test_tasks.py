@@ -12,11 +12,6 @@ from robots import ArmtrackError, models
 STAGES = ["approach", "descend", "lift", "transfer", "lower", "retreat"]
 
 
-@pytest.fixture(scope="module")
-def ur5():
-    return models.ur5()
-
-
 def _poses(robot):
     q = robot.default_q
     pick = robot.fk(q + np.array([0.3, 0.2, -0.3, 0.1, 0.0, 0.2]))

@@ -16,7 +16,7 @@ import pytest
 from planner import Limits, PathInCollision, Task, pick_and_place
 from planner.task_objects import held_object
 from planner.tasks import offset_along_tool_z
-from robots import Box, Scene, models
+from robots import Box, Scene
 from robots.errors import InvalidArgument
 
 DOWN = np.diag([1.0, -1.0, -1.0])
@@ -61,11 +61,6 @@ def _bin(scene: Scene, name: str, cx: float, cy: float) -> None:
 
 PICK_XY, PLACE_XY = (-0.45, 0.28), (-0.45, -0.30)
 Z_GRASP = 0.01 + 0.003 + 0.06  # floor top, 3 mm gap, object height
-
-
-@pytest.fixture(scope="module")
-def ur5():
-    return models.ur5()
 
 
 @pytest.fixture(scope="module")

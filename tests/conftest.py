@@ -1,4 +1,4 @@
-"""Fixtures shared by the controller tests."""
+"""Fixtures shared by the test folders (helpers to import are in tests/support/)."""
 
 from __future__ import annotations
 
