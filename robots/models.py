@@ -33,6 +33,20 @@ def _rod_inertia(mass: float, length: float, radius: float = 0.03) -> np.ndarray
     return np.diag([ixx, iyy, iyy])
 
 
+def _table(a: list, alpha: list, d: list, **columns: object) -> list[DHLink]:
+    """Revolute DH links (θ offset 0) from per-joint columns.
+
+    ``a``, ``alpha``, ``d`` and every list in ``columns`` hold one entry per joint;
+    any other column value (a number, a ``(lo, hi)`` tuple) applies to every joint.
+    """
+    n = len(a)
+    cols = {k: v if isinstance(v, list) else [v] * n for k, v in columns.items()}
+    return [
+        DHLink(a[i], alpha[i], d[i], 0.0, **{k: v[i] for k, v in cols.items()})
+        for i in range(n)
+    ]
+
+
 def _planar_link(l: float, lc: float, m: float, I: float) -> DHLink:
     # COM lies lc from joint i along the link, i.e. at x_i = lc - l in frame i.
     # A thin rod along x_i: moment I about z_i and y_i, none about its own axis.
@@ -191,44 +205,33 @@ def elbow_6dof(a2: float = 0.5, a3: float = 0.5, d6: float = 0.1) -> Robot:
     a3 = as_scalar(a3, "a3", positive=True)
     d6 = as_scalar(d6, "d6", nonnegative=True)
     masses = [4.0, 3.0, 2.5, 0.8, 0.6, 0.3]
-    taus = [200.0, 200.0, 100.0, 20.0, 20.0, 10.0]
-    radii = [0.06, 0.04, 0.04, 0.035, 0.035, 0.03]
-    geo = [
-        (0, PI / 2, 0),
-        (a2, 0, 0),
-        (a3, 0, 0),
-        (0, -PI / 2, 0),
-        (0, PI / 2, 0),
-        (0, 0, d6),
-    ]
-    links = []
-    for i, ((a, alpha, d), m, tau) in enumerate(zip(geo, masses, taus, strict=True)):
-        if a > 0:
-            com, inertia = (-a / 2, 0.0, 0.0), _rod_inertia(m, a, 0.04)
-        else:
-            com, inertia = (
-                (0.0, 0.0, -0.02 if i < 5 else -d6 / 2),
-                np.diag([1, 1, 1]) * m * 0.003,
-            )
-        links.append(
-            DHLink(
-                a,
-                alpha,
-                d,
-                0.0,
-                qlim=(-PI, PI),
-                vlim=2.0,
-                alim=10.0,
-                jlim=200.0,
-                tau_lim=tau,
-                mass=m,
-                com=com,
-                inertia=inertia,
-                motor_inertia=1e-4,
-                gear_ratio=50.0 if i < 3 else 30.0,
-                radius=radii[i],
-            )
-        )
+    a = [0.0, a2, a3, 0.0, 0.0, 0.0]
+    alpha = [PI / 2, 0.0, 0.0, -PI / 2, PI / 2, 0.0]
+    d = [0.0, 0.0, 0.0, 0.0, 0.0, d6]
+    com, inertia = [], []
+    for i, (ai, m) in enumerate(zip(a, masses, strict=True)):
+        if ai > 0:  # an aluminium-like rod along x of the DH frame
+            com.append((-ai / 2, 0.0, 0.0))
+            inertia.append(_rod_inertia(m, ai, 0.04))
+        else:  # a compact joint housing
+            com.append((0.0, 0.0, -0.02 if i < 5 else -d6 / 2))
+            inertia.append(np.eye(3) * m * 0.003)
+    links = _table(
+        a,
+        alpha,
+        d,
+        qlim=(-PI, PI),
+        vlim=2.0,
+        alim=10.0,
+        jlim=200.0,
+        tau_lim=[200.0, 200.0, 100.0, 20.0, 20.0, 10.0],
+        mass=masses,
+        com=com,
+        inertia=inertia,
+        motor_inertia=1e-4,
+        gear_ratio=[50.0, 50.0, 50.0, 30.0, 30.0, 30.0],
+        radius=[0.06, 0.04, 0.04, 0.035, 0.035, 0.03],
+    )
     return from_dh(
         links,
         name="elbow_6dof",
@@ -279,25 +282,20 @@ def ur5() -> Robot:
             inertias.append(np.diag([trans, axial, trans]))
         else:
             inertias.append(np.diag([trans, trans, axial]))
-    taus = [150.0, 150.0, 150.0, 28.0, 28.0, 28.0]
-    links = [
-        DHLink(
-            a[i],
-            alpha[i],
-            d[i],
-            0.0,
-            qlim=(-2 * PI, 2 * PI),
-            vlim=PI,
-            alim=15.0,
-            jlim=150.0,
-            tau_lim=taus[i],
-            mass=m[i],
-            com=com[i],
-            inertia=inertias[i],
-            radius=r[i],
-        )
-        for i in range(6)
-    ]
+    links = _table(
+        a,
+        alpha,
+        d,
+        qlim=(-2 * PI, 2 * PI),
+        vlim=PI,
+        alim=15.0,
+        jlim=150.0,
+        tau_lim=[150.0, 150.0, 150.0, 28.0, 28.0, 28.0],
+        mass=m,
+        com=com,
+        inertia=inertias,
+        radius=r,
+    )
     return from_dh(
         links,
         name="ur5",
@@ -353,29 +351,22 @@ def puma560() -> Robot:
     jm = [200e-6, 200e-6, 200e-6, 33e-6, 33e-6, 33e-6]
     gr = [62.6111, 107.815, 53.7063, 76.0364, 71.923, 76.686]
     qlim = [(-160, 160), (-45, 225), (-225, 45), (-110, 170), (-100, 100), (-266, 266)]
-    vlim = [8.0, 10.0, 10.0, 5.0, 5.0, 5.0]
-    taus = [97.6, 186.4, 89.4, 24.2, 20.1, 21.3]
-    radii = [0.10, 0.08, 0.06, 0.05, 0.04, 0.03]
-    links = [
-        DHLink(
-            a[i],
-            alpha[i],
-            d[i],
-            0.0,
-            qlim=(qlim[i][0] * deg, qlim[i][1] * deg),
-            vlim=vlim[i],
-            alim=20.0,
-            jlim=200.0,
-            tau_lim=taus[i],
-            mass=m[i],
-            com=com[i],
-            inertia=inertia[i],
-            motor_inertia=jm[i],
-            gear_ratio=gr[i],
-            radius=radii[i],
-        )
-        for i in range(6)
-    ]
+    links = _table(
+        a,
+        alpha,
+        d,
+        qlim=[(lo * deg, hi * deg) for lo, hi in qlim],
+        vlim=[8.0, 10.0, 10.0, 5.0, 5.0, 5.0],
+        alim=20.0,
+        jlim=200.0,
+        tau_lim=[97.6, 186.4, 89.4, 24.2, 20.1, 21.3],
+        mass=m,
+        com=com,
+        inertia=inertia,
+        motor_inertia=jm,
+        gear_ratio=gr,
+        radius=[0.10, 0.08, 0.06, 0.05, 0.04, 0.03],
+    )
     return from_dh(
         links,
         name="puma560",
@@ -434,27 +425,24 @@ def panda() -> Robot:
         (1.9640e-03, 1.0900e-04, -1.1580e-03, 4.3540e-03, 3.4100e-04, 5.4330e-03),
         (1.2516e-02, -4.2800e-04, -1.1960e-03, 1.0027e-02, -7.4100e-04, 4.8150e-03),
     ]
-    links = []
-    for i in range(7):
-        ixx, ixy, ixz, iyy, iyz, izz = I6[i]
-        inertia = np.array([[ixx, ixy, ixz], [ixy, iyy, iyz], [ixz, iyz, izz]])
-        links.append(
-            DHLink(
-                a[i],
-                alpha[i],
-                d[i],
-                0.0,
-                qlim=qlim[i],
-                vlim=vlim[i],
-                alim=alim[i],
-                jlim=jlim[i],
-                tau_lim=taus[i],
-                mass=m[i],
-                com=com[i],
-                inertia=inertia,
-                radius=radii[i],
-            )
-        )
+    inertia = [
+        np.array([[xx, xy, xz], [xy, yy, yz], [xz, yz, zz]])
+        for xx, xy, xz, yy, yz, zz in I6
+    ]
+    links = _table(
+        a,
+        alpha,
+        d,
+        qlim=qlim,
+        vlim=vlim,
+        alim=alim,
+        jlim=jlim,
+        tau_lim=taus,
+        mass=m,
+        com=com,
+        inertia=inertia,
+        radius=radii,
+    )
     tool = np.eye(4)
     tool[2, 3] = 0.107
     return from_dh(

@@ -354,26 +354,11 @@ class Robot(JointSpace):
         # RNEA carries any NaN/inf of its inputs into τ (NaN·0 = NaN) and huge
         # inputs into a huge τ, so one check of τ stands for three of the inputs;
         # the validated path below applies the same rule.
-        data, shp = self._tls.data, self._shape
-        try:
-            if (
-                q.dtype is _f64
-                and qd.dtype is _f64
-                and qdd.dtype is _f64
-                and q.shape == shp
-                and qd.shape == shp
-                and qdd.shape == shp
-            ):
-                tau = _rnea(self.model, data, q, qd, qdd)
-                if _hypot(*tau.tolist()) < _BIG:
-                    return tau
-        except Exception:  # noqa: BLE001
-            pass
-        n = self.n
-        q = as_vector(q, n, "q", max_norm=math.inf)
-        qd = as_vector(qd, n, "qd", max_norm=math.inf)
-        qdd = as_vector(qdd, n, "qdd", max_norm=math.inf)
-        tau = _rnea(self.model, data, q, qd, qdd)
+        tau = self._fast3(_rnea, q, qd, qdd)
+        if tau is not None:
+            return tau
+        q, qd, qdd = self._unbounded(q=q, qd=qd, qdd=qdd)
+        tau = _rnea(self.model, self._tls.data, q, qd, qdd)
         if not _hypot(*tau.tolist()) < _BIG:
             _blame("inverse_dynamics: τ", (q, "q"), (qd, "qd"), (qdd, "qdd"))
         return tau
@@ -387,29 +372,41 @@ class Robot(JointSpace):
             InvalidArgument: an input that is not a finite (n,) vector, or q̈
                 overflowing (``|q̈| >= MAX_MAGNITUDE``) for finite inputs.
         """
-        data, shp = self._tls.data, self._shape
-        try:
-            if (
-                q.dtype is _f64
-                and qd.dtype is _f64
-                and tau.dtype is _f64
-                and q.shape == shp
-                and qd.shape == shp
-                and tau.shape == shp
-            ):
-                qdd = _aba(self.model, data, q, qd, tau)
-                if _hypot(*qdd.tolist()) < _BIG:
-                    return qdd
-        except Exception:  # noqa: BLE001
-            pass
-        n = self.n
-        q = as_vector(q, n, "q", max_norm=math.inf)
-        qd = as_vector(qd, n, "qd", max_norm=math.inf)
-        tau = as_vector(tau, n, "tau", max_norm=math.inf)
+        qdd = self._fast3(_aba, q, qd, tau)
+        if qdd is not None:
+            return qdd
+        q, qd, tau = self._unbounded(q=q, qd=qd, tau=tau)
+        data = self._tls.data
         qdd = _aba(self.model, data, q, qd, tau)
         if not _hypot(*qdd.tolist()) < _BIG:
             self._raise_singular(data, q, qd, tau)
         return qdd
+
+    def _fast3(self, fn: Any, a: Any, b: Any, c: Any) -> Array | None:
+        """``fn(model, data, a, b, c)`` (RNEA, ABA) for three float64 (n,) arrays.
+
+        None when an input is anything else (a list, another dtype or shape) or
+        the result is not finite and below ``MAX_MAGNITUDE``: the caller then
+        validates the inputs and names the bad one. (A NaN/inf or huge input
+        shows in the result, so the one check stands for three.)
+        """
+        shp = self._shape
+        try:
+            if (
+                a.dtype is b.dtype is c.dtype is _f64
+                and a.shape == b.shape == c.shape == shp
+            ):
+                out = fn(self.model, self._tls.data, a, b, c)
+                if _hypot(*out.tolist()) < _BIG:
+                    return out
+        except Exception:  # noqa: BLE001 - any oddity: the caller validates
+            pass
+        return None
+
+    def _unbounded(self, **vectors: Any) -> list[Array]:
+        """The named inputs as finite (n,) float vectors (any magnitude)."""
+        n = self.n
+        return [as_vector(v, n, k, max_norm=math.inf) for k, v in vectors.items()]
 
     def _raise_singular(self, data: pin.Data, q: Array, qd: Array, tau: Array) -> None:
         n = self.n

@@ -336,6 +336,18 @@ def _start(robot: Any, q_start: Any) -> tuple[Array, Array]:
     return q0, robot.fk(q0)
 
 
+def _options(
+    robot: Any, scene: Any, follow: tuple, n_grid: Any, label: Any
+) -> tuple[Options, float]:
+    """Checked :class:`Options` (with the checked ``scene``) and ``rot_scale``.
+
+    ``follow`` is ``(on_singularity, singular_threshold, step, rot_scale,
+    max_deviation)`` as the public functions take them.
+    """
+    o, rot_scale = check_options(*follow, n_grid, label)
+    return dataclasses.replace(o, scene=check_scene_argument(robot, scene)), rot_scale
+
+
 def lin(
     robot: Any,
     q_start: Any,
@@ -405,16 +417,13 @@ def lin(
     """
     T1 = as_transform(target, "target")
     q0, T0 = _start(robot, q_start)
-    o, rot_scale = check_options(
-        on_singularity,
-        singular_threshold,
-        step,
-        rot_scale,
-        max_deviation,
+    o, rot_scale = _options(
+        robot,
+        scene,
+        (on_singularity, singular_threshold, step, rot_scale, max_deviation),
         n_grid,
         label,
     )
-    o = dataclasses.replace(o, scene=check_scene_argument(robot, scene))
     return line_motion(_timed_robot(robot, o), q0, T0, T1, limits, o, rot_scale)
 
 
@@ -470,14 +479,11 @@ def circ(
     Tv = as_transform(via, "via")
     T1 = as_transform(target, "target")
     q0, T0 = _start(robot, q_start)
-    o, rot_scale = check_options(
-        on_singularity,
-        singular_threshold,
-        step,
-        rot_scale,
-        max_deviation,
+    o, rot_scale = _options(
+        robot,
+        scene,
+        (on_singularity, singular_threshold, step, rot_scale, max_deviation),
         n_grid,
         label,
     )
-    o = dataclasses.replace(o, scene=check_scene_argument(robot, scene))
     return arc_motion(_timed_robot(robot, o), q0, T0, Tv, T1, limits, o, rot_scale)
