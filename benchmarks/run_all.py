@@ -24,24 +24,28 @@ HERE = Path(__file__).resolve().parent
 Row = tuple[str, str, float, str, bool]  # (benchmark, figure, value, floor, ok)
 
 
-def _dynamics(text: str) -> list[Row]:
+def _per_call(
+    text: str, bench: str, pattern: str, unit: str, limit: float, floor: str
+) -> list[Row]:
+    """Rows ``(bench, "<robot> <call> <unit>", value, floor, value <= limit)``.
+
+    ``pattern`` matches one line per call with groups (robot, call, value).
+    """
     rows = []
-    for m in re.finditer(
-        r"^(ur5|panda)\s+(\w+)\s+[\d.]+\s+[\d.]+\s+([\d.]+)$", text, re.M
-    ):
+    for m in re.finditer(pattern, text, re.M):
         v = float(m[3])
-        rows.append(("dynamics", f"{m[1]} {m[2]} / pinocchio", v, "<= 1.5x", v <= 1.5))
+        rows.append((bench, f"{m[1]} {m[2]} {unit}", v, floor, v <= limit))
     return rows
+
+
+def _dynamics(text: str) -> list[Row]:
+    pat = r"^(ur5|panda)\s+(\w+)\s+[\d.]+\s+[\d.]+\s+([\d.]+)$"
+    return _per_call(text, "dynamics", pat, "/ pinocchio", 1.5, "<= 1.5x")
 
 
 def _lagrangian(text: str) -> list[Row]:
-    rows = []
-    for m in re.finditer(
-        r"^(\w+)\s+(mass_matrix|coriolis|gravity)\s+([\d.]+)", text, re.M
-    ):
-        v = float(m[3])
-        rows.append(("lagrangian", f"{m[1]} {m[2]} µs/call", v, "<= 10 µs", v <= 10))
-    return rows
+    pat = r"^(\w+)\s+(mass_matrix|coriolis|gravity)\s+([\d.]+)"
+    return _per_call(text, "lagrangian", pat, "µs/call", 10.0, "<= 10 µs")
 
 
 def _ik(text: str) -> list[Row]:

@@ -43,6 +43,15 @@ _MASS_NAME = re.compile(r"^m(\d+|_\w*)?$")
 _INERTIA_NAME = re.compile(r"^[IJ](\d+|_\w*)?$")
 
 
+def _substituted(name: str, doc: str) -> property:
+    """A read-only property: ``numeric_equations.<name>`` (values substituted)."""
+
+    def get(self: LagrangianModel) -> Any:
+        return getattr(self.numeric_equations, name)
+
+    return property(get, doc=f"{doc[:-1]}, parameter values substituted.")
+
+
 class LagrangianModel(JointSpace):
     r"""Fast numeric dynamics ``D(q) q̈ + C(q, q̇) q̇ + g(q) = τ`` from D(q) and V(q).
 
@@ -350,30 +359,11 @@ class LagrangianModel(JointSpace):
             self._numeric_eom = self.equations.subs(self.params)
         return self._numeric_eom
 
-    @property
-    def D(self) -> Any:
-        """The symbolic inertia matrix (sympy Matrix), parameter values substituted."""
-        return self.numeric_equations.D
-
-    @property
-    def C(self) -> Any:
-        """The symbolic Coriolis matrix (sympy Matrix), parameter values substituted."""
-        return self.numeric_equations.C
-
-    @property
-    def g(self) -> Any:
-        """The symbolic gravity vector (sympy (n, 1) Matrix), values substituted."""
-        return self.numeric_equations.g
-
-    @property
-    def tau(self) -> Any:
-        """Symbolic τ = D q̈ + C q̇ + g (sympy (n, 1) Matrix), values substituted."""
-        return self.numeric_equations.tau
-
-    @property
-    def V(self) -> Any:
-        """The symbolic potential energy, parameter values substituted."""
-        return self.numeric_equations.V
+    D = _substituted("D", "The symbolic inertia matrix (sympy Matrix).")
+    C = _substituted("C", "The symbolic Coriolis matrix (sympy Matrix).")
+    g = _substituted("g", "The symbolic gravity vector (sympy (n, 1) Matrix).")
+    tau = _substituted("tau", "Symbolic τ = D q̈ + C q̇ + g (sympy (n, 1) Matrix).")
+    V = _substituted("V", "The symbolic potential energy.")
 
     def latex(self, *, numeric: bool = False) -> str:
         """Return LaTeX of D, the nonzero Christoffel symbols, C and g.
