@@ -52,7 +52,7 @@ from .trajectory_parts import (
     deriv,
     float_array,
     horner,
-    pad,
+    join,
 )
 
 __all__ = [
@@ -435,39 +435,10 @@ class Trajectory:
         )
         if len(trajs) == 1:
             return trajs[0]
-        degree = max(tr.coeffs.shape[1] for tr in trajs) - 1
-        breaks = [np.zeros(1)]
-        coeffs = []
-        segments: list[Segment] = []
-        events: list[Event] = []
-        sig_t, sig_s, sig_v = [], [], []
-        metadata: dict[str, Any] = {}
-        parts = []
-        offset = 0.0
-        for tr in trajs:
-            breaks.append(tr.breaks[1:] + offset)
-            coeffs.append(pad(tr.coeffs, degree))
-            segs, evs = tr.shifted_labels(offset)
-            segments += segs
-            events += evs
-            if tr.sigma is not None:
-                sig_t.append(tr.sigma.t + offset)
-                sig_s.append(tr.sigma.s)
-                sig_v.append(tr.sigma.sigma_min)
-            parts.append(tr.metadata)
-            metadata.update({k: v for k, v in tr.metadata.items() if k != "parts"})
-            offset += tr.duration
-        metadata["parts"] = parts
-        sigma = (
-            SigmaProfile(
-                np.concatenate(sig_t), np.concatenate(sig_s), np.concatenate(sig_v)
-            )
-            if sig_t
-            else None
-        )
+        breaks, coeffs, segments, events, sigma, metadata = join(trajs)
         return Trajectory(
-            np.concatenate(breaks),
-            np.concatenate(coeffs),
+            breaks,
+            coeffs,
             segments=segments,
             events=events,
             sigma=sigma,

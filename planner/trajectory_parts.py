@@ -9,6 +9,7 @@ against :data:`robots.validation.MAX_MAGNITUDE`, so sampling cannot overflow.
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from dataclasses import dataclass
 from typing import Any
 
@@ -207,3 +208,50 @@ def check_continuous(
                     argument=name,
                     index=k,
                 )
+
+
+def join(trajs: Sequence[Any]) -> tuple:
+    """The pieces of the trajectories joined end to start, times shifted.
+
+    Returns ``(breaks, coeffs, segments, events, sigma, metadata)`` for the
+    :class:`~planner.trajectory.Trajectory` constructor: the pieces padded to
+    the highest degree, the labels and σ_min profiles shifted by the durations
+    before them, the metadata merged (later ones win) with the per-part dicts
+    in ``metadata["parts"]``. The continuity is the caller's (checked before).
+    """
+    degree = max(tr.coeffs.shape[1] for tr in trajs) - 1
+    breaks = [np.zeros(1)]
+    coeffs = []
+    segments: list[Segment] = []
+    events: list[Event] = []
+    sig_t, sig_s, sig_v = [], [], []
+    metadata: dict[str, Any] = {}
+    parts = []
+    offset = 0.0
+    for tr in trajs:
+        breaks.append(tr.breaks[1:] + offset)
+        coeffs.append(pad(tr.coeffs, degree))
+        segs, evs = tr.shifted_labels(offset)
+        segments += segs
+        events += evs
+        if tr.sigma is not None:
+            sig_t.append(tr.sigma.t + offset)
+            sig_s.append(tr.sigma.s)
+            sig_v.append(tr.sigma.sigma_min)
+        parts.append(tr.metadata)
+        metadata.update({k: v for k, v in tr.metadata.items() if k != "parts"})
+        offset += tr.duration
+    metadata["parts"] = parts
+    sigma = None
+    if sig_t:
+        sigma = SigmaProfile(
+            np.concatenate(sig_t), np.concatenate(sig_s), np.concatenate(sig_v)
+        )
+    return (
+        np.concatenate(breaks),
+        np.concatenate(coeffs),
+        segments,
+        events,
+        sigma,
+        metadata,
+    )
