@@ -51,6 +51,7 @@ from .scene_geometry import (
     Obstacle,
     PlacedShape,
     SceneGeometry,
+    checked_payload,
     frozen,
     shape_of,
 )
@@ -198,27 +199,7 @@ class Scene:
             InvalidScene: the name is already used.
         """
         shape = check_shape(shape)
-        T = (
-            np.eye(4)
-            if pose_in_tool is None
-            else as_transform(pose_in_tool, "pose_in_tool")
-        )
-        mass = as_scalar(mass, "mass", nonnegative=True)
-        c = as_vector(
-            np.asarray(com, dtype=float) if not isinstance(com, str) else com, 3, "com"
-        )
-        I = (
-            np.zeros((3, 3))
-            if inertia is None
-            else as_array(inertia, (3, 3), "inertia")
-        )
-        if np.abs(I - I.T).max() > 1e-9 * max(1.0, np.abs(I).max()) or (
-            np.linalg.eigvalsh(0.5 * (I + I.T))[0] < -1e-12
-        ):
-            raise InvalidArgument(
-                "inertia must be a symmetric positive semi-definite 3x3 matrix",
-                argument="inertia",
-            )
+        T, mass, c, I = checked_payload(pose_in_tool, mass, com, inertia)
         links = tuple(touch_links)
         unknown = [t for t in links if t not in self.geometry.body_names]
         if unknown:
@@ -229,15 +210,7 @@ class Scene:
             )
         name = self._check_name(name)
         coal_geometry(shape)
-        self._attached[name] = Attached(
-            name,
-            shape,
-            frozen(T),
-            mass,
-            frozen(c),
-            frozen(0.5 * (I + I.T)),
-            links,
-        )
+        self._attached[name] = Attached(name, shape, T, mass, c, I, links)
         self._changed(payload=True)
 
     def detach(self, name: str) -> Attached:

@@ -18,8 +18,10 @@ import pinocchio as pin
 from numpy.typing import NDArray
 
 from .distance import PairDistances
+from .errors import InvalidArgument
 from .motion_check import geometry_radii, pair_radii
 from .shapes import Box, Capsule, Cylinder, Mesh, Shape, Sphere, coal_geometry
+from .validation import as_array, as_scalar, as_transform, as_vector
 
 Array = NDArray[np.float64]
 
@@ -29,6 +31,38 @@ def frozen(a: Array) -> Array:
     a = np.array(a, dtype=float)
     a.setflags(write=False)
     return a
+
+
+def checked_payload(
+    pose_in_tool: Any, mass: Any, com: Any, inertia: Any
+) -> tuple[Array, float, Array, Array]:
+    """The checked, read-only ``(pose_in_tool, mass, com, inertia)`` of an object.
+
+    ``pose_in_tool`` None is I; ``inertia`` None is zeros (a point mass); the
+    inertia returned is the symmetric part of a symmetric PSD (3, 3) matrix.
+
+    Raises:
+        InvalidArgument: a bad pose, a negative mass, a com that is not 3
+            finite numbers, an inertia that is not symmetric PSD (3, 3).
+    """
+    T = (
+        np.eye(4)
+        if pose_in_tool is None
+        else as_transform(pose_in_tool, "pose_in_tool")
+    )
+    mass = as_scalar(mass, "mass", nonnegative=True)
+    c = as_vector(
+        np.asarray(com, dtype=float) if not isinstance(com, str) else com, 3, "com"
+    )
+    I = np.zeros((3, 3)) if inertia is None else as_array(inertia, (3, 3), "inertia")
+    if np.abs(I - I.T).max() > 1e-9 * max(1.0, np.abs(I).max()) or (
+        np.linalg.eigvalsh(0.5 * (I + I.T))[0] < -1e-12
+    ):
+        raise InvalidArgument(
+            "inertia must be a symmetric positive semi-definite 3x3 matrix",
+            argument="inertia",
+        )
+    return frozen(T), mass, frozen(c), frozen(0.5 * (I + I.T))
 
 
 @dataclass(frozen=True)
