@@ -21,7 +21,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from robots.errors import InvalidArgument, MissingDependency
-from robots.validation import as_array, as_output_path, as_scalar, writing
+from robots.validation import as_array, as_count, as_output_path, as_scalar, writing
 
 Array = NDArray[np.float64]
 
@@ -186,15 +186,7 @@ def plot_trajectory(
             n_samples.
     """
     path = _check_path(path)
-    if isinstance(n_samples, bool) or not isinstance(n_samples, (int, np.integer)):
-        raise InvalidArgument(
-            f"n_samples must be an integer >= 2, got {n_samples!r}",
-            argument="n_samples",
-        )
-    if n_samples < 2:
-        raise InvalidArgument(
-            f"n_samples must be an integer >= 2, got {n_samples}", argument="n_samples"
-        )
+    n_samples = as_count(n_samples, "n_samples", minimum=2)
     t, q, qd, qdd = _sample_traj(traj, int(n_samples))
     n = q.shape[1]
     if robot is not None and getattr(robot, "n", n) != n:

@@ -31,7 +31,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from robots.errors import InvalidArgument
-from robots.validation import as_scalar
+from robots.validation import as_count, as_scalar
 
 from .base import MAX_GAIN, check_model
 from .step_response import second_order_step_info
@@ -263,8 +263,7 @@ def design_computed_torque(
             with ``"lqr"``.
     """
     wn, zeta = _wn_zeta(wn, zeta)
-    if not isinstance(n, (int, np.integer)) or n < 1:
-        raise InvalidArgument(f"n must be an integer >= 1, got {n!r}", argument="n")
+    n = as_count(n, "n")
     sys = double_integrator()
     poles = _poles(wn, zeta)
     if method == "place":

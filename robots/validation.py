@@ -211,6 +211,23 @@ def as_scalar(
     return v
 
 
+def as_count(x: Any, name: str, minimum: int = 1) -> int:
+    """Return ``x`` as a Python int >= ``minimum`` (an int or numpy integer).
+
+    Raises:
+        InvalidArgument: a bool, a float (even 3.0), anything not an integer, or
+            an integer below ``minimum``.
+    """
+    if type(x) is int and x >= minimum:
+        return x
+    if isinstance(x, (int, np.integer)) and not isinstance(x, (bool, np.bool_)):
+        if int(x) >= minimum:
+            return int(x)
+    raise InvalidArgument(
+        f"{name} must be an integer >= {minimum}, got {x!r}", argument=name
+    )
+
+
 def as_transform(T: Any, name: str, *, tol: float = 1e-6) -> NDArray[np.float64]:
     """Return ``T`` as a 4x4 rigid transform (orthonormal rotation, det +1).
 
@@ -382,6 +399,7 @@ __all__ = [
     "as_vector",
     "as_array",
     "as_scalar",
+    "as_count",
     "as_transform",
     "check_bounds",
     "as_limit_vector",

@@ -15,6 +15,7 @@ from numpy.typing import NDArray
 from ..errors import InvalidArgument
 from ..validation import (
     as_array,
+    as_count,
     as_output_path,
     as_scalar,
     as_transform,
@@ -219,18 +220,7 @@ class Viewer:
             )
         duration = as_scalar(traj.duration, "traj.duration", nonnegative=True)
         fps = as_scalar(fps, "fps", positive=True)
-        if isinstance(repetitions, bool) or not isinstance(
-            repetitions, (int, np.integer)
-        ):
-            raise InvalidArgument(
-                f"repetitions must be an integer >= 1, got {repetitions!r}",
-                argument="repetitions",
-            )
-        if repetitions < 1:
-            raise InvalidArgument(
-                f"repetitions must be an integer >= 1, got {repetitions}",
-                argument="repetitions",
-            )
+        repetitions = as_count(repetitions, "repetitions")
         count = int(math.floor(duration * fps + 1e-9)) + 1
         times = np.arange(count) / fps
         if duration - times[-1] > 1e-9:

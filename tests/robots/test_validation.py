@@ -127,3 +127,30 @@ def test_integer_and_float32_joint_vectors_are_numbers():
     np.testing.assert_allclose(robot.fk(np.arange(6)), robot.fk(np.arange(6.0)))
     q32 = np.linspace(-1, 1, 6).astype(np.float32)
     np.testing.assert_allclose(robot.fk(q32), robot.fk(q32.astype(float)))
+
+
+@pytest.mark.parametrize(
+    "x, minimum",
+    [(True, 0), (np.bool_(True), 0), (3.0, 1), ("3", 1), (None, 1), (0, 1), (1, 2)],
+)
+def test_as_count_refuses_non_integers_and_small_values(x, minimum):
+    from robots.validation import as_count
+
+    with pytest.raises(ArmtrackError, match=rf"reps must be an integer >= {minimum}"):
+        as_count(x, "reps", minimum=minimum)
+
+
+def test_as_count_returns_python_ints():
+    from robots.validation import as_count
+
+    for x in (1, np.int64(7), np.uint8(2), 10**30):
+        out = as_count(x, "reps")
+        assert type(out) is int and out == int(x)
+
+
+@pytest.mark.parametrize("n", [True, 2.0, 0])
+def test_design_computed_torque_n_must_be_a_count(n):
+    from controllers.tuning import design_computed_torque
+
+    with pytest.raises(ArmtrackError, match="n must be an integer >= 1"):
+        design_computed_torque(10.0, 1.0, n=n)
