@@ -362,6 +362,12 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--force", action="store_true", help="allow more than 3 joints")
     p.set_defaults(func=cmd_derive)
 
+    _add_ik(sub)
+    _add_plan(sub)
+    return ap
+
+
+def _add_ik(sub: Any) -> None:
     p = sub.add_parser("ik", help="inverse kinematics of a pose (xyz + roll-pitch-yaw)")
     p.add_argument("robot", help="catalog name, .yaml description or .urdf file")
     p.add_argument(
@@ -386,6 +392,8 @@ def build_parser() -> argparse.ArgumentParser:
     _urdf_options(p)
     p.set_defaults(func=cmd_ik)
 
+
+def _add_plan(sub: Any) -> None:
     p = sub.add_parser(
         "plan", help="time-optimal trajectory: CSV waypoints, or a goal in a scene"
     )
@@ -416,7 +424,6 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--jerk-limited", action="store_true", help="ruckig segments")
     _urdf_options(p)
     p.set_defaults(func=cmd_plan)
-    return ap
 
 
 def main(argv: Sequence[str] | None = None) -> int:
