@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import math
 from collections.abc import Sequence
 from typing import Any
 
@@ -9,9 +10,31 @@ import numpy as np
 from numpy.typing import NDArray
 
 from ..errors import InvalidArgument
+from ..validation import as_scalar
 from .geometry import Kin, Part, decompose
 
 Array = NDArray[np.float64]
+
+
+def frame_times(traj: Any, fps: float) -> tuple[float, Array]:
+    """``traj.duration`` and the frame times: every ``1/fps`` and the end.
+
+    Raises:
+        InvalidArgument: ``traj`` lacks ``duration``/``sample`` or its duration
+            is negative or not finite.
+    """
+    if not hasattr(traj, "duration") or not callable(getattr(traj, "sample", None)):
+        raise InvalidArgument(
+            "traj must have a duration [s] and a sample(t) -> (q, qd, qdd) "
+            f"method, got {type(traj).__name__}",
+            argument="traj",
+        )
+    duration = as_scalar(traj.duration, "traj.duration", nonnegative=True)
+    count = int(math.floor(duration * fps + 1e-9)) + 1
+    times = np.arange(count) / fps
+    if duration - times[-1] > 1e-9:
+        times = np.append(times, duration)
+    return duration, times
 
 
 def sample_positions(traj: Any, times: Array, n: int) -> Array:
@@ -50,6 +73,43 @@ def sample_positions(traj: Any, times: Array, n: int) -> Array:
     return Q
 
 
+def held_interval(traj: Any, duration: float) -> tuple[float, float] | None:
+    """``(t_grasp, t_release)`` from ``traj.events``, or None without a grasp.
+
+    The first event named ``"grasp"`` and the first ``"release"`` after it (the
+    end of the trajectory when there is none) — the events that
+    :func:`planner.pick_and_place` and the ``Task`` builder mark.
+    """
+    events = sorted(
+        (float(e.time), str(e.name))
+        for e in getattr(traj, "events", ()) or ()
+        if hasattr(e, "time") and hasattr(e, "name")
+    )
+    grasp = next((t for t, name in events if name == "grasp"), None)
+    if grasp is None:
+        return None
+    grasp = min(max(grasp, 0.0), duration)
+    release = next((t for t, n in events if n == "release" and t >= grasp), duration)
+    return grasp, min(release, duration)
+
+
+def held_frames(
+    times: Array, frames: Sequence[Kin], hold: tuple[float, float], kin_at: Any
+) -> tuple[list[Kin], Kin]:
+    """The frames that place a held object, and the one it rests at first.
+
+    Outside ``hold`` the object rests where the tool was at the grasp (before)
+    and at the release (after): the frames there are the tool's at those times
+    (``kin_at(t)``); inside they are ``frames``.
+    """
+    at_grasp, at_release = kin_at(hold[0]), kin_at(hold[1])
+    out = [
+        at_grasp if t < hold[0] else at_release if t > hold[1] else kin
+        for t, kin in zip(times, frames, strict=True)
+    ]
+    return out, at_grasp
+
+
 def part_clip(
     mc: Any, part: Part, frames: Sequence[Kin], times: Array, fps: float
 ) -> Any:
@@ -76,3 +136,29 @@ def part_clip(
         "scale": track("scale", "vector3", keys, scl),
     }
     return clip
+
+
+def animation_clips(
+    mc: Any,
+    parts: Sequence[Part],
+    held: tuple[Sequence[Part], tuple[float, float] | None],
+    times: Array,
+    frames: Sequence[Kin],
+    fps: float,
+    kin_at: Any,
+) -> tuple[dict[str, Any], Kin | None]:
+    """The clip of every part (by its path), and where held objects rest first.
+
+    ``held`` is ``(parts of held objects, (t_grasp, t_release) or None)``: with
+    an interval those parts are placed by :func:`held_frames` (``kin_at(t)``
+    gives the frames at a time) and the second value is their frames before
+    the grasp; otherwise every part follows ``frames`` and it is None.
+    """
+    held_parts, hold = held
+    placing = {id(p): frames for p in parts}
+    rest = None
+    if hold is not None:
+        held_at, rest = held_frames(times, frames, hold, kin_at)
+        placing.update({id(p): held_at for p in held_parts})
+    clips = {p.path: part_clip(mc, p, placing[id(p)], times, fps) for p in parts}
+    return clips, rest

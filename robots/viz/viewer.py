@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import logging
-import math
 import os
 import weakref
 from collections.abc import Sequence
@@ -21,7 +20,12 @@ from ..validation import (
     as_transform,
     as_vector,
 )
-from .animation import part_clip, sample_positions
+from .animation import (
+    animation_clips,
+    frame_times,
+    held_interval,
+    sample_positions,
+)
 from .geometry import (
     ROOT,
     Kin,
@@ -195,7 +199,12 @@ class Viewer:
         The animation is part of the scene, so it plays in the HTML written by
         :meth:`save_html` without a server. Frames are sampled at ``fps`` from
         t = 0 to ``traj.duration`` (the end time always included); the robot is
-        left posed at the start until the animation runs.
+        left posed at the start until the animation runs. With a scene whose
+        objects are attached and a ``traj`` with a ``"grasp"`` event (as
+        :func:`planner.pick_and_place` marks), the held objects move with the
+        tool from the grasp to the ``"release"`` event and rest where the tool
+        was at those events outside them; without one they follow the tool
+        throughout.
 
         Args:
             traj: anything with ``duration`` [s] and ``sample(t) -> (q, qd, qdd)``
@@ -212,28 +221,23 @@ class Viewer:
                 non-finite duration, samples of the wrong shape or NaN; bad fps
                 or repetitions.
         """
-        if not hasattr(traj, "duration") or not callable(getattr(traj, "sample", None)):
-            raise InvalidArgument(
-                "traj must have a duration [s] and a sample(t) -> (q, qd, qdd) "
-                f"method, got {type(traj).__name__}",
-                argument="traj",
-            )
-        duration = as_scalar(traj.duration, "traj.duration", nonnegative=True)
         fps = as_scalar(fps, "fps", positive=True)
+        duration, times = frame_times(traj, fps)
         repetitions = as_count(repetitions, "repetitions")
-        count = int(math.floor(duration * fps + 1e-9)) + 1
-        times = np.arange(count) / fps
-        if duration - times[-1] > 1e-9:
-            times = np.append(times, duration)
         Q = sample_positions(traj, times, self.n)
         mc = self._mc
         frames = [self._kin(q) for q in Q]
-        clips = {
-            self._path(part.path): part_clip(mc, part, frames, times, fps)
-            for part in self._parts
-        }
+        held = [p for p in self._scene_parts if p.kind == "attached"]
+        hold = held_interval(traj, duration) if held else None
+        clips, rest = animation_clips(
+            mc, self._parts, (held, hold), times, frames, fps,
+            lambda t: self._kin(sample_positions(traj, np.array([t]), self.n)[0]),
+        )  # fmt: skip
+        clips = {self._path(path): clip for path, clip in clips.items()}
         anim = mc.animation.Animation(clips=clips, default_framerate=fps)
         self.show(Q[0])
+        for p in held if rest is not None else ():
+            self._emit(self._set_transform(p.path, p.place(rest)))
         self._emit(
             mc.commands.SetAnimation(
                 anim, play=bool(autoplay), repetitions=int(repetitions)

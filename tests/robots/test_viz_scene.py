@@ -146,3 +146,55 @@ def test_saved_page_embeds_the_scene(scene: Scene, tmp_path) -> None:
     assert ROOT.encode() in b"".join(
         c["path"].encode() for c in v.commands() if c["type"] == "set_object"
     )
+
+
+def test_held_object_rests_outside_grasp_and_release(scene: Scene) -> None:
+    import planner
+    from planner.trajectory import Event
+
+    grip = at((0.0, 0.0, 0.05))
+    scene.attach(Sphere(0.03), grip, name="part", mass=0.2)
+    robot = scene.robot
+    q0 = np.array([0.3, -1.2, 1.1, -1.4, -1.5, 0.4])
+    q1 = np.array([-0.5, -1.0, 1.3, -1.6, -1.4, 0.1])
+    base = planner.ptp(robot, q0, q1)
+    t_g, t_r = 0.3 * base.duration, 0.7 * base.duration
+    traj = base.with_labels(events=[Event("grasp", t_g), Event("release", t_r)])
+    v = Viewer(robot, scene=scene)
+    fps = 25.0
+    v.play(traj, fps=fps)
+    (part,) = _paths(v, "part")
+    anim = next(c for c in v.commands() if c["type"] == "set_animation")
+    clip = {a["path"]: a["clip"] for a in anim["animations"]}[part]
+    keys = {t["name"]: t["keys"] for t in clip["tracks"]}[".position"]
+    inside = 0
+    for key in keys:
+        t = key["time"] / fps
+        held_t = min(max(t, t_g), t_r)  # where the tool held it
+        expected = robot.fk(traj.sample(held_t)[0]) @ grip
+        np.testing.assert_allclose(key["value"], expected[:3, 3], atol=1e-6)
+        inside += t_g <= t <= t_r
+    assert 0 < inside < len(keys)
+    # before the animation runs the object rests where it is grasped, not at the tool
+    at_grasp = robot.fk(traj.sample(t_g)[0]) @ grip
+    np.testing.assert_allclose(transforms(v)[part], at_grasp, atol=1e-9)
+    assert not np.allclose(at_grasp, robot.fk(q0) @ grip, atol=1e-3)
+
+
+def test_held_object_follows_the_tool_without_grasp_events(scene: Scene) -> None:
+    import planner
+
+    grip = at((0.0, 0.0, 0.05))
+    scene.attach(Sphere(0.03), grip, name="part", mass=0.2)
+    robot = scene.robot
+    q0 = np.array([0.3, -1.2, 1.1, -1.4, -1.5, 0.4])
+    traj = planner.ptp(robot, q0, q0 + 0.3)
+    v = Viewer(robot, scene=scene)
+    v.play(traj, fps=20.0)
+    (part,) = _paths(v, "part")
+    anim = next(c for c in v.commands() if c["type"] == "set_animation")
+    clip = {a["path"]: a["clip"] for a in anim["animations"]}[part]
+    keys = {t["name"]: t["keys"] for t in clip["tracks"]}[".position"]
+    for key in keys:
+        q = traj.sample(key["time"] / 20.0)[0]
+        np.testing.assert_allclose(key["value"], (robot.fk(q) @ grip)[:3, 3], atol=1e-6)
