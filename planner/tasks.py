@@ -236,17 +236,14 @@ class Task:
             traj = through(self.carrying_robot, W, self.limits, label=label)
         except PlanningError as err:
             raise _staged(err, label) from err
-        rep = self.scene.certify_path(W)
-        self._stage_scene.append(
-            {
-                "stage": label,
-                "planned": False,
-                "min_distance": float(rep.distance),
-                "held": list(self.held),
-            }
-        )
+        self._record(label, False, self.scene.certify_path(W).distance)
         self._append(self._watch_joint_motion(traj, label), label)
         return self
+
+    def _record(self, label: str, planned: bool, distance: float) -> None:
+        """Note a joint stage's smallest scene distance [m] for the metadata."""
+        info = dict(stage=label, planned=planned, min_distance=float(distance))
+        self._stage_scene.append(dict(info, held=list(self.held)))
 
     def _planned(self, goal: Array, label: str) -> Task:
         """A joint stage planned around the obstacles by :func:`planner.plan`."""
@@ -264,17 +261,34 @@ class Task:
             )
         except PlanningError as err:
             raise _staged(err, label) from err
-        info = traj.metadata["plan"]
-        self._stage_scene.append(
-            {
-                "stage": label,
-                "planned": True,
-                "min_distance": float(info["min_distance"]),
-                "held": list(self.held),
-            }
-        )
+        self._record(label, True, traj.metadata["plan"]["min_distance"])
         self._append(self._watch_joint_motion(traj, label), label)
         return self
+
+    def _to_line(self, T_above: Array, T: Array, move: str, line: str) -> Task:
+        """Move to ``T_above``, then the straight line to ``T``.
+
+        When the line cannot be followed from the IK solution chosen for
+        ``T_above`` (a redundant arm's solution on a joint bound, from where
+        the line leaves the limits), the move is redone once to the solution
+        of ``T_above`` found from the line's end (``T`` solved first, then
+        ``T_above`` warm-started from it), and the line is tried again.
+        """
+        mark = (len(self.parts), len(self._events), len(self._stage_scene))
+        q, pending = self.q, list(self._pending_events)
+        self._move_to(T_above, move)
+        try:
+            return self._lin(T, line)
+        except PlanningError as err:
+            first = self.q
+            del self.parts[mark[0] :], self._events[mark[1] :]
+            del self._stage_scene[mark[2] :]
+            self.q, self._pending_events = q, pending
+            end = ik(self.robot, T, q, restarts=20, seed=0)
+            back = ik(self.robot, T_above, end.q, restarts=0) if end.success else end
+            if not back.success or np.abs(back.q - first).max() < 1e-6:
+                raise err
+            return self._move_joints(back.q, move)._lin(T, line)
 
     def lin(self, T: Any, label: str = "lin") -> Task:
         """Append a straight tool line to pose ``T``."""
@@ -472,10 +486,8 @@ def pick_and_place(
         time_budget=time_budget,
     )
     # every input is checked above and in Task(); the stages get checked values
-    task._move_to(above_pick, "approach")
-    task._lin(T_pick, "descend").grasp(held)
+    task._to_line(above_pick, T_pick, "approach", "descend").grasp(held)
     task._lin(above_pick, "lift")
-    task._move_to(above_place, "transfer")
-    task._lin(T_place, "lower").release()
+    task._to_line(above_place, T_place, "transfer", "lower").release()
     task._lin(above_place, "retreat")
     return task.build()
