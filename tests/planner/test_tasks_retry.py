@@ -10,17 +10,13 @@ lines, the stage ends at the poses) and the joint limits at dense samples.
 
 from __future__ import annotations
 
-import warnings
-
 import numpy as np
 import pytest
 
 from planner import pick_and_place
 from planner.tasks import offset_along_tool_z
-from robots import from_urdf
-from tests.robots.erd import robot_file, share_dir
+from tests.robots.erd import baxter_left_arm
 
-LEFT = ["left_s0", "left_s1", "left_e0", "left_e1", "left_w0", "left_w1", "left_w2"]
 # the seeded case in which the transfer IK put joint 2 on its bound (it failed)
 Q_START = [-0.9286, -1.4148, 1.8295, 1.5279, -0.9746, 0.1186, 1.7406]
 Q_PICK = [-0.1938, -1.3674, 1.3122, 1.8103, -1.3223, 0.3212, -0.8878]
@@ -29,13 +25,7 @@ Q_PLACE = [0.6616, -1.0662, 1.3598, 1.2922, 0.8272, 0.3385, -0.675]
 
 @pytest.fixture(scope="module")
 def baxter():
-    with warnings.catch_warnings():
-        warnings.simplefilter("ignore")  # the derived-limits warning
-        return from_urdf(
-            robot_file("baxter_description/urdf/baxter.urdf"),
-            package_dirs=[share_dir()],
-            joints=LEFT,
-        )
+    return baxter_left_arm()
 
 
 def _distance_to_segment(p: np.ndarray, a: np.ndarray, b: np.ndarray) -> np.ndarray:

@@ -1,9 +1,15 @@
-"""Find example-robot-data's robot files (a cmeel package in the venv) or fail."""
+"""Find example-robot-data's robot files (a cmeel package in the venv) or fail.
+
+Also loads the arms that several test folders share from those files.
+"""
 
 from __future__ import annotations
 
 import os
+import warnings
 from importlib.metadata import PackageNotFoundError, distribution
+
+from robots import Robot, from_urdf
 
 
 def share_dir() -> str:
@@ -31,3 +37,22 @@ def robot_file(relative: str) -> str:
     path = os.path.join(share_dir(), "example-robot-data", "robots", relative)
     assert os.path.isfile(path), f"example-robot-data file missing: {path}"
     return path
+
+
+#: the seven joints of Baxter's left arm, base to flange
+BAXTER_LEFT = [f"left_{j}" for j in ("s0", "s1", "e0", "e1", "w0", "w1", "w2")]
+
+
+def baxter_left_arm() -> Robot:
+    """Return Baxter's left arm (7 revolute joints) with its meshes' package root.
+
+    The file gives no acceleration/jerk limits; the derived-limits warning is
+    silenced.
+    """
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")  # the derived-limits warning
+        return from_urdf(
+            robot_file("baxter_description/urdf/baxter.urdf"),
+            package_dirs=[share_dir()],
+            joints=BAXTER_LEFT,
+        )
