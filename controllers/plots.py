@@ -21,7 +21,14 @@ import numpy as np
 from numpy.typing import NDArray
 
 from robots.errors import InvalidArgument, MissingDependency
-from robots.validation import as_array, as_count, as_output_path, as_scalar, writing
+from robots.validation import (
+    as_array,
+    as_count,
+    as_output_path,
+    as_scalar,
+    trajectory_duration,
+    writing,
+)
 
 Array = NDArray[np.float64]
 
@@ -97,13 +104,7 @@ def _sym_limit(x: Any, n: int, name: str) -> Array | None:
 
 
 def _sample_traj(traj: Any, n_samples: int) -> tuple[Array, Array, Array, Array]:
-    if not hasattr(traj, "duration") or not callable(getattr(traj, "sample", None)):
-        raise InvalidArgument(
-            "traj must have a duration [s] and a sample(t) -> (q, qd, qdd) method, "
-            f"got {type(traj).__name__}",
-            argument="traj",
-        )
-    duration = as_scalar(traj.duration, "traj.duration", nonnegative=True)
+    duration = trajectory_duration(traj)
     t = np.linspace(0.0, duration, n_samples)
     try:
         out = traj.sample(t)

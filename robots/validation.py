@@ -228,6 +228,22 @@ def as_count(x: Any, name: str, minimum: int = 1) -> int:
     )
 
 
+def trajectory_duration(traj: Any, name: str = "traj") -> float:
+    """Return the duration [s] of anything with ``duration`` and ``sample(t)``.
+
+    Raises:
+        InvalidArgument: no ``duration`` or no callable ``sample``, or a duration
+            that is negative or not finite.
+    """
+    if not hasattr(traj, "duration") or not callable(getattr(traj, "sample", None)):
+        raise InvalidArgument(
+            f"{name} must have a duration [s] and a sample(t) -> (q, qd, qdd) "
+            f"method, got {type(traj).__name__}",
+            argument=name,
+        )
+    return as_scalar(traj.duration, f"{name}.duration", nonnegative=True)
+
+
 def as_transform(T: Any, name: str, *, tol: float = 1e-6) -> NDArray[np.float64]:
     """Return ``T`` as a 4x4 rigid transform (orthonormal rotation, det +1).
 
@@ -400,6 +416,7 @@ __all__ = [
     "as_array",
     "as_scalar",
     "as_count",
+    "trajectory_duration",
     "as_transform",
     "check_bounds",
     "as_limit_vector",

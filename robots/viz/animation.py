@@ -10,7 +10,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from ..errors import InvalidArgument
-from ..validation import as_scalar
+from ..validation import trajectory_duration
 from .geometry import Kin, Part, decompose
 
 Array = NDArray[np.float64]
@@ -23,13 +23,7 @@ def frame_times(traj: Any, fps: float) -> tuple[float, Array]:
         InvalidArgument: ``traj`` lacks ``duration``/``sample`` or its duration
             is negative or not finite.
     """
-    if not hasattr(traj, "duration") or not callable(getattr(traj, "sample", None)):
-        raise InvalidArgument(
-            "traj must have a duration [s] and a sample(t) -> (q, qd, qdd) "
-            f"method, got {type(traj).__name__}",
-            argument="traj",
-        )
-    duration = as_scalar(traj.duration, "traj.duration", nonnegative=True)
+    duration = trajectory_duration(traj)
     count = int(math.floor(duration * fps + 1e-9)) + 1
     times = np.arange(count) / fps
     if duration - times[-1] > 1e-9:
