@@ -211,6 +211,39 @@ def as_scalar(
     return v
 
 
+def as_count(x: Any, name: str, minimum: int = 1) -> int:
+    """Return ``x`` as a Python int >= ``minimum`` (an int or numpy integer).
+
+    Raises:
+        InvalidArgument: a bool, a float (even 3.0), anything not an integer, or
+            an integer below ``minimum``.
+    """
+    if type(x) is int and x >= minimum:
+        return x
+    if isinstance(x, (int, np.integer)) and not isinstance(x, (bool, np.bool_)):
+        if int(x) >= minimum:
+            return int(x)
+    raise InvalidArgument(
+        f"{name} must be an integer >= {minimum}, got {x!r}", argument=name
+    )
+
+
+def trajectory_duration(traj: Any, name: str = "traj") -> float:
+    """Return the duration [s] of anything with ``duration`` and ``sample(t)``.
+
+    Raises:
+        InvalidArgument: no ``duration`` or no callable ``sample``, or a duration
+            that is negative or not finite.
+    """
+    if not hasattr(traj, "duration") or not callable(getattr(traj, "sample", None)):
+        raise InvalidArgument(
+            f"{name} must have a duration [s] and a sample(t) -> (q, qd, qdd) "
+            f"method, got {type(traj).__name__}",
+            argument=name,
+        )
+    return as_scalar(traj.duration, f"{name}.duration", nonnegative=True)
+
+
 def as_transform(T: Any, name: str, *, tol: float = 1e-6) -> NDArray[np.float64]:
     """Return ``T`` as a 4x4 rigid transform (orthonormal rotation, det +1).
 
@@ -382,6 +415,8 @@ __all__ = [
     "as_vector",
     "as_array",
     "as_scalar",
+    "as_count",
+    "trajectory_duration",
     "as_transform",
     "check_bounds",
     "as_limit_vector",

@@ -2,8 +2,6 @@
 
 from __future__ import annotations
 
-import subprocess
-import sys
 from pathlib import Path
 from types import SimpleNamespace
 from typing import Any
@@ -15,28 +13,11 @@ from PIL import Image
 import robots
 from controllers import plots
 from robots import ArmtrackError
+from tests.support.processes import assert_prints_ok
+from tests.support.references import SmoothMove
 
 #: a blank (single-colour) PNG has std 0; a plot with axes, text and lines is far above
 MIN_PIXEL_STD = 20.0
-
-
-class SmoothMove:
-    """Rest-to-rest cubic motion between two configurations (duration, sample)."""
-
-    def __init__(self, q0: Any, q1: Any, duration: float) -> None:
-        self.q0 = np.asarray(q0, dtype=float)
-        self.q1 = np.asarray(q1, dtype=float)
-        self.duration = duration
-
-    def sample(self, t: Any) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        T = self.duration
-        u = np.clip(np.asarray(t, dtype=float) / T, 0.0, 1.0)[..., None]
-        dq = self.q1 - self.q0
-        return (
-            self.q0 + (3 * u**2 - 2 * u**3) * dq,
-            (6 * u - 6 * u**2) / T * dq,
-            (6 - 12 * u) / T**2 * dq,
-        )
 
 
 def assert_png_not_blank(path: str, expected: Path) -> np.ndarray:
@@ -122,11 +103,7 @@ def test_matplotlib_is_loaded_lazily_and_pyplot_never() -> None:
         "assert 'matplotlib.pyplot' not in sys.modules\n"
         "print('ok')\n"
     )
-    res = subprocess.run(
-        [sys.executable, "-c", code], capture_output=True, text=True, timeout=60
-    )
-    assert res.returncode == 0, res.stderr
-    assert res.stdout.strip() == "ok"
+    assert_prints_ok(code)
 
 
 @pytest.mark.parametrize(
