@@ -19,7 +19,7 @@ from numpy.typing import NDArray
 from robots.errors import InvalidArgument
 from robots.validation import as_array, as_scalar
 
-from .checks import check_within_qlim, require_finite_acceleration
+from .checks import check_within_qlim, qlim_bounds, require_finite_acceleration
 from .errors import InfeasibleTrajectory
 from .limits import Limits, ResolvedLimits, resolve
 from .ptp import jerk_chain
@@ -113,8 +113,11 @@ def _waypoints(robot: Any, waypoints: Any) -> Array:
             f"{W.shape}",
             argument="waypoints",
         )
-    for k in range(W.shape[0]):
-        check_within_qlim(W[k], robot, f"waypoints[{k}]")
+    bounds = qlim_bounds(robot)
+    if bounds is None or ((W >= bounds[0]) & (W <= bounds[1])).all():
+        return W
+    for k in range(W.shape[0]):  # the first waypoint outside, named
+        check_within_qlim(W[k], robot, f"waypoints[{k}]", bounds)
     return W
 
 
