@@ -186,6 +186,37 @@ class _IncrementalCheck:
         return self.ratios
 
 
+def _speed(path: JointPath) -> float:
+    """Typical ``‖q′‖`` of the path: waypoint chord length over path length."""
+    chord = float(np.linalg.norm(np.diff(path.waypoints, axis=0), axis=1).sum())
+    return chord / path.length if path.length > 0 else 1.0
+
+
+def _round_rows(
+    ps: _PathSamples, delta: Array, limits: ResolvedLimits, scales: Scales
+) -> tuple[StageRows, Array]:
+    """One round's stage rows and grid-point velocity bound on ``x``, (N+1,)."""
+    vel = limits.velocity
+    xvel = xvel_bound(ps.dq, vel, scales.vel)
+    xvel_mid = xvel_bound(
+        ps.dqv.reshape(-1, ps.dqv.shape[2]),
+        vel,
+        np.repeat(scales.vel_mid, VFRACS.size),
+    ).reshape(delta.size, -1)
+    xvel = followable(xvel, xvel_mid)
+    rows = stage_rows(
+        ps.pts,
+        delta,
+        limits.acceleration,
+        scales.acc,
+        ps.tau_pts,
+        limits.torque,
+        scales.tau,
+        implied_rows(xvel, xvel_mid),
+    )
+    return rows, xvel
+
+
 def _check_limits(limits: ResolvedLimits, use_tau: bool) -> None:
     """Every joint's acceleration must be bounded: by its limit or by torques."""
     if use_tau and np.isfinite(limits.torque).all():
@@ -242,31 +273,13 @@ def topp(
     dyn = BatchDynamics(robot) if use_tau else None
     checker = Checker(path, s, vel, acc, tau, dyn)
     ps = _sample(s, checker, dyn)
-    chord = float(np.linalg.norm(np.diff(path.waypoints, axis=0), axis=1).sum())
-    speed = chord / path.length if path.length > 0 else 1.0
-    scales = Scales(N, margin, curvature_feature(checker.polys, speed))
+    scales = Scales(N, margin, curvature_feature(checker.polys, _speed(path)))
     checker.terms = ps.terms
     check = _IncrementalCheck(checker)
     rounds = _Rounds(s)
     worst = np.inf
     for it in range(1, max_rounds + 1):
-        xvel = xvel_bound(ps.dq, vel, scales.vel)
-        xvel_mid = xvel_bound(
-            ps.dqv.reshape(-1, ps.dqv.shape[2]),
-            vel,
-            np.repeat(scales.vel_mid, VFRACS.size),
-        ).reshape(N, -1)
-        xvel = followable(xvel, xvel_mid)
-        rows = stage_rows(
-            ps.pts,
-            delta,
-            acc,
-            scales.acc,
-            ps.tau_pts,
-            tau,
-            scales.tau,
-            implied_rows(xvel, xvel_mid),
-        )
+        rows, xvel = _round_rows(ps, delta, limits, scales)
         bad = rounds.solve(rows, xvel)
         if bad >= 0 or rounds.sol is None:
             raise _infeasible(path, s, bad, ps.terms, limits, it)
