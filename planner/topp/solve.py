@@ -246,7 +246,9 @@ def topp(
             point), at most :data:`MAX_GRID`.
         tol: allowed relative overshoot of any limit between grid points.
         max_rounds: limit on tightening rounds.
-        margin: relative margin of the first solve (tightening starts there).
+        margin: smallest relative margin of the first solve (tightening starts
+            there); acceleration and torque get more on stages whose path
+            curvature term is large (:class:`.check.Scales`).
 
     Returns:
         The :class:`ToppResult`.
