@@ -79,10 +79,16 @@ class Ratios:
         return Ratios(*out)
 
 
-def interval_polys(path: JointPath, s: Array) -> IntervalPolys:
-    """q′ and q″ on each grid interval as polynomials in the fraction f ∈ [0, 1]."""
+def interval_polys(
+    path: JointPath, s: Array, piece: Array | None = None
+) -> IntervalPolys:
+    """q′ and q″ on each grid interval as polynomials in the fraction f ∈ [0, 1].
+
+    ``piece``: the spline piece of each interval when already known.
+    """
     delta = np.diff(s)[:, None]
-    piece = path.piece(0.5 * (s[:-1] + s[1:]))
+    if piece is None:
+        piece = path.piece(0.5 * (s[:-1] + s[1:]))
     c = path.coeffs[piece]
     d0 = (s[:-1] - path.knots[piece])[:, None]
     c1, c2, c3 = c[:, 1], c[:, 2], c[:, 3]
@@ -245,11 +251,11 @@ class Checker:
         self.path, self.s = path, s
         self.vel, self.acc, self.tau, self.dynamics = vel, acc, tau, dynamics
         self.delta = np.diff(s)[:, None]
-        self.polys = interval_polys(path, s)
+        self._piece = path.piece(0.5 * (s[:-1] + s[1:]))
+        self.polys = interval_polys(path, s, self._piece)
         self.acc_fin = np.isfinite(acc)
         self.vel_fin = np.isfinite(vel)
         self.terms = terms
-        self._piece = path.piece(0.5 * (s[:-1] + s[1:]))
         self._d0 = s[:-1] - path.knots[self._piece]
         self._coeffs = path.coeffs[self._piece]
         self._inner: tuple[Array, Array, Array] | None = None
@@ -280,11 +286,12 @@ class Checker:
             c1 + d * (2 * c2 + 3 * d * c3),
             2 * c2 + 6 * d * c3,
         )
-        inner = [np.flatnonzero(fracs == f) for f in TORQUE_FRACS[1:-1]]
-        if with_q and all(w.size for w in inner):
-            # kept for the torque check's interior points (the same values)
-            cols = [int(w[0]) for w in inner]
-            self._inner = tuple(v[:, cols] for v in out)
+        if with_q:
+            inner = [np.flatnonzero(fracs == f) for f in TORQUE_FRACS[1:-1]]
+            if all(w.size for w in inner):
+                # kept for the torque check's interior points (the same values)
+                cols = [int(w[0]) for w in inner]
+                self._inner = tuple(v[:, cols] for v in out)
         return out  # type: ignore[return-value]
 
     def _inner_path(self, idx: Array) -> tuple[Array, Array, Array]:
