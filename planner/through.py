@@ -63,11 +63,11 @@ def check_path_within_qlim(path: JointPath, robot: Any, tol: float = 1e-9) -> No
     if ql is None:
         return
     # a cheap enclosure first: a cubic piece lies in the hull of its Bernstein
-    # control points q_k, q_k + h q′_k / 3, q_{k+1} − h q′_{k+1} / 3, q_{k+1}
-    W = path.waypoints
-    h3 = np.diff(path.knots)[:, None] / 3.0
-    _, dq, _ = path.evaluate(path.knots)
-    ctrl = np.stack([W[:-1], W[:-1] + h3 * dq[:-1], W[1:] - h3 * dq[1:], W[1:]])
+    # control points c0, c0 + h c1/3, c0 + 2h c1/3 + h² c2/3, q(h)
+    c = path.coeffs
+    h = np.diff(path.knots)[:, None]
+    c0, t1, t2, t3 = c[:, 0], h * c[:, 1], h * h * c[:, 2], h**3 * c[:, 3]
+    ctrl = np.stack([c0, c0 + t1 / 3, c0 + (2 * t1 + t2) / 3, c0 + t1 + t2 + t3])
     if (ctrl.min(axis=0) >= ql[:, 0] - tol).all() and (
         ctrl.max(axis=0) <= ql[:, 1] + tol
     ).all():
