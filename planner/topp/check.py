@@ -8,8 +8,9 @@ On grid interval ``i``, with the fraction ``f ∈ [0, 1]``, ``x(f) = χ0 + χ1 f
   vertex);
 * ``q̇² = q′² x`` is a quintic whose interior critical points solve a
   quadratic: also exact;
-* torque ``τ(f)`` is evaluated exactly at five points and, near its limit,
-  maximised by a 1-D search on the exact expression (see :class:`Checker`).
+* torque ``τ(f)`` is evaluated exactly at four points (f = 0, ¼, ¾, 1) and,
+  near its limit, maximised by a 1-D search on the exact expression (see
+  :class:`Checker`).
 
 Intervals whose worst ratio ``|value| / limit`` exceeds ``1 + tol`` get their
 stage limits scaled down (:class:`Scales`) and the problem is re-solved.
@@ -140,7 +141,7 @@ def _velocity_sq_max(p: IntervalPolys, chi0: Array, chi1: Array) -> Array:
 
 
 #: fractions of an interval where torque is evaluated before the refinement
-TORQUE_FRACS = np.array([0.0, 0.25, 0.5, 0.75, 1.0])
+TORQUE_FRACS = np.array([0.0, 0.25, 0.75, 1.0])
 #: (interval, joint) pairs whose sampled torque comes within this fraction of
 #: the limit get their maximum located by the 1-D search
 REFINE_BAND = 1e-2
@@ -295,7 +296,7 @@ class Checker:
         return out  # type: ignore[return-value]
 
     def _inner_path(self, idx: Array) -> tuple[Array, Array, Array]:
-        """q, q′, q″ (3m, n) at the interior :data:`TORQUE_FRACS` of ``idx``.
+        """q, q′, q″ (k m, n) at the interior :data:`TORQUE_FRACS` of ``idx``.
 
         Rows: every interval at the first interior fraction, then the second, ...
         """
@@ -327,7 +328,7 @@ class Checker:
         )
 
     def _torque_samples(self, idx: Array, x: Array, u: Array) -> Array:
-        """|τ| / τ_max at :data:`TORQUE_FRACS` of intervals ``idx``, (m, 5, n)."""
+        """|τ| / τ_max at :data:`TORQUE_FRACS` of intervals ``idx``, (m, k, n)."""
         assert self.terms is not None
         grid = self.terms
         uu = u[idx, None]
@@ -344,7 +345,7 @@ class Checker:
 
     def _torque_ratio(self, idx: Array, x: Array, u: Array) -> Array:
         """Worst |τ_j| / τ_max,j per interval of ``idx`` (refined near limits)."""
-        r = self._torque_samples(idx, x, u)  # signed ratios, (m, 5, n)
+        r = self._torque_samples(idx, x, u)  # signed ratios, (m, k, n)
         best = np.abs(r).max(axis=(1, 2))
         top = np.abs(r).max(axis=1)  # (m, n)
         ii, jj = np.nonzero(top >= 1.0 - REFINE_BAND)

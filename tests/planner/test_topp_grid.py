@@ -112,3 +112,34 @@ def test_lazy_line_sets_give_the_eager_solution(monkeypatch) -> None:
         np.testing.assert_array_equal(lazy.u, eager.u)
         assert lazy.iterations == eager.iterations
     assert {"lw1", "up2", "lw2"} <= lazy_built  # the lazy builds did happen
+
+
+def test_torque_check_ratio_bounds_dense_sampling_of_each_interval() -> None:
+    # the check samples 4 fractions and refines near the limit; an independent
+    # oracle: the path from JointPath.evaluate, s̈ and ṡ² of the solution, and one
+    # pin.rnea per point at 201 fractions of every interval near its limit
+    from planner.topp.check import Checker
+    from planner.topp.dynamics import BatchDynamics
+
+    robot = models.ur5()
+    lim = resolve(Limits(velocity=3.0, acceleration=30.0, torque=TAU), robot)
+    dyn = BatchDynamics(robot)
+    near = 0
+    for path in _paths(51, 2, torque=True):
+        res = topp(path, lim, robot=robot, n_grid=80)
+        ch = Checker(path, res.s, lim.velocity, lim.acceleration, lim.torque, dyn)
+        ch.terms = dyn.path_terms(*path.evaluate(res.s))
+        reported = ch.ratios(res.x, res.u).torque
+        f = np.linspace(0.0, 1.0, 201)
+        for i in np.flatnonzero(reported > 0.99):
+            s = res.s[i] + f * (res.s[i + 1] - res.s[i])
+            x = res.x[i] + 2.0 * res.u[i] * (s - res.s[i])
+            q, dq, ddq = path.evaluate(s)
+            # inside the interval: its own piece (the end point may use the next)
+            qd = dq * np.sqrt(np.maximum(x, 0.0))[:, None]
+            qdd = dq * res.u[i] + ddq * x[:, None]
+            tau = _rnea(robot, q, qd, qdd)
+            dense = (np.abs(tau) / TAU).max()
+            assert dense <= reported[i] + 1e-9, (i, dense, reported[i])
+            near += 1
+    assert near >= 10
