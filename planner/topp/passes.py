@@ -58,9 +58,7 @@ def _backward(
     """
     slo, shi, c2hi, c2lo, has_lw1 = st.slo, st.shi, st.c2hi, st.c2lo, st.has_lw1
     a1u, b1u, s1u = st.up1.a, st.up1.b, st.up1.start
-    a1l, b1l, s1l = st.lw1.a, st.lw1.b, st.lw1.start
-    a2u, b2u, s2u = st.up2.a, st.up2.b, st.up2.start
-    a2l, b2l, s2l = st.lw2.a, st.lw2.b, st.lw2.start
+    lw1 = up2 = lw2 = None  # built when first needed
     kmin, kmax = st.N + 1, -1
     y_hi, y_lo = khi[top + 1], klo[top + 1]
     reached0 = True
@@ -70,11 +68,19 @@ def _backward(
         k0, k1 = s1u[i], s1u[i + 1]
         if k1 - k0 == 1:
             v = a1u[k0] * y_hi + b1u[k0]
+        elif k1 - k0 == 2:
+            v = a1u[k0] * y_hi + b1u[k0]
+            w = a1u[k0 + 1] * y_hi + b1u[k0 + 1]
+            if w < v:
+                v = w
         else:
             v = min([a1u[k] * y_hi + b1u[k] for k in range(k0, k1)])
         if v < hi_i:
             hi_i = v
         if has_lw1[i]:
+            if lw1 is None:
+                lw1 = st.lines("lw1")
+                a1l, b1l, s1l = lw1.a, lw1.b, lw1.start
             k0, k1 = s1l[i], s1l[i + 1]
             v = max([a1l[k] * y_hi + b1l[k] for k in range(k0, k1)])
             if v > lo_i:
@@ -85,6 +91,10 @@ def _backward(
             if c2lo[i] > lo_i:
                 lo_i = c2lo[i]
         else:
+            if up2 is None or lw2 is None:
+                up2, lw2 = st.lines("up2"), st.lines("lw2")
+                a2u, b2u, s2u = up2.a, up2.b, up2.start
+                a2l, b2l, s2l = lw2.a, lw2.b, lw2.start
             k0, k1 = s2u[i], s2u[i + 1]
             v = min([a2u[k] * y_lo + b2u[k] for k in range(k0, k1)])
             if v < hi_i:
@@ -139,6 +149,11 @@ def _forward(
         k0, k1 = su[i], su[i + 1]
         if k1 - k0 == 1:
             v = au[k0] + bu[k0] * xi
+        elif k1 - k0 == 2:  # the two-line case without a list (same value)
+            v = au[k0] + bu[k0] * xi
+            w = au[k0 + 1] + bu[k0 + 1] * xi
+            if w < v:
+                v = w
         else:
             v = min([au[k] + bu[k] * xi for k in range(k0, k1)])
         if v < umax:
@@ -147,6 +162,11 @@ def _forward(
         k0, k1 = sl[i], sl[i + 1]
         if k1 - k0 == 1:
             v = al[k0] + bl[k0] * xi
+        elif k1 - k0 == 2:
+            v = al[k0] + bl[k0] * xi
+            w = al[k0 + 1] + bl[k0 + 1] * xi
+            if w > v:
+                v = w
         else:
             v = max([al[k] + bl[k] * xi for k in range(k0, k1)])
         if v > umin:

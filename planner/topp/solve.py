@@ -30,16 +30,17 @@ from ..checks import require_finite_acceleration
 from ..errors import InfeasibleTrajectory, PlanningError
 from ..limits import ResolvedLimits
 from ..spline import JointPath
-from .check import Checker, Ratios, Scales
+from .check import Checker, Ratios, Scales, curvature_feature
 from .dynamics import BatchDynamics
 from .passes import Solution, solve
 from .stages import (
-    FRACS,
+    ACC_FRACS,
     VFRACS,
     StageRows,
     Stages,
     TorqueTerms,
     followable,
+    implied_rows,
     stage_rows,
     xvel_bound,
 )
@@ -76,13 +77,13 @@ class ToppResult:
 def grid(path: JointPath, n_grid: int) -> Array:
     """Grid containing every knot, with intervals of near-equal length."""
     L = path.length
-    per = np.maximum(2, np.ceil(np.diff(path.knots) / L * n_grid).astype(int))
-    parts = [
-        np.linspace(path.knots[k], path.knots[k + 1], per[k] + 1)[:-1]
-        for k in range(per.size)
-    ]
-    parts.append(np.array([L]))
-    return np.concatenate(parts)
+    kn = path.knots
+    per = np.maximum(2, np.ceil(np.diff(kn) / L * n_grid).astype(int))
+    # the points of piece k: knots[k] + j (knots[k+1] - knots[k]) / per[k], j < per[k]
+    piece = np.repeat(np.arange(per.size), per)
+    j = np.arange(piece.size) - np.repeat(np.cumsum(per) - per, per)
+    step = (kn[1:] - kn[:-1]) / per
+    return np.append(kn[piece] + j * step[piece], L)
 
 
 def _times(s: Array, x: Array) -> Array:
@@ -98,41 +99,34 @@ class _PathSamples:
 
     q: Array  # (N+1, n) at the grid points
     dq: Array
-    pts: list[tuple[Array, Array]]  # (q′, q″) at FRACS, (N, n) each
+    pts: list[tuple[Array, Array]]  # (q′, q″) at ACC_FRACS, (N, n) each
     dqv: Array  # (N, len(VFRACS), n): q′ where velocity is imposed
     terms: TorqueTerms | None  # torque terms at the grid points
-    mid: TorqueTerms | None  # at the interval midpoints
-    tau_pts: list[TorqueTerms] | None  # and at FRACS
+    tau_pts: list[TorqueTerms] | None  # and at each interval's ACC_FRACS
 
 
 def _sample(s: Array, checker: Checker, dyn: BatchDynamics | None) -> _PathSamples:
     """The path at the grid points and inside every interval.
 
-    Inside: on the interval's own spline piece, at :data:`FRACS` and
-    :data:`VFRACS`, in one vectorised evaluation.
+    Inside: on the interval's own spline piece, at :data:`ACC_FRACS` and
+    :data:`VFRACS`, in one vectorised evaluation (q only with torque limits:
+    the torque check's interior points).
     """
-    N = s.size - 1
     q, dq, ddq = checker.path.evaluate(s)
-    assert FRACS == (0.0, 0.5, 1.0) and np.array_equal(VFRACS, [0.25, 0.5, 0.75])
-    qf, dqf, ddqf = checker.path_at_fractions(np.array([0.0, 0.25, 0.5, 0.75, 1.0]))
-    qm, dqm, ddqm = qf[:, 2], dqf[:, 2], ddqf[:, 2]
-    terms = mid = tau_pts = None
+    assert ACC_FRACS == (0.0, 1.0) and np.array_equal(VFRACS, [0.25, 0.5, 0.75])
+    _, dqf, ddqf = checker.path_at_fractions(
+        np.array([0.0, 0.25, 0.5, 0.75, 1.0]), with_q=dyn is not None
+    )
+    terms = tau_pts = None
     if dyn is not None:
-        both = dyn.path_terms(
-            np.concatenate([q, qm]),
-            np.concatenate([dq, dqm]),
-            np.concatenate([ddq, ddqm]),
-        )
-        terms = both.rows(slice(0, N + 1))
-        mid = both.rows(slice(N + 1, None))
-        tau_pts = [terms.rows(slice(0, -1)), mid, terms.rows(slice(1, None))]
+        terms = dyn.path_terms(q, dq, ddq)
+        tau_pts = [terms.rows(slice(0, -1)), terms.rows(slice(1, None))]
     return _PathSamples(
         q,
         dq,
-        [(dqf[:, k], ddqf[:, k]) for k in (0, 2, 4)],
+        [(dqf[:, k], ddqf[:, k]) for k in (0, 4)],
         dqf[:, 1:4],
         terms,
-        mid,
         tau_pts,
     )
 
@@ -192,6 +186,37 @@ class _IncrementalCheck:
         return self.ratios
 
 
+def _speed(path: JointPath) -> float:
+    """Typical ``‖q′‖`` of the path: waypoint chord length over path length."""
+    chord = float(np.linalg.norm(np.diff(path.waypoints, axis=0), axis=1).sum())
+    return chord / path.length if path.length > 0 else 1.0
+
+
+def _round_rows(
+    ps: _PathSamples, delta: Array, limits: ResolvedLimits, scales: Scales
+) -> tuple[StageRows, Array]:
+    """One round's stage rows and grid-point velocity bound on ``x``, (N+1,)."""
+    vel = limits.velocity
+    xvel = xvel_bound(ps.dq, vel, scales.vel)
+    xvel_mid = xvel_bound(
+        ps.dqv.reshape(-1, ps.dqv.shape[2]),
+        vel,
+        np.repeat(scales.vel_mid, VFRACS.size),
+    ).reshape(delta.size, -1)
+    xvel = followable(xvel, xvel_mid)
+    rows = stage_rows(
+        ps.pts,
+        delta,
+        limits.acceleration,
+        scales.acc,
+        ps.tau_pts,
+        limits.torque,
+        scales.tau,
+        implied_rows(xvel, xvel_mid),
+    )
+    return rows, xvel
+
+
 def _check_limits(limits: ResolvedLimits, use_tau: bool) -> None:
     """Every joint's acceleration must be bounded: by its limit or by torques."""
     if use_tau and np.isfinite(limits.torque).all():
@@ -221,7 +246,9 @@ def topp(
             point), at most :data:`MAX_GRID`.
         tol: allowed relative overshoot of any limit between grid points.
         max_rounds: limit on tightening rounds.
-        margin: relative margin of the first solve (tightening starts there).
+        margin: smallest relative margin of the first solve (tightening starts
+            there); acceleration and torque get more on stages whose path
+            curvature term is large (:class:`.check.Scales`).
 
     Returns:
         The :class:`ToppResult`.
@@ -248,23 +275,13 @@ def topp(
     dyn = BatchDynamics(robot) if use_tau else None
     checker = Checker(path, s, vel, acc, tau, dyn)
     ps = _sample(s, checker, dyn)
-    scales = Scales(N, margin)
-    if ps.terms is not None and ps.mid is not None:
-        checker.terms = (ps.terms, ps.mid)
+    scales = Scales(N, margin, curvature_feature(checker.polys, _speed(path)))
+    checker.terms = ps.terms
     check = _IncrementalCheck(checker)
     rounds = _Rounds(s)
     worst = np.inf
     for it in range(1, max_rounds + 1):
-        xvel = xvel_bound(ps.dq, vel, scales.vel)
-        xvel_mid = xvel_bound(
-            ps.dqv.reshape(-1, ps.dqv.shape[2]),
-            vel,
-            np.repeat(scales.vel_mid, VFRACS.size),
-        ).reshape(N, -1)
-        xvel = followable(xvel, xvel_mid)
-        rows = stage_rows(
-            ps.pts, delta, acc, scales.acc, ps.tau_pts, tau, scales.tau, xvel_mid
-        )
+        rows, xvel = _round_rows(ps, delta, limits, scales)
         bad = rounds.solve(rows, xvel)
         if bad >= 0 or rounds.sol is None:
             raise _infeasible(path, s, bad, ps.terms, limits, it)

@@ -1,13 +1,18 @@
 r"""TOPP-RA stages in closed form: the lines ``u ≷ α + β x`` of every grid interval.
 
-On interval ``i`` (length ``Δ_i``) the constraints are imposed at the fractions
-:data:`FRACS` of the interval, where ``x(f) = x + 2 f Δ u`` (TOPP-RA's
-"interpolation" discretisation). Every constraint is a two-sided row ``lo ≤ A u +
-B x ≤ hi`` that gives one lower and one upper line in the ``(x, u)`` plane. The
-stage's feasible ``x`` is the set where the largest lower line lies below the
-smallest upper line: an interval found in closed form from all (lower, upper)
-pairs. Because every constraint (velocity, acceleration, torque) is 2-D linear,
-this is exact — no LP solver tolerance can leak past the limits.
+On interval ``i`` (length ``Δ_i``) the constraints are imposed at fractions of
+the interval, where ``x(f) = x + 2 f Δ u`` (TOPP-RA's "interpolation"
+discretisation): acceleration and torque at its ends (:data:`ACC_FRACS`; between
+them ``q̈(f)`` departs from the chord of the end values only by its small ``f²``
+term, ``15 c_3 Δ² u``, and torque by a term of the same order), velocity at the
+grid points and at :data:`VFRACS`; the continuous check (:mod:`.check`)
+decides what lies between.
+Every constraint is a two-sided row ``lo ≤ A u + B x ≤ hi`` that gives one
+lower and one upper line in the ``(x, u)`` plane. The stage's feasible ``x`` is
+the set where the largest lower line lies below the smallest upper line: an
+interval found in closed form from all (lower, upper) pairs. Because every
+constraint (velocity, acceleration, torque) is 2-D linear, this is exact — no LP
+solver tolerance can leak past the limits.
 """
 
 from __future__ import annotations
@@ -21,11 +26,13 @@ from numpy.typing import NDArray
 Array = NDArray[np.float64]
 
 #: fractions of each interval where acceleration and torque are imposed
-FRACS = (0.0, 0.5, 1.0)
+ACC_FRACS = (0.0, 1.0)
 #: interior fractions where the velocity bound is imposed
 VFRACS = np.array([0.25, 0.5, 0.75])
 
 _INF = np.inf
+#: relative slack of :func:`implied_rows`' chord test
+IMPLIED_SLACK = 1e-12
 
 
 @dataclass(frozen=True)
@@ -64,7 +71,7 @@ def stage_rows(
     """Two-sided rows ``lo ≤ A u + B x ≤ hi`` of every stage.
 
     Args:
-        pts: ``(q′, q″)`` at each fraction of :data:`FRACS`, (N, n) each.
+        pts: ``(q′, q″)`` at each fraction of :data:`ACC_FRACS`, (N, n) each.
         delta: (N,) interval lengths.
         acc: (n,) acceleration limits.
         acc_scale: (N,) factor on ``acc`` per stage.
@@ -76,14 +83,14 @@ def stage_rows(
     amax = acc[None, :] * acc_scale[:, None]
     As, Bs, los, his = [], [], [], []
     two_d = 2 * delta[:, None]
-    for f, (dq, ddq) in zip(FRACS, pts, strict=False):
+    for f, (dq, ddq) in zip(ACC_FRACS, pts, strict=True):
         As.append(dq + f * two_d * ddq)
         Bs.append(ddq)
         los.append(-amax)
         his.append(amax)
     if tau_pts is not None:
         tm = tau[None, :] * tau_scale[:, None]
-        for f, terms in zip(FRACS, tau_pts, strict=False):
+        for f, terms in zip(ACC_FRACS, tau_pts, strict=True):
             As.append(terms.a + f * two_d * terms.b)
             Bs.append(terms.b)
             los.append(-tm - terms.c)
@@ -142,6 +149,30 @@ def followable(xvel: Array, xvel_mid: Array) -> Array:
     scale[:-1] = c
     scale[1:] = np.minimum(scale[1:], c)
     return xvel * scale
+
+
+def implied_rows(xvel: Array, xvel_mid: Array) -> Array:
+    r"""The interior velocity bounds, +inf where the grid-point bounds imply them.
+
+    ``x`` is linear in f on an interval and every solution keeps ``x_i ≤
+    xvel_i`` at the grid points (the controllable sets lie below ``xvel``), so
+    ``x(f) ≤ (1 − f) xvel_i + f xvel_{i+1}`` (with ``x_0 = x_N = 0``: at rest at
+    the ends). Where that chord lies at or below
+    ``xvel_mid`` at every interior fraction (as :func:`followable` arranges), the
+    interior rows ``x + 2 f Δ u ≤ xvel_mid(f)`` cut nothing: dropping them (an
+    infinite bound) leaves the feasible set, hence the solution, unchanged and
+    shortens the stages' line lists.
+    """
+    k = xvel_mid.shape[1]
+    fr = np.arange(1, k + 1) / (k + 1)
+    top = xvel.copy()
+    top[[0, -1]] = 0.0  # at rest at both ends: x_0 = x_N = 0
+    with np.errstate(invalid="ignore"):
+        chord = (1.0 - fr) * top[:-1, None] + fr * top[1:, None]
+        # the slack absorbs the rounding of followable's scaling (an ulp; the
+        # continuous check measures the velocity exactly, far below tol)
+        implied = (chord <= xvel_mid * (1.0 + IMPLIED_SLACK)).all(axis=1)
+    return np.where(implied[:, None], _INF, xvel_mid)
 
 
 class LineSet:
@@ -309,6 +340,10 @@ def _stage_bounds(
     return sxlo, sxhi
 
 
+#: the line sets of :class:`Stages` built on first use
+_LAZY = ("lw1", "up2", "lw2")
+
+
 class Stages:
     """Stage lines ``u ≥ il + sl x`` (lower) and ``u ≤ iu + su x`` (upper).
 
@@ -342,11 +377,20 @@ class Stages:
         self.c2hi, self.c2lo = [0.0] * N, [0.0] * N
         self.has_lw1 = [False] * N
         self.up1: LineSet
-        self.lw1: LineSet
-        self.up2: LineSet
-        self.lw2: LineSet
         self.upper: LineSet
         self.lower: LineSet
+        # built on first use (the backward pass needs them on few stages, often
+        # on none): name -> LineSet, or the (mask, a, b, fill) to build it from
+        self._lazy: dict[str, Any] = {}
+
+    def lines(self, name: str) -> LineSet:
+        """The line set ``"lw1"``, ``"up2"`` or ``"lw2"`` (built on first use)."""
+        got = self._lazy.get(name)
+        if got is None:  # built eagerly
+            return getattr(self, name)
+        if not isinstance(got, LineSet):
+            got = self._lazy[name] = LineSet(*got)
+        return got
 
     def _lines(
         self, sel: Any, lo: Array, hi: Array
@@ -411,7 +455,10 @@ class Stages:
             for k, v in new.items():
                 setattr(self, k, v)
             for k, (mask, a, b, fill) in lines.items():
-                setattr(self, k, LineSet(mask, a, b, fill))
+                if k in _LAZY:
+                    self._lazy[k] = (mask, a, b, fill)
+                else:
+                    setattr(self, k, LineSet(mask, a, b, fill))
             return
         rows = idx.tolist()
         for k, v in new.items():
@@ -419,4 +466,5 @@ class Stages:
             for j, i in enumerate(rows):
                 dst[i] = v[j]
         for k, (mask, a, b, _) in lines.items():
-            getattr(self, k).replace(idx, mask, a, b)
+            ls = self.lines(k) if k in _LAZY else getattr(self, k)
+            ls.replace(idx, mask, a, b)

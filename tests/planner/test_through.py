@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import sys
+
 import numpy as np
 import pytest
 
@@ -68,7 +70,7 @@ def test_single_joint_path_matches_the_bang_bang_closed_form() -> None:
     assert (dq[:, 0] > 0).all()  # monotone: the oracle applies
     v, a = 1.0, 2.0
     t_star = 1.0 / v + v / a
-    traj = through(robot, W, Limits(velocity=v, acceleration=a))
+    traj = through(robot, W, Limits(velocity=v, acceleration=a), n_grid=400)
     # piecewise-constant s'' with the limits imposed at both ends of each grid
     # interval is conservative by O(1/n_grid): within 1.5 % at 400 intervals,
     # converging to the optimum as the grid is refined
@@ -188,9 +190,13 @@ def test_bad_options() -> None:
         through(robot, W, Limits(acceleration=np.inf, torque=np.inf))
 
 
-def test_tightening_rounds_keep_the_limits_on_dense_samples() -> None:
+def test_tightening_rounds_keep_the_limits_on_dense_samples(monkeypatch) -> None:
     # a path whose first solve overshoots between grid points (the tightening
-    # rounds re-solve only the affected stages, warm-started from the previous one)
+    # rounds re-solve only the affected stages, warm-started from the previous
+    # one); without the curvature margin the first solve uses the flat margin
+    check_mod = sys.modules["planner.topp.check"]
+    monkeypatch.setattr(check_mod, "TAU_CURVATURE_GAIN", 0.0)
+    monkeypatch.setattr(check_mod, "ACC_CURVATURE_GAIN", 0.0)
     robot = models.ur5()
     v = np.array([3.0, 2.5, 3.0, 3.5, 3.5, 4.0])
     a = np.array([15.0, 12.0, 15.0, 20.0, 20.0, 25.0])
