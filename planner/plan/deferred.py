@@ -161,20 +161,3 @@ def deferred_smoothing(
         jump = PendingPath(P.V[i : j + 1], P.pend[i:j], certified)
         pend.append(P.pend[i] if j == i + 1 else jump)
     return PendingPath(P.V[keep], pend)
-
-
-def lazy_smoothing(
-    W: Array,
-    lazy: Validity,
-    certified: Validity,
-    rng: np.random.Generator,
-    tries: int = SHORTCUT_TRIES,
-    deadline: float = np.inf,
-) -> Array:
-    """:func:`deferred_smoothing` with every pending segment resolved.
-
-    Returns:
-        (m', n) path from ``W[0]`` to ``W[-1]``, each segment accepted by
-        ``certified`` or a piece of a segment it accepted.
-    """
-    return deferred_smoothing(W, lazy, certified, rng, tries, deadline).resolve_all()

@@ -5,7 +5,8 @@ import pytest
 
 from planner.plan.smoothing import greedy, random_shortcuts
 from planner.plan.validity import Validity, _bisection_order, jacobian_lipschitz
-from robots import Box, Scene, models
+from robots import Scene, models
+from tests.support.arms import plate_scene
 
 
 def _sigma(robot, q):
@@ -43,8 +44,9 @@ def test_first_joint_leaves_sigma_unchanged():
         )
 
 
-def test_sigma_walk_never_clears_what_dense_sampling_refutes():
-    robot = models.ur5()
+@pytest.mark.parametrize("name", ["ur5", "puma560"])
+def test_sigma_walk_never_clears_what_dense_sampling_refutes(name):
+    robot = models.CATALOG[name]()
     v = Validity(robot, Scene(robot), 0.01)
     rng = np.random.default_rng(2)
     cleared = refuted = 0
@@ -64,6 +66,8 @@ def test_sigma_walk_never_clears_what_dense_sampling_refutes():
         if dense_min < 0.01:
             refuted += 1
             assert not ok
+        if dense_min > 0.01 + 2e-3:  # clear with room: certified, not refused
+            assert ok
     assert cleared > 10 and refuted > 10
 
 
@@ -75,11 +79,7 @@ def test_bisection_order_visits_every_interior_sample_once():
 
 
 def test_shortcuts_keep_every_segment_certified():
-    robot = models.ur5()
-    scene = Scene(robot)
-    T = np.eye(4)
-    T[:3, 3] = [-0.5, 0.0, 0.35]
-    scene.add(Box((0.3, 0.05, 0.4)), T, name="plate")
+    robot, scene = plate_scene()
     v = Validity(robot, scene, 0.01)
     rng = np.random.default_rng(3)
     # a zig-zag of valid short segments found by rejection

@@ -3,11 +3,11 @@
 import numpy as np
 import pytest
 
-from planner.plan.deferred import lazy_smoothing
+from planner.plan.deferred import deferred_smoothing
 from planner.plan.search import search
 from planner.plan.validity import Validity
-from robots import Box, Scene, models
 from robots.errors import InvalidArgument
+from tests.support.arms import plate_scene
 
 
 class _AcceptAll(Validity):
@@ -23,11 +23,7 @@ def _sigma(robot, q):
 
 
 def _setup():
-    robot = models.ur5()
-    scene = Scene(robot)
-    T = np.eye(4)
-    T[:3, 3] = [-0.5, 0.0, 0.35]
-    scene.add(Box((0.3, 0.05, 0.4)), T, name="plate")
+    robot, scene = plate_scene()
     v = Validity(robot, scene, 0.01)
     # two valid ends whose straight segment the plate blocks (joint 1 swings
     # the arm through it), joined by a certified search path around it
@@ -55,7 +51,7 @@ def test_deferred_shortcuts_keep_the_path_valid_when_the_lazy_check_lies():
     robot, scene, v, W = _setup()
     lazy = _AcceptAll(robot, scene, 0.01)
     for seed in range(4):
-        out = lazy_smoothing(W, lazy, v, np.random.default_rng(seed))
+        out = deferred_smoothing(W, lazy, v, np.random.default_rng(seed)).resolve_all()
         np.testing.assert_array_equal(out[0], W[0])
         np.testing.assert_array_equal(out[-1], W[-1])
         assert np.all(np.linalg.norm(np.diff(out, axis=0), axis=1) > 1e-9)
@@ -69,7 +65,7 @@ def test_deferred_shortcuts_keep_the_path_valid_when_the_lazy_check_lies():
 def test_deferred_shortcuts_with_the_search_checks_match_dense_sampling():
     robot, scene, v, W = _setup()
     lazy = Validity(robot, scene, 0.01, 0.35, lazy=True)
-    out = lazy_smoothing(W, lazy, v, np.random.default_rng(7))
+    out = deferred_smoothing(W, lazy, v, np.random.default_rng(7)).resolve_all()
     assert _dense_ok(robot, scene, out, 0.01)
 
 
@@ -91,7 +87,7 @@ def test_first_collision_is_the_first_row_in_collision():
 
 def test_resolving_next_to_a_failure_keeps_the_crossing_flags_aligned():
     from planner.plan.api import _resolve_near
-    from planner.plan.deferred import PendingPath, deferred_smoothing
+    from planner.plan.deferred import PendingPath
 
     robot, scene, v, W = _setup()
     lazy = _AcceptAll(robot, scene, 0.01)

@@ -63,36 +63,6 @@ def test_frame_jacobian_time_variation_is_the_directional_derivative():
         np.testing.assert_allclose(Jd, fd, atol=1e-7)
 
 
-@pytest.mark.parametrize("name", ["ur5", "puma560"])
-def test_second_order_walk_agrees_with_dense_sampling(name):
-    robot = models.CATALOG[name]()
-    v = Validity(robot, Scene(robot), 0.01)
-    assert v.K is not None
-    rng = np.random.default_rng(5)
-    cleared = refuted = 0
-    for _ in range(120):
-        qa = robot.random_q(rng)
-        qb = qa.copy()
-        qb[4] = qa[4] * rng.uniform(-0.5, 1.5)  # sometimes through θ5 = 0
-        qb[2] += rng.normal() * 0.5
-        qb[1] += rng.normal() * 0.5
-        if v.sigma(qa) < 0.01 or v.sigma(qb) < 0.01:
-            continue
-        t = np.linspace(0, 1, 2001)
-        dense_min = min(_sigma(robot, qa + s * (qb - qa)) for s in t)
-        ok = v.sigma_clear(qa, qb)
-        assert ok == v.sigma_clear(qa, qb, rate_factor=1.0)
-        if ok:
-            cleared += 1
-            assert dense_min >= 0.01
-        if dense_min < 0.01:
-            refuted += 1
-            assert not ok
-        if dense_min > 0.01 + 2e-3:  # clear with room: certified, not refused
-            assert ok
-    assert cleared > 10 and refuted > 10
-
-
 def test_second_order_walk_takes_fewer_samples_than_the_first_order_one():
     robot = models.ur5()
     v = Validity(robot, Scene(robot), 0.01)

@@ -6,7 +6,7 @@ from collections.abc import Iterator
 
 import numpy as np
 
-from robots import Robot
+from robots import Box, Robot, Scene, models
 
 #: the serial catalog robots (``models.CATALOG`` keys) built from DH tables
 SERIAL_MODELS = [
@@ -27,3 +27,13 @@ def random_states(
     rng = np.random.default_rng(seed)
     for _ in range(count):
         yield robot.random_q(rng), rng.normal(size=robot.n)
+
+
+def plate_scene() -> tuple[Robot, Scene]:
+    """The catalog UR5 and a 0.3 × 0.05 × 0.4 m plate behind it (at x = −0.5 m)."""
+    robot = models.ur5()
+    scene = Scene(robot)
+    T = np.eye(4)
+    T[:3, 3] = [-0.5, 0.0, 0.35]
+    scene.add(Box((0.3, 0.05, 0.4)), T, name="plate")
+    return robot, scene
