@@ -22,7 +22,11 @@ WRITERS = {
     "trajectory": lambda p: _ptp().save(p),
     "urdf": lambda p: models.ur5().to_urdf(p),
     "description": lambda p: to_file(models.ur5(), p),
-    "viewer": lambda p: __import__("robots.viz", fromlist=["Viewer"]).Viewer(models.planar_2r()).save_html(p),
+    "viewer": lambda p: (
+        __import__("robots.viz", fromlist=["Viewer"])
+        .Viewer(models.planar_2r())
+        .save_html(p)
+    ),
     "trajectory_plot": lambda p: __import__("controllers").plot_trajectory(_ptp(), p),
 }
 

@@ -15,7 +15,10 @@ from robots import models
 def run(*args: str, cwd=None) -> subprocess.CompletedProcess:
     return subprocess.run(
         [sys.executable, "-m", "armtrack", *args],
-        capture_output=True, text=True, timeout=180, cwd=cwd,
+        capture_output=True,
+        text=True,
+        timeout=180,
+        cwd=cwd,
     )
 
 
@@ -30,7 +33,9 @@ def test_info_prints_table_and_reach():
     proc = run("info", "ur5")
     assert proc.returncode == 0, proc.stderr
     assert "robot ur5: 6 joints" in proc.stdout
-    rows = [line for line in proc.stdout.splitlines() if re.match(r"\s+\d\s+revo", line)]
+    rows = [
+        line for line in proc.stdout.splitlines() if re.match(r"\s+\d\s+revo", line)
+    ]
     assert len(rows) == 6
     reach = float(re.search(r"reach .*: ([0-9.]+) m", proc.stdout).group(1))
     # the farthest tool point cannot exceed the sum of the DH link extents
@@ -91,8 +96,14 @@ def test_derive_prints_latex():
     "args, fragment",
     [
         (["info", "no_such_robot"], "neither a catalog name"),
-        (["ik", "ur5", "--xyz", "0.3", "0.1", "0.2", "--q0", "1", "2"], "q0 must be a vector of length 6"),
-        (["plan", "ur5", "--waypoints", "missing.csv", "--out", "t.npz"], "no such file"),
+        (
+            ["ik", "ur5", "--xyz", "0.3", "0.1", "0.2", "--q0", "1", "2"],
+            "q0 must be a vector of length 6",
+        ),
+        (
+            ["plan", "ur5", "--waypoints", "missing.csv", "--out", "t.npz"],
+            "no such file",
+        ),
         (["derive", "ur5"], "pass --force"),
     ],
 )
