@@ -37,14 +37,10 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from robots.errors import InvalidArgument
 from robots.singularity import SINGULAR_THRESHOLD
-from robots.validation import as_scalar, as_transform, as_vector
 
 from ..errors import (
     AspectCrossingRefused,
-    EndpointInCollision,
-    EndpointNearSingularity,
     NoPathFound,
     PlanningError,
     SingularityWarning,
@@ -55,7 +51,8 @@ from ..trajectory import Trajectory
 from .aspects import Aspects, sign_rows
 from .deferred import PendingPath, deferred_smoothing
 from .goal import choose_goal
-from .search import check_planner, search
+from .inputs import check_end, check_inputs
+from .search import search
 from .smoothing import greedy_indices
 from .validity import SEARCH_RATE_FACTOR, Validity
 from .verify import Verdict, refine, verify
@@ -76,84 +73,6 @@ REPAIR_BUDGET = 0.5
 STEP_CANDIDATES = 3
 #: TOPP grid intervals of the timing (``planner.through``'s ``n_grid``).
 N_GRID = 200
-
-
-def _check_inputs(
-    robot: Any, q_start: Any, goal: Any, scene: Any, opts: dict[str, Any]
-) -> tuple[Array, Array, bool]:
-    n = robot.n
-    if getattr(scene, "base_robot", None) is not robot:
-        raise InvalidArgument(
-            "scene: must be a robots.Scene built for this robot (Scene(robot))",
-            argument="scene",
-        )
-    for attr in ("in_collision", "check_motion", "distance", "collisions"):
-        if not callable(getattr(scene, attr, None)):
-            raise InvalidArgument(
-                f"scene must be a robots.Scene (no {attr}()), got "
-                f"{type(scene).__name__}",
-                argument="scene",
-            )
-    qs = as_vector(q_start, n, "q_start")
-    g = np.asarray(goal, dtype=float) if not isinstance(goal, str) else None
-    if g is not None and g.shape == (4, 4):
-        g, is_pose = as_transform(goal, "goal"), True
-    elif g is not None and g.shape == (n,):
-        g, is_pose = as_vector(goal, n, "goal"), False
-    else:
-        raise InvalidArgument(
-            f"goal must be a configuration of shape ({n},) or a 4x4 tool pose, got "
-            f"{goal!r:.60}",
-            argument="goal",
-        )
-    check_planner(opts["planner"])
-    as_scalar(opts["time_budget"], "time_budget", positive=True)
-    as_scalar(opts["clearance"], "clearance", nonnegative=True)
-    if opts["cross"] not in ("allow", "refuse"):
-        raise InvalidArgument(
-            f"cross must be 'allow' or 'refuse', got {opts['cross']!r}",
-            argument="cross",
-        )
-    seed = opts["seed"]
-    if seed is not None and (isinstance(seed, bool) or not isinstance(seed, int)):
-        raise InvalidArgument(
-            f"seed must be an integer or None, got {seed!r}", argument="seed"
-        )
-    if opts["limits"] is not None and not isinstance(opts["limits"], Limits):
-        raise InvalidArgument(
-            f"limits must be a planner.Limits or None, got {opts['limits']!r}",
-            argument="limits",
-        )
-    return qs, g, is_pose
-
-
-def _check_end(robot: Any, q: Array, which: str, validity: Validity) -> None:
-    if not robot.within_limits(q):
-        raise InvalidArgument(
-            f"{'q_start' if which == 'start' else 'goal'} is outside robot.qlim: {q}",
-            argument="q_start" if which == "start" else "goal",
-        )
-    pairs = validity.scene.collisions(q)
-    if pairs:
-        named = ", ".join(f"{a} - {b}" for a, b in pairs)
-        raise EndpointInCollision(
-            f"{which} configuration is in collision: {named}",
-            which=which,
-            pairs=list(pairs),
-            q=q,
-        )
-    sigma = validity.sigma(q)
-    if sigma < validity.clearance:
-        kind = robot.singularity(q, threshold=max(validity.clearance, 1e-12)).kind
-        raise EndpointNearSingularity(
-            f"{which} configuration has sigma_min {sigma:.3g} < clearance "
-            f"{validity.clearance:g} (kind: {kind or 'unknown'})",
-            which=which,
-            sigma_min=sigma,
-            clearance=validity.clearance,
-            kind=kind,
-            q=q,
-        )
 
 
 def _payload_robot(scene: Any, robot: Any) -> Any:
@@ -497,17 +416,17 @@ def plan(
         seed=seed,
         limits=limits,
     )
-    qs, g, is_pose = _check_inputs(robot, q_start, goal, scene, opts)
+    qs, g, is_pose = check_inputs(robot, q_start, goal, scene, opts)
     P = _Plan(robot, scene, float(clearance), opts)
     rng = np.random.default_rng(seed)
     t = time.perf_counter()
-    _check_end(robot, qs, "start", P.base)
+    check_end(robot, qs, "start", P.base)
     goal_report = None
     if is_pose:
         qg, goal_report = choose_goal(robot, g, qs, P.base, P.aspects, rng)
     else:
         qg = g
-    _check_end(robot, qg, "goal", P.base)
+    check_end(robot, qg, "goal", P.base)
     P.timed("goal", t)
     kinds = [] if P.aspects is None else P.aspects.differing(qs, qg)
     if kinds and cross == "refuse":
