@@ -19,7 +19,7 @@ from numpy.typing import NDArray
 from robots.errors import InvalidArgument
 from robots.validation import as_array, as_scalar
 
-from .checks import check_within_qlim, require_finite_acceleration
+from .checks import check_within_qlim, qlim_bounds, require_finite_acceleration
 from .errors import InfeasibleTrajectory
 from .limits import Limits, ResolvedLimits, resolve
 from .ptp import jerk_chain
@@ -62,6 +62,16 @@ def check_path_within_qlim(path: JointPath, robot: Any, tol: float = 1e-9) -> No
     ql = getattr(robot, "qlim", None)
     if ql is None:
         return
+    # a cheap enclosure first: a cubic piece lies in the hull of its Bernstein
+    # control points c0, c0 + h c1/3, c0 + 2h c1/3 + h² c2/3, q(h)
+    c = path.coeffs
+    h = np.diff(path.knots)[:, None]
+    c0, t1, t2, t3 = c[:, 0], h * c[:, 1], h * h * c[:, 2], h**3 * c[:, 3]
+    ctrl = np.stack([c0, c0 + t1 / 3, c0 + (2 * t1 + t2) / 3, c0 + t1 + t2 + t3])
+    if (ctrl.min(axis=0) >= ql[:, 0] - tol).all() and (
+        ctrl.max(axis=0) <= ql[:, 1] + tol
+    ).all():
+        return
     for q in _spline_extrema(path):
         bad = (q < ql[None, :, 0] - tol) | (q > ql[None, :, 1] + tol)
         if bad.any():
@@ -103,8 +113,11 @@ def _waypoints(robot: Any, waypoints: Any) -> Array:
             f"{W.shape}",
             argument="waypoints",
         )
-    for k in range(W.shape[0]):
-        check_within_qlim(W[k], robot, f"waypoints[{k}]")
+    bounds = qlim_bounds(robot)
+    if bounds is None or ((W >= bounds[0]) & (W <= bounds[1])).all():
+        return W
+    for k in range(W.shape[0]):  # the first waypoint outside, named
+        check_within_qlim(W[k], robot, f"waypoints[{k}]", bounds)
     return W
 
 
@@ -124,7 +137,7 @@ def through(
     waypoints: Any,
     limits: Limits | None = None,
     *,
-    n_grid: int = 400,
+    n_grid: int = 320,
     tol: float = 1e-6,
     torque: bool | None = None,
     jerk_limited: bool = False,

@@ -8,8 +8,9 @@ On grid interval ``i``, with the fraction ``f ∈ [0, 1]``, ``x(f) = χ0 + χ1 f
   vertex);
 * ``q̇² = q′² x`` is a quintic whose interior critical points solve a
   quadratic: also exact;
-* torque ``τ(f)`` is evaluated exactly at five points and, near its limit,
-  maximised by a 1-D search on the exact expression (see :class:`Checker`).
+* torque ``τ(f)`` is evaluated exactly at four points (f = 0, ¼, ¾, 1) and,
+  near its limit, maximised by a 1-D search on the exact expression (see
+  :class:`Checker`).
 
 Intervals whose worst ratio ``|value| / limit`` exceeds ``1 + tol`` get their
 stage limits scaled down (:class:`Scales`) and the problem is re-solved.
@@ -79,10 +80,16 @@ class Ratios:
         return Ratios(*out)
 
 
-def interval_polys(path: JointPath, s: Array) -> IntervalPolys:
-    """q′ and q″ on each grid interval as polynomials in the fraction f ∈ [0, 1]."""
+def interval_polys(
+    path: JointPath, s: Array, piece: Array | None = None
+) -> IntervalPolys:
+    """q′ and q″ on each grid interval as polynomials in the fraction f ∈ [0, 1].
+
+    ``piece``: the spline piece of each interval when already known.
+    """
     delta = np.diff(s)[:, None]
-    piece = path.piece(0.5 * (s[:-1] + s[1:]))
+    if piece is None:
+        piece = path.piece(0.5 * (s[:-1] + s[1:]))
     c = path.coeffs[piece]
     d0 = (s[:-1] - path.knots[piece])[:, None]
     c1, c2, c3 = c[:, 1], c[:, 2], c[:, 3]
@@ -134,7 +141,7 @@ def _velocity_sq_max(p: IntervalPolys, chi0: Array, chi1: Array) -> Array:
 
 
 #: fractions of an interval where torque is evaluated before the refinement
-TORQUE_FRACS = np.array([0.0, 0.25, 0.5, 0.75, 1.0])
+TORQUE_FRACS = np.array([0.0, 0.25, 0.75, 1.0])
 #: (interval, joint) pairs whose sampled torque comes within this fraction of
 #: the limit get their maximum located by the 1-D search
 REFINE_BAND = 1e-2
@@ -212,8 +219,8 @@ class Checker:
 
     Torque on interval i is a known function of the fraction f: ``τ(f) =
     rnea(q(s), q′(s) ṡ, q′(s) u + q″(s) x)`` with ``x(f) = χ0 + χ1 f``. It is
-    evaluated exactly at :data:`TORQUE_FRACS` (the ends and the midpoint from
-    the stage terms, the quarter points by RNEA); wherever a joint comes within
+    evaluated exactly at :data:`TORQUE_FRACS` (the ends from the stage terms,
+    the interior points by RNEA); wherever a joint comes within
     :data:`REFINE_BAND` of its limit, the maximum of ``|τ_j(f)|`` near the best
     sample is located by successive parabolic interpolation on the exact
     expression (one RNEA per step), and the largest value seen is the ratio.
@@ -228,8 +235,8 @@ class Checker:
         vel: (n,) velocity limits; ``acc`` and ``tau`` likewise (inf: none).
         dynamics: the robot's batch dynamics for torque limits (None: no
             torque check).
-        terms: torque terms at the grid points (N+1 rows) and at the interval
-            midpoints (N rows), as computed for the stages.
+        terms: torque terms at the grid points (N+1 rows), as computed for the
+            stages.
     """
 
     def __init__(
@@ -240,18 +247,19 @@ class Checker:
         acc: Array,
         tau: Array,
         dynamics: BatchDynamics | None,
-        terms: tuple[TorqueTerms, TorqueTerms] | None = None,
+        terms: TorqueTerms | None = None,
     ) -> None:
         self.path, self.s = path, s
         self.vel, self.acc, self.tau, self.dynamics = vel, acc, tau, dynamics
         self.delta = np.diff(s)[:, None]
-        self.polys = interval_polys(path, s)
+        self._piece = path.piece(0.5 * (s[:-1] + s[1:]))
+        self.polys = interval_polys(path, s, self._piece)
         self.acc_fin = np.isfinite(acc)
         self.vel_fin = np.isfinite(vel)
         self.terms = terms
-        self._piece = path.piece(0.5 * (s[:-1] + s[1:]))
         self._d0 = s[:-1] - path.knots[self._piece]
-        self._quarters: tuple[Array, Array, Array] | None = None
+        self._coeffs = path.coeffs[self._piece]
+        self._inner: tuple[Array, Array, Array] | None = None
 
     def _path_at(self, idx: Array, f: Array) -> tuple[Array, Array, Array]:
         """q, q′, q″ (m, n) at fraction ``f`` of intervals ``idx`` (m,) each.
@@ -264,25 +272,40 @@ class Checker:
         q = c[:, 0] + d * (c1 + d * (c2 + d * c3))
         return q, c1 + d * (2 * c2 + 3 * d * c3), 2 * c2 + 6 * d * c3
 
-    def path_at_fractions(self, fracs: Array) -> tuple[Array, Array, Array]:
-        """q, q′, q″ (N, k, n) at the fractions ``fracs`` (k,) of every interval."""
-        N, k = self.delta.shape[0], fracs.size
-        idx = np.repeat(np.arange(N), k)
-        out = tuple(v.reshape(N, k, -1) for v in self._path_at(idx, np.tile(fracs, N)))
-        quarters = [np.flatnonzero(fracs == f) for f in TORQUE_FRACS[[1, 3]]]
-        if all(w.size for w in quarters):
-            # kept for the torque check's quarter points (the same values)
-            cols = [int(w[0]) for w in quarters]
-            self._quarters = tuple(v[:, cols] for v in out)
+    def path_at_fractions(
+        self, fracs: Array, with_q: bool = True
+    ) -> tuple[Array, Array, Array]:
+        """q, q′, q″ (N, k, n) at the fractions ``fracs`` (k,) of every interval.
+
+        ``with_q=False``: q is not computed (an empty array in its place).
+        """
+        c = self._coeffs  # (N, 4, n), broadcast over the fractions
+        d = (self._d0[:, None] + fracs[None, :] * self.delta)[:, :, None]
+        c0, c1, c2, c3 = (c[:, None, j] for j in range(4))
+        out = (
+            c0 + d * (c1 + d * (c2 + d * c3)) if with_q else np.empty((0, 0, 0)),
+            c1 + d * (2 * c2 + 3 * d * c3),
+            2 * c2 + 6 * d * c3,
+        )
+        if with_q:
+            inner = [np.flatnonzero(fracs == f) for f in TORQUE_FRACS[1:-1]]
+            if all(w.size for w in inner):
+                # kept for the torque check's interior points (the same values)
+                cols = [int(w[0]) for w in inner]
+                self._inner = tuple(v[:, cols] for v in out)
         return out  # type: ignore[return-value]
 
-    def _quarter_path(self, idx: Array) -> tuple[Array, Array, Array]:
-        """q, q′, q″ (2m, n) at the quarter then three-quarter points of ``idx``."""
-        if self._quarters is None:
-            both = np.concatenate([idx, idx])
-            return self._path_at(both, np.repeat(TORQUE_FRACS[[1, 3]], idx.size))
+    def _inner_path(self, idx: Array) -> tuple[Array, Array, Array]:
+        """q, q′, q″ (k m, n) at the interior :data:`TORQUE_FRACS` of ``idx``.
+
+        Rows: every interval at the first interior fraction, then the second, ...
+        """
+        k = TORQUE_FRACS.size - 2
+        if self._inner is None:
+            rows = np.tile(idx, k)
+            return self._path_at(rows, np.repeat(TORQUE_FRACS[1:-1], idx.size))
         return tuple(  # type: ignore[return-value]
-            np.concatenate([v[idx, 0], v[idx, 1]]) for v in self._quarters
+            np.concatenate([v[idx, j] for j in range(k)]) for v in self._inner
         )
 
     def _torque_at(
@@ -305,25 +328,24 @@ class Checker:
         )
 
     def _torque_samples(self, idx: Array, x: Array, u: Array) -> Array:
-        """|τ| / τ_max at :data:`TORQUE_FRACS` of intervals ``idx``, (m, 5, n)."""
+        """|τ| / τ_max at :data:`TORQUE_FRACS` of intervals ``idx``, (m, k, n)."""
         assert self.terms is not None
-        grid, mid = self.terms
+        grid = self.terms
         uu = u[idx, None]
         x0 = x[idx, None]
         x1 = x[idx + 1, None]
-        xm = np.maximum(x0 + u[idx, None] * self.delta[idx], 0.0)
         t0 = grid.a[idx] * uu + grid.b[idx] * x0 + grid.c[idx]
         t1 = grid.a[idx + 1] * uu + grid.b[idx + 1] * x1 + grid.c[idx + 1]
-        tm = mid.a[idx] * uu + mid.b[idx] * xm + mid.c[idx]
-        both = np.concatenate([idx, idx])
-        fq = np.repeat(TORQUE_FRACS[[1, 3]], idx.size)
-        tq = self._torque_at(both, fq, x, u, self._quarter_path(idx))
-        tq = tq.reshape(2, idx.size, -1)
-        return np.stack([t0, tq[0], tm, tq[1], t1], axis=1) / self.tau
+        k = TORQUE_FRACS.size - 2
+        rows = np.tile(idx, k)
+        fq = np.repeat(TORQUE_FRACS[1:-1], idx.size)
+        tq = self._torque_at(rows, fq, x, u, self._inner_path(idx))
+        tq = tq.reshape(k, idx.size, -1)
+        return np.stack([t0, *tq, t1], axis=1) / self.tau
 
     def _torque_ratio(self, idx: Array, x: Array, u: Array) -> Array:
         """Worst |τ_j| / τ_max,j per interval of ``idx`` (refined near limits)."""
-        r = self._torque_samples(idx, x, u)  # signed ratios, (m, 5, n)
+        r = self._torque_samples(idx, x, u)  # signed ratios, (m, k, n)
         best = np.abs(r).max(axis=(1, 2))
         top = np.abs(r).max(axis=1)  # (m, n)
         ii, jj = np.nonzero(top >= 1.0 - REFINE_BAND)
@@ -372,18 +394,53 @@ class Checker:
         return Ratios(ra, rv, rt)
 
 
+#: first-solve acceleration margin per unit of :func:`curvature_feature`
+#: (imposed at the interval ends, the first-round overshoot of the benchmark
+#: paths stayed below 1.98 times the feature on grids of 150-400 intervals)
+ACC_CURVATURE_GAIN = 2.0
+#: the same for torque (also imposed at the ends)
+TAU_CURVATURE_GAIN = 2.0
+#: largest first-solve acceleration margin from the curvature term
+MAX_MARGIN = 5e-3
+#: largest first-solve torque margin from the curvature term (smaller: on
+#: coarse grids a large margin that the check accepts would keep the motion
+#: that far below its torque limits)
+MAX_TAU_MARGIN = 1e-3
+
+
+def curvature_feature(polys: IntervalPolys, speed: float) -> Array:
+    r"""Scale of the relative in-interval overshoot of the first solve, (N,).
+
+    Between the imposed fractions the acceleration (and torque) of an interval
+    is a polynomial in f whose curvature term is ``15 c_3 Δ² u`` (``c_3`` the
+    path's cubic coefficient): its excess over the imposed samples is of order
+    ``|c_3| Δ² / ‖q′‖``, i.e. ``|α2| / (3 ‖q′‖)`` with ``α2 = 3 c_3 Δ²``.
+    ``speed`` is a typical ``‖q′‖`` of the path (1 in the chord-length
+    parameter). Only a margin for the first solve: the continuous check decides.
+    """
+    return np.abs(polys.a2).max(axis=1, initial=0.0) / (3.0 * speed)
+
+
 class Scales:
     """Per-stage factors on the limits, lowered where the check finds overshoot.
 
-    The first solve uses ``1 − margin`` everywhere (the typical in-interval
-    overshoot at the usual grid density, so that one solve usually passes).
+    The first solve uses ``1 − margin``, and on acceleration and torque ``1 −
+    max(margin, gain · feature)`` (``feature`` per stage, see
+    :func:`curvature_feature`; at most :data:`MAX_MARGIN` and
+    :data:`MAX_TAU_MARGIN`), so that one solve usually passes on coarse grids
+    too.
     """
 
-    def __init__(self, N: int, margin: float) -> None:
-        self.acc = np.full(N, 1.0 - margin)
+    def __init__(self, N: int, margin: float, feature: Array | None = None) -> None:
+        f = np.zeros(N) if feature is None else feature
+
+        def first(gain: float, cap: float) -> Array:
+            return 1.0 - np.maximum(np.minimum(gain * f, cap), margin)
+
+        self.acc = first(ACC_CURVATURE_GAIN, MAX_MARGIN)
         self.vel = np.full(N + 1, 1.0 - margin)
         self.vel_mid = np.full(N, 1.0 - margin)
-        self.tau = np.full(N, 1.0 - margin)
+        self.tau = first(TAU_CURVATURE_GAIN, MAX_TAU_MARGIN)
 
     def tighten(self, r: Ratios, tol: float) -> None:
         """Scale the offending intervals' limits by about twice their overshoot.
