@@ -22,6 +22,7 @@ from __future__ import annotations
 import math
 import weakref
 from dataclasses import dataclass
+from operator import sub
 from typing import Any, NamedTuple
 
 import numpy as np
@@ -141,10 +142,9 @@ class Joints:
         Joints whose range spans 2π or more are shifted by whole turns; the
         others are clipped.
         """
-        for x, a, b in zip(q.tolist(), self.lo_l, self.hi_l, strict=True):
-            if x < a or x > b:
-                break
-        else:
+        ql = q.tolist()
+        # (one C-level pass over the bounds: the usual case, q inside)
+        if min(map(sub, ql, self.lo_l)) >= 0.0 and max(map(sub, ql, self.hi_l)) <= 0.0:
             return False
         lo, hi = self.lo, self.hi
         w = ((q < lo) | (q > hi)) & self.wrap
