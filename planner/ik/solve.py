@@ -367,7 +367,8 @@ def _result(
     moved = False
     if ref is not None:  # (a closed-form branch is inside the limits already)
         moved = (not ok or jn.has_wrap) and jn.project(q)
-        moved = jn.nearest_turns(q, ref) or moved
+        if jn.has_wrap:
+            moved = jn.nearest_turns(q, ref) or moved
     pe, re, Js = best.pos_error, best.rot_error, best.jacobians
     if moved or not ok:
         # FK check of the returned configuration (shifted after its last
