@@ -32,7 +32,7 @@ from numpy.typing import NDArray
 
 from robots.errors import InvalidArgument
 from robots.singularity import SINGULAR_THRESHOLD
-from robots.validation import as_scalar, as_vector
+from robots.validation import as_count, as_scalar, as_vector
 
 from .attempt import AttemptResult, Settings, run_attempt
 from .damping import POLICIES, ErrorDamping, make_policy
@@ -43,18 +43,6 @@ from .seeds import ANALYTIC, Seed, first_seed, seeds
 
 Array = NDArray[np.float64]
 Damping = Literal["error", "adaptive", "fixed", "selective"]
-
-
-def _as_count(x: Any, name: str, minimum: int) -> int:
-    """Return x as a Python int ≥ minimum (int or numpy integer, not bool)."""
-    if type(x) is int and x >= minimum:
-        return x
-    if isinstance(x, (int, np.integer)) and not isinstance(x, (bool, np.bool_)):
-        if int(x) >= minimum:
-            return int(x)
-    raise InvalidArgument(
-        f"{name} must be an integer >= {minimum}, got {x!r}", argument=name
-    )
 
 
 _RNG_TYPES = (np.random.Generator, np.random.BitGenerator, np.random.SeedSequence)
@@ -156,7 +144,7 @@ def _tuning_uncached(
         onset=_positive(onset, "damping_onset"),
     )
     settings = Settings(
-        max_iter=_as_count(max_iter, "max_iter", 1),
+        max_iter=as_count(max_iter, "max_iter", 1),
         tol_pos=tol_pos,
         tol_rot=tol_rot,
         tp2=tol_pos * tol_pos,
@@ -260,7 +248,7 @@ def ik(
         S = S._replace(deadline=t_start + budget)
     rows = rows_of(robot, mask, position_only)
     q0 = _q0(q0, robot.n)
-    n_restarts = _as_count(restarts, "restarts", 0)
+    n_restarts = as_count(restarts, "restarts", 0)
     rng_seed = _check_seed(seed)
     analytic = bool(analytic_seed) and robot.structure in ANALYTIC
     jn, near = joints_of(robot)
