@@ -77,9 +77,9 @@ def test_first_start_shortcut_equals_the_general_search(name):
 
 @pytest.mark.parametrize("name", ["ur5", "panda"])
 def test_seeds_after_a_run_first_start_are_the_rest_of_the_seeds(name):
+    rng = np.random.default_rng(3)
     robot = models.CATALOG[name]()
     jn, near = joints_of(robot)
-    rng = np.random.default_rng(3)
     for k in range(12):
         T, q0 = _cases(robot, rng, k)
         P = Problem(robot, robot.data, T, FULL_ROWS, jn)
