@@ -118,19 +118,20 @@ class IKResult:
         attempts: int = 1,
         elapsed: float = 0.0,
     ) -> None:
-        # the fields in one dict update (a frozen dataclass's generated
-        # __init__ makes one object.__setattr__ call per field)
-        self.__dict__.update(
-            q=q,
-            success=success,
-            iterations=iterations,
-            pos_error=pos_error,
-            rot_error=rot_error,
-            _sigma_min=_sigma_value(sigma_min),
-            message=message,
-            attempts=attempts,
-            elapsed=elapsed,
+        # the fields straight into the instance dict (a frozen dataclass's
+        # generated __init__ makes one object.__setattr__ call per field)
+        d = self.__dict__
+        d["q"] = q
+        d["success"] = success
+        d["iterations"] = iterations
+        d["pos_error"] = pos_error
+        d["rot_error"] = rot_error
+        d["_sigma_min"] = (
+            sigma_min if type(sigma_min) is PendingSigma else float(sigma_min)
         )
+        d["message"] = message
+        d["attempts"] = attempts
+        d["elapsed"] = elapsed
 
     def __getstate__(self) -> dict[str, Any]:
         # pickle the value of sigma_min, not the Jacobians (and robot) it needs
