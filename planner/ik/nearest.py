@@ -23,6 +23,7 @@ from .analytic import (
     _matches,
     ur_arm_plane,
 )
+from .panda import panda_dims, panda_near_rows
 
 Array = NDArray[np.float64]
 
@@ -33,7 +34,7 @@ _TWO_PI = 2.0 * math.pi
 def near_constants(robot: Any) -> Any:
     """Return (solver, DH offsets, DH lengths, any offset) of :func:`nearest_branch`.
 
-    None for a robot without a UR or elbow/spherical-wrist DH table.
+    None for a robot without a UR, elbow/spherical-wrist or Panda DH table.
     """
     structure = getattr(robot, "structure", None)
     L = getattr(robot, "links", None)
@@ -42,6 +43,8 @@ def near_constants(robot: Any) -> Any:
         dims: tuple[float, ...] = (L[0].d, L[1].a, L[2].a, L[3].d, L[4].d, L[5].d)
     elif structure == "elbow_spherical_wrist" and _matches(robot, _ELBOW):
         solver, dims = _elbow_near_rows, (L[0].d, L[1].a, L[2].a, L[5].d)
+    elif structure == "panda" and (pd := panda_dims(robot)) is not None:
+        solver, dims = panda_near_rows, pd  # (θ7 = the reference's: planner.ik.panda)
     else:
         return None
     offs = [Lk.theta + Lk.offset for Lk in L]

@@ -6,9 +6,12 @@ r"""The starts of :func:`planner.ik`, in the order they are tried.
    after one FK check.
 2. ``q0`` as a *probe*: with a closed form it is an attempt only when its
    initial ``‖e‖²`` is below ``PROBE`` (a local start converges in a few steps,
-   cheaper than all the branches); without one, always.
-3. Every closed-form branch inside the limits, nearest the reference first;
-   then ``q0`` again if its probe was rejected.
+   cheaper than all the branches); without one, always. On the Panda a given
+   ``q0`` is this probe first (Newton moves q7 too and ends nearer ``q0`` than
+   the branch with q7 fixed), step 1 only without ``q0``.
+3. Every closed-form branch inside the limits, nearest the reference first
+   (Panda: those with q7 = the reference's, :mod:`planner.ik.panda`); then
+   ``q0`` again if its probe was rejected.
 4. ``default_q`` when nothing else was tried.
 5. ``restarts`` random starts: each the best of ``BEST_OF`` uniform samples of
    ``robot.sampling_bounds()`` by the initial error ``‖e_p‖² + BEST_W θ²``
@@ -27,6 +30,7 @@ from numpy.typing import NDArray
 
 from .analytic import analytic_seeds
 from .nearest import nearest_branch
+from .panda import panda_seeds
 from .problem import Problem
 
 Array = NDArray[np.float64]
@@ -38,7 +42,7 @@ BEST_OF = 6
 BEST_W = 0.1
 _BLOCK = 16
 #: the structures with a closed form
-ANALYTIC = ("elbow_spherical_wrist", "ur", "planar")
+ANALYTIC = ("elbow_spherical_wrist", "ur", "planar", "panda")
 
 
 class Seed(NamedTuple):
@@ -70,7 +74,9 @@ def first_seed(
         near: the robot's :func:`planner.ik.nearest.near_constants`.
     """
     jn = P.joints
-    if analytic and near is not None:
+    # (a warm start on the Panda goes to Newton first: it moves q7 too and ends
+    # nearer q0 than the branch with q7 = q0[6]; the branches follow a probe)
+    if analytic and near is not None and (q0 is None or robot.structure != "panda"):
         ref = jn.default_q if q0 is None else q0
         b = nearest_branch(robot, P.T, ref.tolist(), jn.lo_l, jn.hi_l, near)
         if b is not None:
@@ -113,7 +119,8 @@ def seeds(
         yield Seed(q0, PROBE)  # (step 2 after step 1: there is a closed form)
     if analytic:
         ref = jn.default_q if q0 is None else q0
-        for q in analytic_seeds(robot, P.T, ref, jn.lo, jn.hi):
+        branches = panda_seeds if robot.structure == "panda" else analytic_seeds
+        for q in branches(robot, P.T, ref, jn.lo, jn.hi):
             tried = True
             yield Seed(q)
         if q0 is not None:

@@ -217,7 +217,8 @@ def ik(
         time_budget: wall-time budget of the call [s] (None = unlimited); checked
             every few iterations.
         analytic_seed: start from the closed-form solutions of known structures
-            (``"elbow_spherical_wrist"``, ``"ur"``, ``"planar"`` 2R).
+            (``"elbow_spherical_wrist"``, ``"ur"``, ``"planar"`` 2R; ``"panda"``
+            with q7 fixed, after a probe of ``q0``: :mod:`planner.ik.seeds`).
         damping_onset: ε of ``"adaptive"`` damping, the σ_min below which it
             damps (> 0); a tuning knob, not the singularity threshold.
 

@@ -275,14 +275,15 @@ def test_pinned_flange_joint_jumps_across_its_limit_gap(s):
     # the target needs q7 near +2.8 and q0 has q7 = -2.7: the rotation error
     # pulls q7 the short way round, into its -2.8973 bound (a stall); the
     # stalled attempt jumps q7 to its other bound and converges there, with
-    # no restart (without the jump these attempts fail)
+    # no restart (without the jump these attempts fail); numeric only (the
+    # closed-form branches of a far q0 would answer first)
     robot = models.panda()
     q = robot.random_q(np.random.default_rng(s))
     q[6] = 2.8
     q0 = q.copy()
     q0[6] = -2.7
     T = robot.fk(q)
-    res = ik(robot, T, q0, restarts=0)
+    res = ik(robot, T, q0, restarts=0, analytic_seed=False)
     assert res.success and res.attempts == 1
     pe, re = _fk_errors(robot, res.q, T)
     assert pe <= TOL_POS and re <= TOL_ROT

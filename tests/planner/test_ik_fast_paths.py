@@ -19,7 +19,7 @@ from planner.ik.kernel import check_exact
 from planner.ik.nearest import nearest_branch
 from planner.ik.problem import FULL_ROWS, Problem, joints_of
 from planner.ik.result import PendingSigma
-from planner.ik.seeds import first_seed, seeds
+from planner.ik.seeds import ANALYTIC, first_seed, seeds
 from planner.ik.solve import _result, _search, _tuning
 from robots import models
 
@@ -31,7 +31,7 @@ def _general(robot, T, q0, seed, restarts=10, analytic=True):
     policy, S = _tuning(1e-6, 1e-6, 30, 0.01, "error", 0.02, 1e-9, 0.05, 1.0)
     jn, near = joints_of(robot)
     P = Problem(robot, robot.data, T, FULL_ROWS, jn)
-    analytic = analytic and robot.structure in ("elbow_spherical_wrist", "ur")
+    analytic = analytic and robot.structure in ANALYTIC
     first = first_seed(robot, P, q0, analytic, near)
     starts = seeds(robot, P, q0, restarts, seed, analytic, first)
     best, exact, counts = _search(P, S, policy, starts)
