@@ -82,14 +82,16 @@ class JointPath:
     def piece(self, s: Array) -> Array:
         """Return the index of the spline piece containing each ``s``."""
         k = np.searchsorted(self.knots, s, side="right") - 1
-        return np.clip(k, 0, self.knots.size - 2)
+        return np.minimum(np.maximum(k, 0), self.knots.size - 2)
 
     def evaluate(self, s: Any) -> tuple[Array, Array, Array]:
         """Return ``q(s), q′(s), q″(s)``, each (m, n), for (m,) parameters ``s``.
 
         ``s`` is clamped to ``[0, length]``.
         """
-        sv = np.clip(np.atleast_1d(np.asarray(s, dtype=float)), 0.0, self.length)
+        sv = np.minimum(
+            np.maximum(np.atleast_1d(np.asarray(s, dtype=float)), 0.0), self.length
+        )
         k = self.piece(sv)
         ds = (sv - self.knots[k])[:, None]
         c = self.coeffs[k]
@@ -160,7 +162,7 @@ def eased_knots(chord: Array, blend: float) -> Array:
     out[head] = (2 * b / math.pi) * np.arccos(1.0 - sig[head] / e)
     tail = sig > C - e
     out[tail] = S - (2 * b / math.pi) * np.arccos(
-        np.clip(1.0 - (C - sig[tail]) / e, -1.0, 1.0)
+        np.minimum(np.maximum(1.0 - (C - sig[tail]) / e, -1.0), 1.0)
     )
     out[0], out[-1] = 0.0, S
     return out

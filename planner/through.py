@@ -95,13 +95,13 @@ def via_velocities(path: JointPath, res: ToppResult, vmax: Array) -> Array:
     Zero at both ends, clipped just inside ``vmax`` (ruckig rejects a target
     velocity on its limit).
     """
-    idx = np.clip(np.searchsorted(res.s, path.knots), 0, res.s.size - 1)
+    idx = np.minimum(np.maximum(np.searchsorted(res.s, path.knots), 0), res.s.size - 1)
     _, dq, _ = path.evaluate(path.knots)
     sd = np.sqrt(np.maximum(res.x[idx], 0.0))
     V = dq * sd[:, None]
     V[0] = 0.0
     V[-1] = 0.0
-    return np.clip(V, -vmax * (1 - 1e-9), vmax * (1 - 1e-9))
+    return np.minimum(np.maximum(V, -vmax * (1 - 1e-9)), vmax * (1 - 1e-9))
 
 
 def _waypoints(robot: Any, waypoints: Any) -> Array:

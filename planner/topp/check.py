@@ -26,6 +26,7 @@ from numpy.typing import NDArray
 
 from ..spline import JointPath
 from .dynamics import BatchDynamics
+from .rows import row_max
 from .stages import TorqueTerms
 
 Array = NDArray[np.float64]
@@ -105,7 +106,7 @@ def quad_absmax(k0: Array, k1: Array, k2: Array) -> Array:
     """Max over f ∈ [0, 1] of |k0 + k1 f + k2 f²| (elementwise)."""
     with np.errstate(divide="ignore", invalid="ignore"):
         fv = np.where(k2 != 0, -k1 / (2 * np.where(k2 != 0, k2, 1.0)), 0.0)
-    fv = np.clip(fv, 0.0, 1.0)
+    fv = np.minimum(np.maximum(fv, 0.0), 1.0)
     return np.maximum.reduce(
         [np.abs(k0), np.abs(k0 + k1 + k2), np.abs(k0 + fv * (k1 + fv * k2))]
     )
@@ -134,8 +135,8 @@ def _velocity_sq_max(p: IntervalPolys, chi0: Array, chi1: Array) -> Array:
         [
             g(np.zeros_like(a0)),
             g(np.ones_like(a0)),
-            g(np.clip(r1, 0.0, 1.0)),
-            g(np.clip(r2, 0.0, 1.0)),
+            g(np.minimum(np.maximum(r1, 0.0), 1.0)),
+            g(np.minimum(np.maximum(r2, 0.0), 1.0)),
         ]
     )
 
@@ -163,7 +164,7 @@ def _parabola_vertex(f: Array, g: Array) -> Array:
     with np.errstate(divide="ignore", invalid="ignore"):
         v = b - 0.5 * num / den
     v = np.where(np.isfinite(v), v, b)
-    return np.clip(v, a, c)
+    return np.minimum(np.maximum(v, a), c)
 
 
 def _bracket(f: Array, g: Array) -> tuple[Array, Array]:
@@ -171,7 +172,7 @@ def _bracket(f: Array, g: Array) -> tuple[Array, Array]:
     order = np.argsort(f, axis=1, kind="stable")
     f = np.take_along_axis(f, order, axis=1)
     g = np.take_along_axis(g, order, axis=1)
-    centre = np.clip(np.argmax(g, axis=1), 1, f.shape[1] - 2)
+    centre = np.minimum(np.maximum(np.argmax(g, axis=1), 1), f.shape[1] - 2)
     idx = centre[:, None] + np.arange(-1, 2)[None, :]
     return np.take_along_axis(f, idx, axis=1), np.take_along_axis(g, idx, axis=1)
 
@@ -179,7 +180,7 @@ def _bracket(f: Array, g: Array) -> tuple[Array, Array]:
 def _sorted_bracket(f: Array, g: Array) -> tuple[Array, Array]:
     """:func:`_bracket` of (P, k) points already sorted by f (no sort)."""
     rows = np.arange(f.shape[0])[:, None]
-    centre = np.clip(np.argmax(g, axis=1), 1, f.shape[1] - 2)
+    centre = np.minimum(np.maximum(np.argmax(g, axis=1), 1), f.shape[1] - 2)
     idx = centre[:, None] + np.arange(-1, 2)[None, :]
     return f[rows, idx], g[rows, idx]
 
@@ -207,7 +208,9 @@ def _insert_bracket(fb: Array, gb: Array, v: Array, gv: Array) -> tuple[Array, A
         )
 
     f4, g4 = four(fb, v), four(gb, gv)
-    first = np.clip(np.argmax(g4, axis=1), 1, 2) == 1  # window starts at 0
+    first = (
+        np.minimum(np.maximum(np.argmax(g4, axis=1), 1), 2) == 1
+    )  # window starts at 0
     return (
         np.where(first[:, None], f4[:, :3], f4[:, 1:]),
         np.where(first[:, None], g4[:, :3], g4[:, 1:]),
@@ -382,10 +385,8 @@ class Checker:
         )
         vmax2 = _velocity_sq_max(p, chi0, chi1)
         with np.errstate(divide="ignore", invalid="ignore"):
-            ra = np.where(self.acc_fin, amax / self.acc, 0.0).max(axis=1, initial=0.0)
-            rv = np.where(self.vel_fin, np.sqrt(vmax2) / self.vel, 0.0).max(
-                axis=1, initial=0.0
-            )
+            ra = row_max(np.where(self.acc_fin, amax / self.acc, 0.0), 0.0)
+            rv = row_max(np.where(self.vel_fin, np.sqrt(vmax2) / self.vel, 0.0), 0.0)
         rt = np.zeros(us.shape[0])
         if self.dynamics is not None and us.shape[0]:
             ids = np.arange(u.size) if idx is None else np.asarray(idx)
@@ -418,7 +419,7 @@ def curvature_feature(polys: IntervalPolys, speed: float) -> Array:
     ``speed`` is a typical ``‖q′‖`` of the path (1 in the chord-length
     parameter). Only a margin for the first solve: the continuous check decides.
     """
-    return np.abs(polys.a2).max(axis=1, initial=0.0) / (3.0 * speed)
+    return row_max(np.abs(polys.a2), 0.0) / (3.0 * speed)
 
 
 class Scales:

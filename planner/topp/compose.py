@@ -83,7 +83,7 @@ def path_trajectory(
     n = path.waypoints.shape[1]
     zn = np.zeros(n)
     W = path.waypoints
-    kidx = np.clip(np.searchsorted(s, path.knots), 0, s.size - 1)
+    kidx = np.minimum(np.maximum(np.searchsorted(s, path.knots), 0), s.size - 1)
     meta = {
         "topp": {
             "grid_points": int(s.size),

@@ -103,9 +103,9 @@ def _backward(
             v = max([a2l[k] * y_lo + b2l[k] for k in range(k0, k1)])
             if v > lo_i:
                 lo_i = v
-        if not hi_i >= lo_i - 1e-12 * max(1.0, abs(hi_i)):
-            return i
-        if hi_i < lo_i:
+        if not hi_i >= lo_i:  # (NaN included) empty unless within rounding
+            if not hi_i >= lo_i - 1e-12 * max(1.0, abs(hi_i)):
+                return i
             hi_i = lo_i
         if old is not None:
             if lo_i == old.klo[i] and hi_i == old.khi[i]:
@@ -145,7 +145,8 @@ def _forward(
         if old_x is not None and i > last and xi == old_x[i]:
             break
         hh = hs[i]
-        umax = (khi[i + 1] - xi) * hh
+        kh, kl = khi[i + 1], klo[i + 1]
+        umax = (kh - xi) * hh
         k0, k1 = su[i], su[i + 1]
         if k1 - k0 == 1:
             v = au[k0] + bu[k0] * xi
@@ -158,7 +159,7 @@ def _forward(
             v = min([au[k] + bu[k] * xi for k in range(k0, k1)])
         if v < umax:
             umax = v
-        umin = (klo[i + 1] - xi) * hh
+        umin = (kl - xi) * hh
         k0, k1 = sl[i], sl[i + 1]
         if k1 - k0 == 1:
             v = al[k0] + bl[k0] * xi
@@ -173,10 +174,10 @@ def _forward(
             umin = v
         ui = umax if umax >= umin else umin
         xn = xi + ui / hh
-        if xn < klo[i + 1]:
-            xn = klo[i + 1]
-        elif xn > khi[i + 1]:
-            xn = khi[i + 1]
+        if xn < kl:
+            xn = kl
+        elif xn > kh:
+            xn = kh
         if i == N - 1:
             xn = 0.0
         u[i] = (xn - xi) * hh

@@ -23,6 +23,8 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
+from .rows import row_max, row_min
+
 Array = NDArray[np.float64]
 
 #: fractions of each interval where acceleration and torque are imposed
@@ -114,7 +116,7 @@ def xvel_bound(dq: Array, vel: Array, scale: Array) -> Array:
     """Velocity bound on ``x = ṡ²``: ``min_j (v_j scale / |q′_j|)²``, (m,)."""
     with np.errstate(divide="ignore", over="ignore"):
         ratio = (vel[None, :] * scale[:, None]) / np.abs(dq)
-        return np.min(ratio, axis=1) ** 2
+        return row_min(ratio) ** 2
 
 
 def followable(xvel: Array, xvel_mid: Array) -> Array:
@@ -139,9 +141,7 @@ def followable(xvel: Array, xvel_mid: Array) -> Array:
     x1 = xvel[1:, None]
     with np.errstate(invalid="ignore", divide="ignore"):
         chord = (1.0 - fr) * x0 + fr * x1
-        c = np.where(np.isfinite(chord) & (chord > 0), xvel_mid / chord, 1.0).min(
-            axis=1
-        )
+        c = row_min(np.where(np.isfinite(chord) & (chord > 0), xvel_mid / chord, 1.0))
     # where the bound varies by a large factor within one interval (next to
     # q′ = 0, e.g. at the path ends) the motion is far below it anyway: leave it
     c = np.where(c < 0.5, 1.0, np.minimum(c, 1.0))
@@ -311,8 +311,9 @@ def _pair_bounds(
     ub = np.where((d == 0) & (r < 0), -_INF, ub)
     ub = np.where(np.isnan(ub), _INF, ub)
     lb = np.where(np.isnan(lb), -_INF, lb)
-    sxlo = np.maximum(lb.max(axis=(1, 2), initial=-_INF), xlo)
-    sxhi = np.minimum(ub.min(axis=(1, 2), initial=_INF), xhi)
+    m = lb.shape[0]
+    sxlo = np.maximum(row_max(lb.reshape(m, -1), -_INF), xlo)
+    sxhi = np.minimum(row_min(ub.reshape(m, -1), _INF), xhi)
     return sxlo, sxhi
 
 
@@ -366,11 +367,15 @@ class Stages:
         with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
             Ainv = np.where(zer, 0.0, 1.0 / np.where(zer, 1.0, A))
             slope = np.where(zer, 0.0, -B * Ainv)
-        bp = zer & (B > 0)
-        bn = zer & (B < 0)
-        self._pos, self._neg, self._Ainv, self._slope = pos, neg, Ainv, slope
-        self._bp, self._bn, self._b0 = bp, bn, zer & (B == 0)
-        self._Bs = np.where(bp | bn, B, 1.0)
+        self._pos, self._zer, self._Ainv, self._slope = pos, zer, Ainv, slope
+        # stages with x-only rows (A = 0): their bounds on x (none on most paths)
+        self._xrows = zer.any(axis=1)
+        self._any_x = bool(self._xrows.any())
+        if self._any_x:
+            bp = zer & (B > 0)
+            bn = zer & (B < 0)
+            self._bp, self._bn, self._b0 = bp, bn, zer & (B == 0)
+            self._Bs = np.where(bp | bn, B, 1.0)
         self._h = (0.5 / np.diff(s))[:, None]
         self.h = self._h[:, 0].tolist()
         self.slo, self.shi = [0.0] * N, [0.0] * N
@@ -395,19 +400,33 @@ class Stages:
     def _lines(
         self, sel: Any, lo: Array, hi: Array
     ) -> tuple[Array, Array, Array, Array]:
-        """Intercepts of the u-lines and the x-only bounds of the stages ``sel``."""
-        pos, neg, Ainv = self._pos[sel], self._neg[sel], self._Ainv[sel]
-        bp, bn, b0, Bs = self._bp[sel], self._bn[sel], self._b0[sel], self._Bs[sel]
-        iu = np.where(pos, hi * Ainv, np.where(neg, lo * Ainv, _INF))
-        il = np.where(pos, lo * Ainv, np.where(neg, hi * Ainv, -_INF))
-        iu = np.where(np.isnan(iu), _INF, iu)
-        il = np.where(np.isnan(il), -_INF, il)
-        # x-only rows: lo <= B x <= hi
-        xlo = np.where(bp, lo / Bs, np.where(bn, hi / Bs, -_INF))
-        xhi = np.where(bp, hi / Bs, np.where(bn, lo / Bs, _INF))
-        xhi = np.where(b0 & ((lo > 0) | (hi < 0)), -_INF, xhi)
-        xlo = np.where(np.isnan(xlo), -_INF, xlo).max(axis=1)
-        xhi = np.where(np.isnan(xhi), _INF, xhi).min(axis=1)
+        """Intercepts of the u-lines and the x-only bounds of the stages ``sel``.
+
+        A row with ``A > 0`` bounds u from below by ``lo / A`` and from above by
+        ``hi / A`` (swapped for ``A < 0``); a row with ``A = 0`` gives a neutral
+        line (``∓inf``) and bounds x alone.
+        """
+        pos, zer, Ainv = self._pos[sel], self._zer[sel], self._Ainv[sel]
+        iu = np.where(pos, hi, lo)
+        iu *= Ainv
+        il = np.where(pos, lo, hi)
+        il *= Ainv
+        m = il.shape[0]
+        xlo, xhi = np.full(m, -_INF), np.full(m, _INF)
+        xr = np.flatnonzero(self._xrows[sel]) if self._any_x else np.empty(0, int)
+        if xr.size == 0:
+            return il, iu, xlo, xhi
+        np.copyto(iu, _INF, where=zer)
+        np.copyto(il, -_INF, where=zer)
+        # x-only rows lo <= B x <= hi, on the stages that have any
+        g = xr if isinstance(sel, slice) else sel[xr]
+        bp, bn, b0, Bs = self._bp[g], self._bn[g], self._b0[g], self._Bs[g]
+        lo, hi = lo[xr], hi[xr]
+        xl = np.where(bp, lo / Bs, np.where(bn, hi / Bs, -_INF))
+        xh = np.where(bp, hi / Bs, np.where(bn, lo / Bs, _INF))
+        xh = np.where(b0 & ((lo > 0) | (hi < 0)), -_INF, xh)
+        xlo[xr] = row_max(np.where(np.isnan(xl), -_INF, xl))
+        xhi[xr] = row_min(np.where(np.isnan(xh), _INF, xh))
         return il, iu, xlo, xhi
 
     def update(self, lo: Array, hi: Array, xvel: Array, idx: Array | None) -> None:
@@ -434,8 +453,8 @@ class Stages:
             fin_u = np.isfinite(iu)
             a2, b2 = -h / d2, iu / d2
             up2, lw2 = fin_u & (d2 > 0), fin_u & (d2 < 0)
-            c2hi = np.where(up2, b2, _INF).min(axis=1, initial=_INF)
-            c2lo = np.where(lw2, b2, -_INF).max(axis=1, initial=-_INF)
+            c2hi = row_min(np.where(up2, b2, _INF), _INF)
+            c2lo = row_max(np.where(lw2, b2, -_INF), -_INF)
         new = {
             "slo": np.maximum(sxlo, 0.0).tolist(),
             "shi": np.minimum(sxhi, xv).tolist(),
