@@ -131,10 +131,11 @@ def _velocity_sq_max(p: IntervalPolys, chi0: Array, chi1: Array) -> Array:
         qp = a0 + f * (a1 + f * a2)
         return qp * qp * np.maximum(chi0 + chi1 * f, 0.0)
 
+    q1 = a0 + (a1 + a2)  # q′ at f = 1 (g(0) and g(1) written out)
     return np.maximum.reduce(
         [
-            g(np.zeros_like(a0)),
-            g(np.ones_like(a0)),
+            a0 * a0 * np.maximum(chi0, 0.0),
+            q1 * q1 * np.maximum(chi0 + chi1, 0.0),
             g(np.minimum(np.maximum(r1, 0.0), 1.0)),
             g(np.minimum(np.maximum(r2, 0.0), 1.0)),
         ]

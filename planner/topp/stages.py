@@ -97,18 +97,24 @@ def stage_rows(
             Bs.append(terms.b)
             los.append(-tm - terms.c)
             his.append(tm - terms.c)
-    # velocity inside the interval: x + 2 f Δ u <= xvel(f)
+    # velocity inside the interval: x + 2 f Δ u <= xvel(f), the fractions
+    # where some stage has a finite bound (an all-inf column cuts nothing)
     k = xvel_mid.shape[1]
     fr = np.arange(1, k + 1) / (k + 1)
-    As.append(2 * delta[:, None] * fr[None, :])
-    Bs.append(np.ones((delta.size, k)))
-    los.append(np.full((delta.size, k), -np.inf))
-    his.append(xvel_mid)
+    vcols = np.isfinite(xvel_mid).any(axis=0)
+    if vcols.any():
+        fr, vmid = fr[vcols], xvel_mid[:, vcols]
+        As.append(2 * delta[:, None] * fr[None, :])
+        Bs.append(np.ones(vmid.shape))
+        los.append(np.full(vmid.shape, -np.inf))
+        his.append(vmid)
     A = np.concatenate(As, axis=1)
     B = np.concatenate(Bs, axis=1)
     lo = np.concatenate(los, axis=1)
     hi = np.concatenate(his, axis=1)
     keep = np.isfinite(lo).any(axis=0) | np.isfinite(hi).any(axis=0)
+    if keep.all():
+        return StageRows(A, B, lo, hi)
     return StageRows(A[:, keep], B[:, keep], lo[:, keep], hi[:, keep])
 
 
@@ -250,7 +256,9 @@ def _compact(
     count = keep.sum(axis=1)
     width = max(int(count.max(initial=0)), 1)
     rows, cols = np.nonzero(keep)
-    pos = (np.cumsum(keep, axis=1) - 1)[rows, cols]
+    # place of each kept line in its row: its rank among the row's kept lines
+    first = np.cumsum(count) - count
+    pos = np.arange(rows.size) - np.repeat(first, count)
     out_i = np.full((m, width), neutral)
     out_s = np.zeros((m, width))
     out_i[rows, pos] = icpt[rows, cols]
