@@ -16,7 +16,7 @@ from typing import Any
 
 import numpy as np
 from numpy.typing import NDArray
-from scipy.linalg import solve_banded
+from scipy.linalg.lapack import dgtsv
 
 from robots.errors import InvalidArgument
 from robots.validation import as_array
@@ -108,8 +108,9 @@ def clamped_coeffs(knots: Array, W: Array) -> Array:
     The knot slopes ``d_k`` solve the tridiagonal system ``h_k d_{k−1} + 2 (h_{k−1}
     + h_k) d_k + h_{k−1} d_{k+1} = 3 (h_k δ_{k−1} + h_{k−1} δ_k)`` (``h_k`` the
     piece lengths, ``δ_k`` the chord slopes; the system of
-    ``scipy.interpolate.CubicSpline(..., bc_type="clamped")``), solved banded by
-    ``scipy.linalg.solve_banded``; then ``c_2 = (3 δ_k − 2 d_k − d_{k+1}) / h_k``
+    ``scipy.interpolate.CubicSpline(..., bc_type="clamped")``), solved by
+    LAPACK's tridiagonal ``gtsv`` (what ``scipy.linalg.solve_banded`` calls for
+    it); then ``c_2 = (3 δ_k − 2 d_k − d_{k+1}) / h_k``
     and ``c_3 = (d_k + d_{k+1} − 2 δ_k) / h_k²``.
     """
     h = np.diff(knots)[:, None]
@@ -117,12 +118,18 @@ def clamped_coeffs(knots: Array, W: Array) -> Array:
     m = W.shape[0]
     d = np.zeros_like(W)
     if m > 2:
-        ab = np.zeros((3, m - 2))
-        ab[0, 1:] = h[: m - 3, 0]  # superdiagonal: h_{k-1} multiplies d_{k+1}
-        ab[1] = 2.0 * (h[:-1, 0] + h[1:, 0])
-        ab[2, :-1] = h[2:, 0]  # subdiagonal: h_k multiplies d_{k-1}
         rhs = 3.0 * (h[1:] * delta[:-1] + h[:-1] * delta[1:])
-        d[1:-1] = solve_banded((1, 1), ab, rhs, check_finite=False)
+        # LAPACK gtsv, the routine solve_banded((1, 1), ...) calls, without
+        # its checks: sub-diagonal h_k multiplies d_{k-1}, super-diagonal
+        # h_{k-1} multiplies d_{k+1} (strictly diagonally dominant: never singular)
+        diag = 2.0 * (h[:-1, 0] + h[1:, 0])
+        if m == 3:  # one unknown (gtsv wants off-diagonals of length >= 1)
+            d[1] = rhs[0] / diag[0]
+        else:
+            sol = dgtsv(h[2:, 0], diag, h[: m - 3, 0], rhs)
+            if sol[4] != 0:
+                raise np.linalg.LinAlgError(f"spline system: gtsv info {sol[4]}")
+            d[1:-1] = sol[3]
     c = np.empty((m - 1, 4, W.shape[1]))
     c[:, 0] = W[:-1]
     c[:, 1] = d[:-1]

@@ -97,8 +97,8 @@ def _times(s: Array, x: Array) -> Array:
 class _PathSamples:
     """Path derivatives on the grid, at the stage fractions and inside intervals."""
 
-    q: Array  # (N+1, n) at the grid points
-    dq: Array
+    q: Array  # (N+1, n) at the grid points (with torque limits only)
+    dq: Array  # (N+1, n) q′ at the grid points
     pts: list[tuple[Array, Array]]  # (q′, q″) at ACC_FRACS, (N, n) each
     dqv: Array  # (N, len(VFRACS), n): q′ where velocity is imposed
     terms: TorqueTerms | None  # torque terms at the grid points
@@ -112,13 +112,18 @@ def _sample(s: Array, checker: Checker, dyn: BatchDynamics | None) -> _PathSampl
     :data:`VFRACS`, in one vectorised evaluation (q only with torque limits:
     the torque check's interior points).
     """
-    q, dq, ddq = checker.path.evaluate(s)
     assert ACC_FRACS == (0.0, 1.0) and np.array_equal(VFRACS, [0.25, 0.5, 0.75])
-    _, dqf, ddqf = checker.path_at_fractions(
+    qf, dqf, ddqf = checker.path_at_fractions(
         np.array([0.0, 0.25, 0.5, 0.75, 1.0]), with_q=dyn is not None
     )
+    # the grid points: f = 0 of each interval is the spline at s_i on the piece
+    # JointPath.evaluate picks (the same values), the last point evaluated
+    end = checker.path.evaluate(s[-1:])
+    dq = np.concatenate([dqf[:, 0], end[1]])
+    q = np.concatenate([qf[:, 0], end[0]]) if dyn is not None else qf
     terms = tau_pts = None
     if dyn is not None:
+        ddq = np.concatenate([ddqf[:, 0], end[2]])
         terms = dyn.path_terms(q, dq, ddq)
         tau_pts = [terms.rows(slice(0, -1)), terms.rows(slice(1, None))]
     return _PathSamples(

@@ -310,42 +310,22 @@ def _pair_bounds(
 ) -> tuple[Array, Array]:
     """Stage-only feasible ``x`` from all (lower k, upper m) pairs.
 
-    Each pair needs ``(sl_k − su_m) x ≤ iu_m − il_k``.
+    Each pair needs ``(sl_k − su_m) x ≤ iu_m − il_k``: an upper bound on x where
+    ``sl_k > su_m``, a lower one where ``sl_k < su_m``, nothing (or, when
+    ``iu_m < il_k``, no x at all) where they are equal. NaN quotients (none
+    arise from finite slopes and neutral ∓inf intercepts) are ignored.
     """
+    m = il.shape[0]
     d = sl[:, :, None] - su[:, None, :]
     r = iu[:, None, :] - il[:, :, None]
-    ub = np.where(d > 0, r / np.where(d > 0, d, 1.0), _INF)
-    lb = np.where(d < 0, r / np.where(d < 0, d, 1.0), -_INF)
-    ub = np.where((d == 0) & (r < 0), -_INF, ub)
-    ub = np.where(np.isnan(ub), _INF, ub)
-    lb = np.where(np.isnan(lb), -_INF, lb)
-    m = lb.shape[0]
-    sxlo = np.maximum(row_max(lb.reshape(m, -1), -_INF), xlo)
-    sxhi = np.minimum(row_min(ub.reshape(m, -1), _INF), xhi)
-    return sxlo, sxhi
-
-
-def _stage_bounds(
-    il: Array, sl: Array, iu: Array, su: Array, xlo: Array, xhi: Array, k: int = 3
-) -> tuple[Array, Array]:
-    """:func:`_pair_bounds` with the rows of at most ``k`` lines a side done narrow.
-
-    The lines of a row come first (:func:`prune` compacts them); the padding
-    lines are neutral, so dropping them changes nothing.
-    """
-    if il.shape[1] <= k and iu.shape[1] <= k:
-        return _pair_bounds(il, sl, iu, su, xlo, xhi)
-    narrow = (np.isfinite(il[:, k:]).sum(axis=1) == 0) & (
-        np.isfinite(iu[:, k:]).sum(axis=1) == 0
-    )
-    sxlo = np.empty(il.shape[0])
-    sxhi = np.empty(il.shape[0])
-    for rows, w in ((narrow, k), (~narrow, None)):
-        if rows.any():
-            c = slice(0, w)
-            sxlo[rows], sxhi[rows] = _pair_bounds(
-                il[rows, c], sl[rows, c], iu[rows, c], su[rows, c], xlo[rows], xhi[rows]
-            )
+    q = r / d
+    ub = np.where(d > 0, q, _INF)
+    np.copyto(ub, -_INF, where=(d == 0) & (r < 0))
+    lb = np.where(d < 0, q, -_INF)
+    top = np.fmin.reduce(np.asfortranarray(ub.reshape(m, -1)), axis=1)
+    bot = np.fmax.reduce(np.asfortranarray(lb.reshape(m, -1)), axis=1)
+    sxlo = np.maximum(np.fmax(bot, -_INF), xlo)
+    sxhi = np.minimum(np.fmin(top, _INF), xhi)
     return sxlo, sxhi
 
 
@@ -450,7 +430,7 @@ class Stages:
             x1 = np.where(x1 < x0, x0, x1)
             il, sl = prune(il, slope, x0, x1, lower=True)
             iu, su = prune(iu, slope, x0, x1, lower=False)
-            sxlo, sxhi = _stage_bounds(il, sl, iu, su, xlo, xhi)
+            sxlo, sxhi = _pair_bounds(il, sl, iu, su, xlo, xhi)
             # backward: new upper line u <= (y_hi - x) h against the lower lines
             d1 = sl + h
             fin_l = np.isfinite(il)
