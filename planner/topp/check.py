@@ -88,24 +88,31 @@ def interval_polys(
 
     ``piece``: the spline piece of each interval when already known.
     """
-    delta = np.diff(s)[:, None]
     if piece is None:
         piece = path.piece(0.5 * (s[:-1] + s[1:]))
-    c = path.coeffs[piece]
     d0 = (s[:-1] - path.knots[piece])[:, None]
+    return _polys(path.coeffs[piece], d0, np.diff(s)[:, None])
+
+
+def _polys(c: Array, d0: Array, delta: Array) -> IntervalPolys:
+    """:func:`interval_polys` from the pieces' coefficients and offsets, (N, 1)."""
     c1, c2, c3 = c[:, 1], c[:, 2], c[:, 3]
     a0 = c1 + d0 * (2 * c2 + 3 * c3 * d0)
-    a1 = (2 * c2 + 6 * c3 * d0) * delta
-    a2 = 3 * c3 * delta**2
     b0 = 2 * c2 + 6 * c3 * d0
+    a1 = b0 * delta
+    a2 = 3 * c3 * delta**2
     b1 = 6 * c3 * delta
     return IntervalPolys(a0, a1, a2, b0, b1)
 
 
 def quad_absmax(k0: Array, k1: Array, k2: Array) -> Array:
     """Max over f ∈ [0, 1] of |k0 + k1 f + k2 f²| (elementwise)."""
+    nz = k2 != 0
     with np.errstate(divide="ignore", invalid="ignore"):
-        fv = np.where(k2 != 0, -k1 / (2 * np.where(k2 != 0, k2, 1.0)), 0.0)
+        if nz.all():
+            fv = -k1 / (2 * k2)
+        else:
+            fv = np.where(nz, -k1 / (2 * np.where(nz, k2, 1.0)), 0.0)
     fv = np.minimum(np.maximum(fv, 0.0), 1.0)
     return np.maximum.reduce(
         [np.abs(k0), np.abs(k0 + k1 + k2), np.abs(k0 + fv * (k1 + fv * k2))]
@@ -122,10 +129,15 @@ def _velocity_sq_max(p: IntervalPolys, chi0: Array, chi1: Array) -> Array:
     with np.errstate(divide="ignore", invalid="ignore"):
         disc = np.sqrt(np.maximum(B * B - 4 * A * C, 0.0))
         lin = np.abs(A) <= 1e-14 * (np.abs(B) + np.abs(C) + 1e-300)
-        r_lin = np.where(B != 0, -C / np.where(B != 0, B, 1.0), 0.0)
-        den = np.where(lin, 1.0, 2 * A)
-        r1 = np.where(lin, r_lin, (-B + disc) / den)
-        r2 = np.where(lin, r_lin, (-B - disc) / den)
+        if lin.any():  # a (near-)linear equation somewhere: its root there
+            r_lin = np.where(B != 0, -C / np.where(B != 0, B, 1.0), 0.0)
+            den = np.where(lin, 1.0, 2 * A)
+            r1 = np.where(lin, r_lin, (-B + disc) / den)
+            r2 = np.where(lin, r_lin, (-B - disc) / den)
+        else:
+            den = 2 * A
+            r1 = (-B + disc) / den
+            r2 = (-B - disc) / den
 
     def g(f: Array) -> Array:
         qp = a0 + f * (a1 + f * a2)
@@ -257,12 +269,12 @@ class Checker:
         self.vel, self.acc, self.tau, self.dynamics = vel, acc, tau, dynamics
         self.delta = np.diff(s)[:, None]
         self._piece = path.piece(0.5 * (s[:-1] + s[1:]))
-        self.polys = interval_polys(path, s, self._piece)
+        self._d0 = s[:-1] - path.knots[self._piece]
+        self._coeffs = path.coeffs[self._piece]
+        self.polys = _polys(self._coeffs, self._d0[:, None], self.delta)
         self.acc_fin = np.isfinite(acc)
         self.vel_fin = np.isfinite(vel)
         self.terms = terms
-        self._d0 = s[:-1] - path.knots[self._piece]
-        self._coeffs = path.coeffs[self._piece]
         self._inner: tuple[Array, Array, Array] | None = None
 
     def _path_at(self, idx: Array, f: Array) -> tuple[Array, Array, Array]:
