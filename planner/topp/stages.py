@@ -202,8 +202,8 @@ class LineSet:
         if a.shape[1] == 0:
             m = a.shape[0]
             return np.full((m, 1), fa), np.full((m, 1), fb), np.ones((m, 1), bool)
-        empty = ~mask.any(axis=1)
-        if empty.any():
+        empty = np.flatnonzero(np.asfortranarray(mask).sum(axis=1) == 0)
+        if empty.size:
             a = np.where(mask, a, fa)
             b = np.where(mask, b, fb)
             mask = mask.copy()
@@ -214,7 +214,8 @@ class LineSet:
         mask = self._mask
         self.a = self._a[mask].tolist()
         self.b = self._b[mask].tolist()
-        self.start = [0, *np.cumsum(mask.sum(axis=1)).tolist()]
+        count = np.asfortranarray(mask).sum(axis=1)
+        self.start = [0, *np.cumsum(count).tolist()]
 
     def replace(self, idx: Array, mask: Array, a: Array, b: Array) -> None:
         """Replace the lines of stages ``idx``."""
@@ -238,13 +239,13 @@ def _pareto_keep(v0: Array, v1: Array, finite: Array, bounded: Array) -> Array:
     superset of the non-dominated set is still exact for the passes).
     """
     order = np.argsort(-v0, axis=1)
-    v1s = np.take_along_axis(v1, order, axis=1)
+    rows = np.arange(v0.shape[0])[:, None]
+    v1s = v1[rows, order]
     before = np.empty_like(v1s)
     before[:, 0] = -np.inf
     np.maximum.accumulate(v1s[:, :-1], axis=1, out=before[:, 1:])
-    dom_sorted = before >= v1s
-    dominated = np.empty_like(dom_sorted)
-    np.put_along_axis(dominated, order, dom_sorted, axis=1)
+    dominated = np.empty(v1s.shape, dtype=bool)
+    dominated[rows, order] = before >= v1s
     return finite & ~(dominated & bounded[:, None])
 
 
