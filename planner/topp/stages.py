@@ -177,7 +177,8 @@ def implied_rows(xvel: Array, xvel_mid: Array) -> Array:
         chord = (1.0 - fr) * top[:-1, None] + fr * top[1:, None]
         # the slack absorbs the rounding of followable's scaling (an ulp; the
         # continuous check measures the velocity exactly, far below tol)
-        implied = (chord <= xvel_mid * (1.0 + IMPLIED_SLACK)).all(axis=1)
+        ok = chord <= xvel_mid * (1.0 + IMPLIED_SLACK)
+        implied = np.asfortranarray(ok).all(axis=1)
     return np.where(implied[:, None], _INF, xvel_mid)
 
 
@@ -254,7 +255,7 @@ def _compact(
 ) -> tuple[Array, Array]:
     """Kept lines of each row first (in index order), padded with neutral lines."""
     m = keep.shape[0]
-    count = keep.sum(axis=1)
+    count = np.asfortranarray(keep).sum(axis=1)
     width = max(int(count.max(initial=0)), 1)
     rows, cols = np.nonzero(keep)
     # place of each kept line in its row: its rank among the row's kept lines
@@ -449,7 +450,7 @@ class Stages:
             "shi": np.minimum(sxhi, xv).tolist(),
             "c2hi": c2hi.tolist(),
             "c2lo": c2lo.tolist(),
-            "has_lw1": lw1.any(axis=1).tolist(),
+            "has_lw1": np.asfortranarray(lw1).any(axis=1).tolist(),
         }
         lines = {
             "up1": (up1, a1, b1, (0.0, _INF)),
