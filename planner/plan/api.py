@@ -15,12 +15,16 @@ Phases (each timed in ``metadata["plan"]["time"]``):
    checks; then every kept segment is certified (collision and σ_min), where
    one fails the path's own segments are, and a refuted one is replaced by a
    certified sub-search.
-4. **smoothing** — certified random shortcuts and a certified greedy pass.
+4. **smoothing** — random shortcuts and a greedy pass accepted on the lazy
+   checks; the segments they add stay pending, each remembering the piece of
+   path it replaced (:mod:`planner.plan.deferred`).
 5. **timing** — :func:`planner.through` (time-optimal along the spline through
    the waypoints; velocity, acceleration and torque limits, the torques of the
    scene's payload robot when something is attached).
-6. **verification** — the timed trajectory is checked (:mod:`planner.plan.verify`)
-   and, where it fails, the waypoints are refined and the motion retimed.
+6. **verification** — the spline the timed trajectory follows is certified
+   (:mod:`planner.plan.verify`); where it fails, the pending segments there
+   are certified (a refuted one replaced by the piece it had replaced) and the
+   waypoints refined.
 """
 
 from __future__ import annotations
@@ -33,14 +37,10 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from robots.errors import InvalidArgument
 from robots.singularity import SINGULAR_THRESHOLD
-from robots.validation import as_scalar, as_transform, as_vector
 
 from ..errors import (
     AspectCrossingRefused,
-    EndpointInCollision,
-    EndpointNearSingularity,
     NoPathFound,
     PlanningError,
     SingularityWarning,
@@ -49,9 +49,11 @@ from ..limits import Limits
 from ..through import through
 from ..trajectory import Trajectory
 from .aspects import Aspects, sign_rows
+from .deferred import PendingPath, deferred_smoothing
 from .goal import choose_goal
-from .search import check_planner, search
-from .smoothing import greedy, greedy_indices, random_shortcuts
+from .inputs import check_end, check_inputs
+from .search import search
+from .smoothing import greedy_indices
 from .validity import SEARCH_RATE_FACTOR, Validity
 from .verify import Verdict, refine, verify
 
@@ -71,84 +73,6 @@ REPAIR_BUDGET = 0.5
 STEP_CANDIDATES = 3
 #: TOPP grid intervals of the timing (``planner.through``'s ``n_grid``).
 N_GRID = 200
-
-
-def _check_inputs(
-    robot: Any, q_start: Any, goal: Any, scene: Any, opts: dict[str, Any]
-) -> tuple[Array, Array, bool]:
-    n = robot.n
-    if getattr(scene, "base_robot", None) is not robot:
-        raise InvalidArgument(
-            "scene: must be a robots.Scene built for this robot (Scene(robot))",
-            argument="scene",
-        )
-    for attr in ("in_collision", "check_motion", "distance", "collisions"):
-        if not callable(getattr(scene, attr, None)):
-            raise InvalidArgument(
-                f"scene must be a robots.Scene (no {attr}()), got "
-                f"{type(scene).__name__}",
-                argument="scene",
-            )
-    qs = as_vector(q_start, n, "q_start")
-    g = np.asarray(goal, dtype=float) if not isinstance(goal, str) else None
-    if g is not None and g.shape == (4, 4):
-        g, is_pose = as_transform(goal, "goal"), True
-    elif g is not None and g.shape == (n,):
-        g, is_pose = as_vector(goal, n, "goal"), False
-    else:
-        raise InvalidArgument(
-            f"goal must be a configuration of shape ({n},) or a 4x4 tool pose, got "
-            f"{goal!r:.60}",
-            argument="goal",
-        )
-    check_planner(opts["planner"])
-    as_scalar(opts["time_budget"], "time_budget", positive=True)
-    as_scalar(opts["clearance"], "clearance", nonnegative=True)
-    if opts["cross"] not in ("allow", "refuse"):
-        raise InvalidArgument(
-            f"cross must be 'allow' or 'refuse', got {opts['cross']!r}",
-            argument="cross",
-        )
-    seed = opts["seed"]
-    if seed is not None and (isinstance(seed, bool) or not isinstance(seed, int)):
-        raise InvalidArgument(
-            f"seed must be an integer or None, got {seed!r}", argument="seed"
-        )
-    if opts["limits"] is not None and not isinstance(opts["limits"], Limits):
-        raise InvalidArgument(
-            f"limits must be a planner.Limits or None, got {opts['limits']!r}",
-            argument="limits",
-        )
-    return qs, g, is_pose
-
-
-def _check_end(robot: Any, q: Array, which: str, validity: Validity) -> None:
-    if not robot.within_limits(q):
-        raise InvalidArgument(
-            f"{'q_start' if which == 'start' else 'goal'} is outside robot.qlim: {q}",
-            argument="q_start" if which == "start" else "goal",
-        )
-    pairs = validity.scene.collisions(q)
-    if pairs:
-        named = ", ".join(f"{a} - {b}" for a, b in pairs)
-        raise EndpointInCollision(
-            f"{which} configuration is in collision: {named}",
-            which=which,
-            pairs=list(pairs),
-            q=q,
-        )
-    sigma = validity.sigma(q)
-    if sigma < validity.clearance:
-        kind = robot.singularity(q, threshold=max(validity.clearance, 1e-12)).kind
-        raise EndpointNearSingularity(
-            f"{which} configuration has sigma_min {sigma:.3g} < clearance "
-            f"{validity.clearance:g} (kind: {kind or 'unknown'})",
-            which=which,
-            sigma_min=sigma,
-            clearance=validity.clearance,
-            kind=kind,
-            q=q,
-        )
 
 
 def _payload_robot(scene: Any, robot: Any) -> Any:
@@ -178,14 +102,17 @@ class _Plan:
     def timed(self, name: str, t: float) -> None:
         self.phase[name] = self.phase.get(name, 0.0) + time.perf_counter() - t
 
-    def leg(self, qa: Array, qb: Array, seed: int | None, cap: float = np.inf) -> Array:
-        """Search one leg (direct segment or OMPL), shorten it, certify it.
+    def leg(
+        self, qa: Array, qb: Array, seed: int | None, cap: float = np.inf
+    ) -> PendingPath:
+        """Search one leg (direct segment or OMPL), certify it, shorten it.
 
         Lazy first: the search and its greedy shortcut accept motions on the
         sampled pre-check (and the σ walk with the scaled bound); then the
         path is certified segment by segment (:meth:`_repair`; a path that
         cannot be repaired is replaced by a certified search from the start),
-        and shortened by certified random shortcuts.
+        and shortened by shortcuts left pending
+        (:func:`planner.plan.deferred.deferred_smoothing`).
         """
         t = time.perf_counter()
         clear = self.base.clearance
@@ -223,11 +150,12 @@ class _Plan:
             )
         t = time.perf_counter()
         W = res.waypoints
+        path = PendingPath.of(W)
         if not res.direct and W.shape[0] > 2:
             rng = np.random.default_rng(seed)
-            W = greedy(random_shortcuts(W, v, rng, deadline=self.deadline), v)
+            path = deferred_smoothing(W, lazy, v, rng, deadline=self.deadline)
         self.timed("smoothing", t)
-        return W
+        return path
 
     def _repair(
         self, W: Array, keep: list[int], v: Validity, seed: int | None
@@ -303,7 +231,7 @@ def _chains(P: _Plan, qs: Array, qg: Array, rng: np.random.Generator) -> Any:
 
 def _legs(
     P: _Plan, qs: Array, qg: Array, kinds: list[str], rng: np.random.Generator
-) -> tuple[list[Array], int]:
+) -> tuple[list[PendingPath], int]:
     """Plan the legs (and crossings); return their waypoints and the crossing count.
 
     With crossings, each candidate chain gets legs searched with at most
@@ -337,18 +265,47 @@ def _legs(
     )
 
 
+def _resolve_near(path: PendingPath, relax: Array, k: int) -> Array | None:
+    """Resolve the pending segments k − 1 .. k + 1 (the ones refine splits).
+
+    Returns the new relax flags when a refuted one was replaced by its
+    fallback (the path changed: verify again), else None (all certified).
+    """
+    for j in range(min(k + 1, len(path.pend) - 1), max(k - 1, 0) - 1, -1):
+        m = len(path.pend)
+        if not path.resolve(j):
+            grown = len(path.pend) - m  # segment j became 1 + grown segments
+            return np.concatenate([relax[:j], [relax[j]] * (1 + grown), relax[j + 1 :]])
+    return None
+
+
 def _verify_and_time(
-    P: _Plan, W: Array, relax: Array, want: dict[str, int] | None
+    P: _Plan, path: PendingPath, relax: Array, want: dict[str, int] | None
 ) -> tuple[Trajectory, Verdict, int, Array, Array]:
-    """Certify the spline through W (refining W where needed), then time it."""
+    """Certify the spline through the path (refining it where needed), time it.
+
+    The verification certifies the curve itself, so the path's pending
+    segments (:mod:`planner.plan.deferred`) are resolved only next to where it
+    fails, before that piece is refined.
+    """
     rounds = 0
     for rounds in range(MAX_REFINE + 1):  # noqa: B007 - reported after the loop
-        t = time.perf_counter()
-        verdict = verify(W, P.base, P.aspects, relax, want)
-        P.timed("verification", t)
+        while True:
+            t = time.perf_counter()
+            verdict = verify(path.V, P.base, P.aspects, relax, want)
+            P.timed("verification", t)
+            k = verdict.segment or 0
+            spliced = None if verdict.ok else _resolve_near(path, relax, k)
+            if spliced is None:
+                break
+            relax = spliced
         if verdict.ok:
             break
-        W, relax = refine(W, relax, verdict.segment or 0)
+        W, relax = refine(path.V, relax, k)
+        pend: list[PendingPath | None] = []
+        for j, p in enumerate(path.pend):  # split segments were resolved: certified
+            pend += [None, None] if abs(j - k) <= 1 else [p]
+        path = PendingPath(W, pend)
     else:
         raise PlanningError(
             f"the spline through the waypoints failed verification ({verdict.reason} "
@@ -356,6 +313,7 @@ def _verify_and_time(
             "refinements",
             reason=verdict.reason,
         )
+    W = path.V
     t = time.perf_counter()
     traj = through(
         _payload_robot(P.scene, P.robot),
@@ -458,17 +416,17 @@ def plan(
         seed=seed,
         limits=limits,
     )
-    qs, g, is_pose = _check_inputs(robot, q_start, goal, scene, opts)
+    qs, g, is_pose = check_inputs(robot, q_start, goal, scene, opts)
     P = _Plan(robot, scene, float(clearance), opts)
     rng = np.random.default_rng(seed)
     t = time.perf_counter()
-    _check_end(robot, qs, "start", P.base)
+    check_end(robot, qs, "start", P.base)
     goal_report = None
     if is_pose:
         qg, goal_report = choose_goal(robot, g, qs, P.base, P.aspects, rng)
     else:
         qg = g
-    _check_end(robot, qg, "goal", P.base)
+    check_end(robot, qg, "goal", P.base)
     P.timed("goal", t)
     kinds = [] if P.aspects is None else P.aspects.differing(qs, qg)
     if kinds and cross == "refuse":
@@ -479,12 +437,12 @@ def plan(
             kinds=kinds,
         )
     parts, _ = _legs(P, qs, qg, kinds, rng)
-    W = np.vstack(parts)
-    relax = np.zeros(W.shape[0] - 1, dtype=bool)
-    for i in np.cumsum([p.shape[0] for p in parts[:-1]]):
+    path = PendingPath.join(parts)
+    relax = np.zeros(path.V.shape[0] - 1, dtype=bool)
+    for i in np.cumsum([p.V.shape[0] for p in parts[:-1]]):
         relax[i - 1] = True  # the segment from one leg's end to the next's start
     want = None if P.aspects is None else {k: int(k in kinds) for k in P.aspects.kinds}
-    traj, verdict, rounds, W, relax = _verify_and_time(P, W, relax, want)
+    traj, verdict, rounds, W, relax = _verify_and_time(P, path, relax, want)
     crossings = _crossing_report(P, traj, relax)
     P.phase["total"] = time.perf_counter() - P.t0
     meta = {
