@@ -17,19 +17,19 @@ from numpy.typing import NDArray
 Array = NDArray[np.float64]
 
 
+def _row_reduce(a: Array, op: np.ufunc, initial: float | None) -> Array:
+    if initial is None:
+        return op.reduce(np.asfortranarray(a), axis=1)
+    if a.shape[1] == 0:
+        return np.full(a.shape[0], initial)
+    return op(op.reduce(np.asfortranarray(a), axis=1), initial)
+
+
 def row_max(a: Array, initial: float | None = None) -> Array:
     """``a.max(axis=1)`` (with ``initial`` when given) of a 2-D array, (m,)."""
-    if initial is not None:
-        if a.shape[1] == 0:
-            return np.full(a.shape[0], initial)
-        return np.maximum(np.asfortranarray(a).max(axis=1), initial)
-    return np.asfortranarray(a).max(axis=1)
+    return _row_reduce(a, np.maximum, initial)
 
 
 def row_min(a: Array, initial: float | None = None) -> Array:
     """``a.min(axis=1)`` (with ``initial`` when given) of a 2-D array, (m,)."""
-    if initial is not None:
-        if a.shape[1] == 0:
-            return np.full(a.shape[0], initial)
-        return np.minimum(np.asfortranarray(a).min(axis=1), initial)
-    return np.asfortranarray(a).min(axis=1)
+    return _row_reduce(a, np.minimum, initial)
