@@ -23,6 +23,8 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
+from .rows import row_max, row_min
+
 Array = NDArray[np.float64]
 
 #: fractions of each interval where acceleration and torque are imposed
@@ -95,18 +97,24 @@ def stage_rows(
             Bs.append(terms.b)
             los.append(-tm - terms.c)
             his.append(tm - terms.c)
-    # velocity inside the interval: x + 2 f Δ u <= xvel(f)
+    # velocity inside the interval: x + 2 f Δ u <= xvel(f), the fractions
+    # where some stage has a finite bound (an all-inf column cuts nothing)
     k = xvel_mid.shape[1]
     fr = np.arange(1, k + 1) / (k + 1)
-    As.append(2 * delta[:, None] * fr[None, :])
-    Bs.append(np.ones((delta.size, k)))
-    los.append(np.full((delta.size, k), -np.inf))
-    his.append(xvel_mid)
+    vcols = np.isfinite(xvel_mid).any(axis=0)
+    if vcols.any():
+        fr, vmid = fr[vcols], xvel_mid[:, vcols]
+        As.append(2 * delta[:, None] * fr[None, :])
+        Bs.append(np.ones(vmid.shape))
+        los.append(np.full(vmid.shape, -np.inf))
+        his.append(vmid)
     A = np.concatenate(As, axis=1)
     B = np.concatenate(Bs, axis=1)
     lo = np.concatenate(los, axis=1)
     hi = np.concatenate(his, axis=1)
     keep = np.isfinite(lo).any(axis=0) | np.isfinite(hi).any(axis=0)
+    if keep.all():
+        return StageRows(A, B, lo, hi)
     return StageRows(A[:, keep], B[:, keep], lo[:, keep], hi[:, keep])
 
 
@@ -114,7 +122,7 @@ def xvel_bound(dq: Array, vel: Array, scale: Array) -> Array:
     """Velocity bound on ``x = ṡ²``: ``min_j (v_j scale / |q′_j|)²``, (m,)."""
     with np.errstate(divide="ignore", over="ignore"):
         ratio = (vel[None, :] * scale[:, None]) / np.abs(dq)
-        return np.min(ratio, axis=1) ** 2
+        return row_min(ratio) ** 2
 
 
 def followable(xvel: Array, xvel_mid: Array) -> Array:
@@ -139,9 +147,7 @@ def followable(xvel: Array, xvel_mid: Array) -> Array:
     x1 = xvel[1:, None]
     with np.errstate(invalid="ignore", divide="ignore"):
         chord = (1.0 - fr) * x0 + fr * x1
-        c = np.where(np.isfinite(chord) & (chord > 0), xvel_mid / chord, 1.0).min(
-            axis=1
-        )
+        c = row_min(np.where(np.isfinite(chord) & (chord > 0), xvel_mid / chord, 1.0))
     # where the bound varies by a large factor within one interval (next to
     # q′ = 0, e.g. at the path ends) the motion is far below it anyway: leave it
     c = np.where(c < 0.5, 1.0, np.minimum(c, 1.0))
@@ -171,7 +177,8 @@ def implied_rows(xvel: Array, xvel_mid: Array) -> Array:
         chord = (1.0 - fr) * top[:-1, None] + fr * top[1:, None]
         # the slack absorbs the rounding of followable's scaling (an ulp; the
         # continuous check measures the velocity exactly, far below tol)
-        implied = (chord <= xvel_mid * (1.0 + IMPLIED_SLACK)).all(axis=1)
+        ok = chord <= xvel_mid * (1.0 + IMPLIED_SLACK)
+        implied = np.asfortranarray(ok).all(axis=1)
     return np.where(implied[:, None], _INF, xvel_mid)
 
 
@@ -196,8 +203,8 @@ class LineSet:
         if a.shape[1] == 0:
             m = a.shape[0]
             return np.full((m, 1), fa), np.full((m, 1), fb), np.ones((m, 1), bool)
-        empty = ~mask.any(axis=1)
-        if empty.any():
+        empty = np.flatnonzero(np.asfortranarray(mask).sum(axis=1) == 0)
+        if empty.size:
             a = np.where(mask, a, fa)
             b = np.where(mask, b, fb)
             mask = mask.copy()
@@ -208,7 +215,8 @@ class LineSet:
         mask = self._mask
         self.a = self._a[mask].tolist()
         self.b = self._b[mask].tolist()
-        self.start = [0, *np.cumsum(mask.sum(axis=1)).tolist()]
+        count = np.asfortranarray(mask).sum(axis=1)
+        self.start = [0, *np.cumsum(count).tolist()]
 
     def replace(self, idx: Array, mask: Array, a: Array, b: Array) -> None:
         """Replace the lines of stages ``idx``."""
@@ -232,13 +240,13 @@ def _pareto_keep(v0: Array, v1: Array, finite: Array, bounded: Array) -> Array:
     superset of the non-dominated set is still exact for the passes).
     """
     order = np.argsort(-v0, axis=1)
-    v1s = np.take_along_axis(v1, order, axis=1)
+    rows = np.arange(v0.shape[0])[:, None]
+    v1s = v1[rows, order]
     before = np.empty_like(v1s)
     before[:, 0] = -np.inf
     np.maximum.accumulate(v1s[:, :-1], axis=1, out=before[:, 1:])
-    dom_sorted = before >= v1s
-    dominated = np.empty_like(dom_sorted)
-    np.put_along_axis(dominated, order, dom_sorted, axis=1)
+    dominated = np.empty(v1s.shape, dtype=bool)
+    dominated[rows, order] = before >= v1s
     return finite & ~(dominated & bounded[:, None])
 
 
@@ -247,10 +255,12 @@ def _compact(
 ) -> tuple[Array, Array]:
     """Kept lines of each row first (in index order), padded with neutral lines."""
     m = keep.shape[0]
-    count = keep.sum(axis=1)
+    count = np.asfortranarray(keep).sum(axis=1)
     width = max(int(count.max(initial=0)), 1)
     rows, cols = np.nonzero(keep)
-    pos = (np.cumsum(keep, axis=1) - 1)[rows, cols]
+    # place of each kept line in its row: its rank among the row's kept lines
+    first = np.cumsum(count) - count
+    pos = np.arange(rows.size) - np.repeat(first, count)
     out_i = np.full((m, width), neutral)
     out_s = np.zeros((m, width))
     out_i[rows, pos] = icpt[rows, cols]
@@ -302,41 +312,22 @@ def _pair_bounds(
 ) -> tuple[Array, Array]:
     """Stage-only feasible ``x`` from all (lower k, upper m) pairs.
 
-    Each pair needs ``(sl_k − su_m) x ≤ iu_m − il_k``.
+    Each pair needs ``(sl_k − su_m) x ≤ iu_m − il_k``: an upper bound on x where
+    ``sl_k > su_m``, a lower one where ``sl_k < su_m``, nothing (or, when
+    ``iu_m < il_k``, no x at all) where they are equal. NaN quotients (none
+    arise from finite slopes and neutral ∓inf intercepts) are ignored.
     """
+    m = il.shape[0]
     d = sl[:, :, None] - su[:, None, :]
     r = iu[:, None, :] - il[:, :, None]
-    ub = np.where(d > 0, r / np.where(d > 0, d, 1.0), _INF)
-    lb = np.where(d < 0, r / np.where(d < 0, d, 1.0), -_INF)
-    ub = np.where((d == 0) & (r < 0), -_INF, ub)
-    ub = np.where(np.isnan(ub), _INF, ub)
-    lb = np.where(np.isnan(lb), -_INF, lb)
-    sxlo = np.maximum(lb.max(axis=(1, 2), initial=-_INF), xlo)
-    sxhi = np.minimum(ub.min(axis=(1, 2), initial=_INF), xhi)
-    return sxlo, sxhi
-
-
-def _stage_bounds(
-    il: Array, sl: Array, iu: Array, su: Array, xlo: Array, xhi: Array, k: int = 3
-) -> tuple[Array, Array]:
-    """:func:`_pair_bounds` with the rows of at most ``k`` lines a side done narrow.
-
-    The lines of a row come first (:func:`prune` compacts them); the padding
-    lines are neutral, so dropping them changes nothing.
-    """
-    if il.shape[1] <= k and iu.shape[1] <= k:
-        return _pair_bounds(il, sl, iu, su, xlo, xhi)
-    narrow = (np.isfinite(il[:, k:]).sum(axis=1) == 0) & (
-        np.isfinite(iu[:, k:]).sum(axis=1) == 0
-    )
-    sxlo = np.empty(il.shape[0])
-    sxhi = np.empty(il.shape[0])
-    for rows, w in ((narrow, k), (~narrow, None)):
-        if rows.any():
-            c = slice(0, w)
-            sxlo[rows], sxhi[rows] = _pair_bounds(
-                il[rows, c], sl[rows, c], iu[rows, c], su[rows, c], xlo[rows], xhi[rows]
-            )
+    q = r / d
+    ub = np.where(d > 0, q, _INF)
+    np.copyto(ub, -_INF, where=(d == 0) & (r < 0))
+    lb = np.where(d < 0, q, -_INF)
+    top = np.fmin.reduce(np.asfortranarray(ub.reshape(m, -1)), axis=1)
+    bot = np.fmax.reduce(np.asfortranarray(lb.reshape(m, -1)), axis=1)
+    sxlo = np.maximum(np.fmax(bot, -_INF), xlo)
+    sxhi = np.minimum(np.fmin(top, _INF), xhi)
     return sxlo, sxhi
 
 
@@ -366,11 +357,15 @@ class Stages:
         with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
             Ainv = np.where(zer, 0.0, 1.0 / np.where(zer, 1.0, A))
             slope = np.where(zer, 0.0, -B * Ainv)
-        bp = zer & (B > 0)
-        bn = zer & (B < 0)
-        self._pos, self._neg, self._Ainv, self._slope = pos, neg, Ainv, slope
-        self._bp, self._bn, self._b0 = bp, bn, zer & (B == 0)
-        self._Bs = np.where(bp | bn, B, 1.0)
+        self._pos, self._zer, self._Ainv, self._slope = pos, zer, Ainv, slope
+        # stages with x-only rows (A = 0): their bounds on x (none on most paths)
+        self._xrows = zer.any(axis=1)
+        self._any_x = bool(self._xrows.any())
+        if self._any_x:
+            bp = zer & (B > 0)
+            bn = zer & (B < 0)
+            self._bp, self._bn, self._b0 = bp, bn, zer & (B == 0)
+            self._Bs = np.where(bp | bn, B, 1.0)
         self._h = (0.5 / np.diff(s))[:, None]
         self.h = self._h[:, 0].tolist()
         self.slo, self.shi = [0.0] * N, [0.0] * N
@@ -395,19 +390,33 @@ class Stages:
     def _lines(
         self, sel: Any, lo: Array, hi: Array
     ) -> tuple[Array, Array, Array, Array]:
-        """Intercepts of the u-lines and the x-only bounds of the stages ``sel``."""
-        pos, neg, Ainv = self._pos[sel], self._neg[sel], self._Ainv[sel]
-        bp, bn, b0, Bs = self._bp[sel], self._bn[sel], self._b0[sel], self._Bs[sel]
-        iu = np.where(pos, hi * Ainv, np.where(neg, lo * Ainv, _INF))
-        il = np.where(pos, lo * Ainv, np.where(neg, hi * Ainv, -_INF))
-        iu = np.where(np.isnan(iu), _INF, iu)
-        il = np.where(np.isnan(il), -_INF, il)
-        # x-only rows: lo <= B x <= hi
-        xlo = np.where(bp, lo / Bs, np.where(bn, hi / Bs, -_INF))
-        xhi = np.where(bp, hi / Bs, np.where(bn, lo / Bs, _INF))
-        xhi = np.where(b0 & ((lo > 0) | (hi < 0)), -_INF, xhi)
-        xlo = np.where(np.isnan(xlo), -_INF, xlo).max(axis=1)
-        xhi = np.where(np.isnan(xhi), _INF, xhi).min(axis=1)
+        """Intercepts of the u-lines and the x-only bounds of the stages ``sel``.
+
+        A row with ``A > 0`` bounds u from below by ``lo / A`` and from above by
+        ``hi / A`` (swapped for ``A < 0``); a row with ``A = 0`` gives a neutral
+        line (``∓inf``) and bounds x alone.
+        """
+        pos, zer, Ainv = self._pos[sel], self._zer[sel], self._Ainv[sel]
+        iu = np.where(pos, hi, lo)
+        iu *= Ainv
+        il = np.where(pos, lo, hi)
+        il *= Ainv
+        m = il.shape[0]
+        xlo, xhi = np.full(m, -_INF), np.full(m, _INF)
+        xr = np.flatnonzero(self._xrows[sel]) if self._any_x else np.empty(0, int)
+        if xr.size == 0:
+            return il, iu, xlo, xhi
+        np.copyto(iu, _INF, where=zer)
+        np.copyto(il, -_INF, where=zer)
+        # x-only rows lo <= B x <= hi, on the stages that have any
+        g = xr if isinstance(sel, slice) else sel[xr]
+        bp, bn, b0, Bs = self._bp[g], self._bn[g], self._b0[g], self._Bs[g]
+        lo, hi = lo[xr], hi[xr]
+        xl = np.where(bp, lo / Bs, np.where(bn, hi / Bs, -_INF))
+        xh = np.where(bp, hi / Bs, np.where(bn, lo / Bs, _INF))
+        xh = np.where(b0 & ((lo > 0) | (hi < 0)), -_INF, xh)
+        xlo[xr] = row_max(np.where(np.isnan(xl), -_INF, xl))
+        xhi[xr] = row_min(np.where(np.isnan(xh), _INF, xh))
         return il, iu, xlo, xhi
 
     def update(self, lo: Array, hi: Array, xvel: Array, idx: Array | None) -> None:
@@ -423,7 +432,7 @@ class Stages:
             x1 = np.where(x1 < x0, x0, x1)
             il, sl = prune(il, slope, x0, x1, lower=True)
             iu, su = prune(iu, slope, x0, x1, lower=False)
-            sxlo, sxhi = _stage_bounds(il, sl, iu, su, xlo, xhi)
+            sxlo, sxhi = _pair_bounds(il, sl, iu, su, xlo, xhi)
             # backward: new upper line u <= (y_hi - x) h against the lower lines
             d1 = sl + h
             fin_l = np.isfinite(il)
@@ -434,14 +443,14 @@ class Stages:
             fin_u = np.isfinite(iu)
             a2, b2 = -h / d2, iu / d2
             up2, lw2 = fin_u & (d2 > 0), fin_u & (d2 < 0)
-            c2hi = np.where(up2, b2, _INF).min(axis=1, initial=_INF)
-            c2lo = np.where(lw2, b2, -_INF).max(axis=1, initial=-_INF)
+            c2hi = row_min(np.where(up2, b2, _INF), _INF)
+            c2lo = row_max(np.where(lw2, b2, -_INF), -_INF)
         new = {
             "slo": np.maximum(sxlo, 0.0).tolist(),
             "shi": np.minimum(sxhi, xv).tolist(),
             "c2hi": c2hi.tolist(),
             "c2lo": c2lo.tolist(),
-            "has_lw1": lw1.any(axis=1).tolist(),
+            "has_lw1": np.asfortranarray(lw1).any(axis=1).tolist(),
         }
         lines = {
             "up1": (up1, a1, b1, (0.0, _INF)),
