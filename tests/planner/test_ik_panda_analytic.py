@@ -157,3 +157,17 @@ def test_random_starts_are_answered_by_a_branch_within_tolerance(robot):
             exact += 1
             assert a.q[6] == q0[6] or a.q[6] in Q7_SAMPLES
     assert exact >= 70  # most far starts are answered by a closed-form branch
+
+
+def test_without_q0_the_branch_nearest_default_q_answers(robot):
+    rng = np.random.default_rng(31)
+    c = near_constants(robot)
+    lo, hi = robot.qlim[:, 0].tolist(), robot.qlim[:, 1].tolist()
+    for _ in range(50):
+        T = robot.fk(robot.random_q(rng))
+        res = ik(robot, T)
+        assert res.success and _in_limits(robot, res.q)
+        b = nearest_branch(robot, T, robot.default_q.tolist(), lo, hi, c)
+        if b is not None:  # the branch with q7 = default_q[6], checked by FK
+            np.testing.assert_array_equal(res.q, b)
+            assert res.iterations == 0 and res.q[6] == robot.default_q[6]
