@@ -171,3 +171,23 @@ def test_without_q0_the_branch_nearest_default_q_answers(robot):
         if b is not None:  # the branch with q7 = default_q[6], checked by FK
             np.testing.assert_array_equal(res.q, b)
             assert res.iterations == 0 and res.q[6] == robot.default_q[6]
+
+
+def test_base_and_tool_transforms_are_taken_into_account(robot):
+    rng = np.random.default_rng(41)
+    base = np.eye(4)
+    c, s = math.cos(0.7), math.sin(0.7)
+    base[:3, :3] = [[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]]
+    base[:3, 3] = (0.3, -0.2, 0.5)
+    tool = robot.tool.copy()
+    tool[:3, 3] += (0.01, 0.02, 0.05)
+    moved = from_dh(
+        robot.links, convention="modified", base=base, tool=tool, structure="panda"
+    )
+    for _ in range(100):
+        q = moved.random_q(rng)
+        T = moved.fk(q)
+        sols = panda_ik(moved, T, q[6])
+        assert min(_circ(s, q).max() for s in sols) <= 1e-6
+        for s in sols:
+            assert np.abs(moved.fk(s) - T).max() <= FK_ATOL
