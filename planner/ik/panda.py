@@ -49,7 +49,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from .analytic import _flange_target
+from .analytic import _flange_target, _is_identity
 
 Array = NDArray[np.float64]
 
@@ -88,6 +88,21 @@ def panda_dims(robot: Any) -> tuple[float, ...] | None:
     ):
         return None
     return (L[0].d, L[2].d, a4, L[4].d, L[6].a)
+
+
+def _flange(robot: Any, T: Array) -> Array:
+    """Return ``base⁻¹ T tool⁻¹`` (the tool's inverse as a rigid transform)."""
+    tool = robot.tool
+    if tool is None:
+        return _flange_target(robot, T)
+    R, p = tool[:3, :3], tool[:3, 3]
+    inv = np.eye(4)
+    inv[:3, :3] = R.T
+    inv[:3, 3] = -R.T.dot(p)
+    base = robot.base
+    if base is not None and not _is_identity(base):
+        T = np.linalg.solve(base, T)
+    return T.dot(inv)
 
 
 def _wrist(dims: tuple[float, ...], M: Array, th7: float) -> tuple[Any, ...]:
@@ -179,18 +194,61 @@ def panda_rows(
 ) -> list[list[float]]:
     """Return every DH-angle row (θ1..θ7) of flange target M for the given θ7.
 
-    ``ref1``: θ1 where the shoulder is singular (s2 = 0). Angles unwrapped.
+    ``ref1``: θ1 where the shoulder is singular (s2 = 0). Angles in (−π, π]
+    (θ7 as given).
     """
+    inf = [math.inf] * 7
+    return _limited(dims, [0.0] * 7, M, th7, [-x for x in inf], inf, ref1)
+
+
+def _turn(x: float, o: float, a: float, b: float) -> float | None:
+    """Joint value of DH angle x (offset o) in [a, b] by whole turns, else None."""
+    x = math.remainder(x - o, _TWO_PI)
+    if x < a:
+        x += _TWO_PI
+    elif x > b:
+        x -= _TWO_PI
+    return x if a <= x <= b else None
+
+
+def _limited(
+    dims: tuple[float, ...],
+    offs: list[float],
+    M: Array,
+    q7: float,
+    lo: list[float],
+    hi: list[float],
+    ref1: float | None = None,
+) -> list[list[float]]:
+    """The joint rows for joint-7 value q7 inside [lo, hi] (each joint by turns).
+
+    Joints are checked as soon as they are known (θ4, then θ5, θ6, then θ1–θ3),
+    so a rejected elbow or plane costs no further work. ``ref1``: θ1 at a
+    singular shoulder (default: the one of q1 = 0).
+    """
+    o0, o1, o2, o3, o4, o5, o6 = offs
+    th7 = q7 + o6
     v, x6, z6 = _wrist(dims, M, th7)
     L2 = v[0] * v[0] + v[1] * v[1] + v[2] * v[2]
     L = math.sqrt(L2)
-    rows = []
+    r1 = o0 if ref1 is None else ref1
+    out = []
     for th4 in _elbow(dims, L2):
+        j4 = _turn(th4, o3, lo[3], hi[3])
+        if j4 is None:
+            continue
         for x3, y3, z3 in _planes(dims, th4, v, L, z6):
-            th56 = _forearm(x3, y3, z3, th4, x6, z6)
-            for th123 in _shoulders(x3, z3, ref1):
-                rows.append([*th123, th4, *th56, th7])
-    return rows
+            th5, th6 = _forearm(x3, y3, z3, th4, x6, z6)
+            j5, j6 = _turn(th5, o4, lo[4], hi[4]), _turn(th6, o5, lo[5], hi[5])
+            if j5 is None or j6 is None:
+                continue
+            for th1, th2, th3 in _shoulders(x3, z3, r1):
+                j1 = _turn(th1, o0, lo[0], hi[0])
+                j2 = _turn(th2, o1, lo[1], hi[1])
+                j3 = _turn(th3, o2, lo[2], hi[2])
+                if j1 is not None and j2 is not None and j3 is not None:
+                    out.append([j1, j2, j3, j4, j5, j6, q7])
+    return out
 
 
 def _dist(x: float, r: float) -> float:
@@ -244,7 +302,7 @@ def panda_ik(robot: Any, T: Array, q7: float) -> list[Array]:
     if dims is None:
         return []
     lim = robot.qlim
-    M = _flange_target(robot, np.asarray(T, dtype=float))
+    M = _flange(robot, np.asarray(T, dtype=float))
     offs = [Lk.theta + Lk.offset for Lk in robot.links]
     return [
         np.array(q)
@@ -252,48 +310,26 @@ def panda_ik(robot: Any, T: Array, q7: float) -> list[Array]:
     ]
 
 
-def _limited(
-    dims: tuple[float, ...],
-    offs: list[float],
-    M: Array,
-    q7: float,
-    lo: list[float],
-    hi: list[float],
-) -> list[list[float]]:
-    """The joint rows of :func:`panda_rows` for q7, shifted by turns into [lo, hi]."""
-    out = []
-    for row in panda_rows(dims, M, q7 + offs[6], offs[0]):
-        q = [math.remainder(x - o, _TWO_PI) for x, o in zip(row, offs, strict=True)]
-        q[6] = q7
-        for j, (a, b) in enumerate(zip(lo, hi, strict=True)):
-            x = q[j]
-            if x < a and x + _TWO_PI <= b:
-                x += _TWO_PI
-            elif x > b and x - _TWO_PI >= a:
-                x -= _TWO_PI
-            if not a <= x <= b:
-                break
-            q[j] = x
-        else:
-            out.append(q)
-    return out
-
-
 def panda_seeds(
-    robot: Any, T: Array, ref: Array, lo: Array, hi: Array
+    robot: Any, T: Array, ref: Array, lo: Array, hi: Array, near: Any = None
 ) -> Iterator[Array]:
     """Yield the branches of :func:`panda_ik`: q7 = ref[6] first, then q7 samples.
 
     Same call form as :func:`planner.ik.analytic.analytic_seeds` (a lazy
     sequence: the caller stops at the first that converges). For each q7 in
     ``(ref[6], *Q7_SAMPLES)`` (the samples clipped to [lo[6], hi[6]]), the
-    branches inside [lo, hi] nearest ``ref`` (1-norm) first.
+    branches inside [lo, hi] nearest ``ref`` (1-norm) first. ``near``: the
+    robot's :func:`planner.ik.nearest.near_constants` (its DH offsets and
+    lengths), computed here when None.
     """
-    dims = panda_dims(robot)
+    if near is None:
+        dims = panda_dims(robot)
+        offs = [Lk.theta + Lk.offset for Lk in robot.links]
+    else:
+        _, offs, dims, _ = near
     if dims is None:
         return
-    M = _flange_target(robot, T)
-    offs = [Lk.theta + Lk.offset for Lk in robot.links]
+    M = _flange(robot, T)
     lo_l, hi_l, r = lo.tolist(), hi.tolist(), ref.tolist()
     seen: list[float] = []
     for q7 in (r[6], *Q7_SAMPLES):

@@ -31,7 +31,7 @@ from numpy.typing import NDArray
 from .analytic import analytic_seeds
 from .nearest import nearest_branch
 from .panda import panda_seeds
-from .problem import Problem
+from .problem import Problem, joints_of
 
 Array = NDArray[np.float64]
 
@@ -119,10 +119,15 @@ def seeds(
         yield Seed(q0, PROBE)  # (step 2 after step 1: there is a closed form)
     if analytic:
         ref = jn.default_q if q0 is None else q0
-        branches = panda_seeds if robot.structure == "panda" else analytic_seeds
-        for q in branches(robot, P.T, ref, jn.lo, jn.hi):
+        # (the Panda's are inside [lo, hi] already: exact, checked by FK only)
+        panda = robot.structure == "panda"
+        if panda:
+            branches = panda_seeds(robot, P.T, ref, jn.lo, jn.hi, joints_of(robot)[1])
+        else:
+            branches = analytic_seeds(robot, P.T, ref, jn.lo, jn.hi)
+        for q in branches:
             tried = True
-            yield Seed(q)
+            yield Seed(q, math.inf, panda)
         if q0 is not None:
             yield Seed(q0, math.inf, False, True)
     if not tried:
