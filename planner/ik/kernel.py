@@ -28,8 +28,8 @@ from scipy.linalg import blas, lapack
 
 from robots.validation import as_transform
 
-from .attempt import GN_E, AttemptResult, Settings, Stall, clip_pushed
-from .damping import ErrorDamping, solve_damped, unit
+from .attempt import GN_E, STALL_RATIO, AttemptResult, Settings, Stall, clip_pushed
+from .damping import ErrorDamping, solve_damped
 from .problem import Problem
 
 Array = NDArray[np.float64]
@@ -48,20 +48,21 @@ def check_transform(T: Any, name: str) -> Array:
     are the same: last row (0, 0, 0, 1), rotation orthonormal with det +1 (1e-6).
     """
     if type(T) is np.ndarray and T.dtype == np.float64 and T.shape == (4, 4):
-        (a, b, c, x), (d, e, f, y), (g, h, i, z), last = T.tolist()
-        tol = 1e-6
+        (a, b, c, x), (d, e, f, y), (g, h, i, z), (l0, l1, l2, l3) = T.tolist()
+        # (chained comparisons: -tol <= v <= tol is |v| <= tol without a call)
+        lo, hi, one_lo, one_hi = -1e-6, 1e-6, 1.0 - 1e-6, 1.0 + 1e-6
         if (
             math.isfinite(a + b + c + d + e + f + g + h + i + x + y + z)
-            and abs(last[0]) <= tol
-            and abs(last[1]) <= tol
-            and abs(last[2]) <= tol
-            and abs(last[3] - 1.0) <= tol
-            and abs(a * a + d * d + g * g - 1.0) <= tol
-            and abs(b * b + e * e + h * h - 1.0) <= tol
-            and abs(c * c + f * f + i * i - 1.0) <= tol
-            and abs(a * b + d * e + g * h) <= tol
-            and abs(a * c + d * f + g * i) <= tol
-            and abs(b * c + e * f + h * i) <= tol
+            and lo <= l0 <= hi
+            and lo <= l1 <= hi
+            and lo <= l2 <= hi
+            and one_lo <= l3 <= one_hi
+            and one_lo <= a * a + d * d + g * g <= one_hi
+            and one_lo <= b * b + e * e + h * h <= one_hi
+            and one_lo <= c * c + f * f + i * i <= one_hi
+            and lo <= a * b + d * e + g * h <= hi
+            and lo <= a * c + d * f + g * i <= hi
+            and lo <= b * c + e * f + h * i <= hi
             and a * (e * i - f * h) - b * (d * i - f * g) + c * (d * h - e * g) > 0
         ):
             return T
@@ -76,35 +77,40 @@ def _limited_step(
     P: Problem,
     max_step: float,
     dq: Array | None,
+    nl: list[float] | None,
 ) -> Array | None:
     """The active-set step of the reference; returns the next iterate or None.
 
-    ``dq``: the first pass's damped step when already solved (else None).
+    ``dq``: the first pass's damped step when already solved (else None);
+    ``nl``: ``q + dq`` as a list when that step is within ``max_step`` and
+    already known to leave the limits (else None).
     """
     jn = P.joints
     n = jn.n
     lo_l, hi_l, clip_j = jn.clo_l, jn.chi_l, jn.clip_j
     ms2 = max_step * max_step
+    ql = q.tolist()
     frozen = 0
-    for _ in range(3):
-        if dq is None:
-            dq = solve_damped(J, e, lam2)
-        s2 = float(dq.dot(dq))
-        if not s2 <= ms2:
-            if not math.isfinite(s2):
-                return None
-            big = max(map(abs, dq.tolist()))
-            if big > max_step:
-                dq *= max_step / big
-        qn = q + dq
-        if not clip_j:
-            return qn
-        nl = qn.tolist()
-        # one pass over the bounds (C-level map): the usual case, a step that
-        # stays inside the limits, needs no active-set work
-        if min(map(sub, nl, lo_l)) >= 0.0 and max(map(sub, nl, hi_l)) <= 0.0:
-            return qn
-        push = clip_pushed(nl, q.tolist(), clip_j, lo_l, hi_l)
+    for k in range(3):
+        if k or nl is None:
+            if dq is None:
+                dq = solve_damped(J, e, lam2)
+            s2 = float(dq.dot(dq))
+            if not s2 <= ms2:
+                if not math.isfinite(s2):
+                    return None
+                big = max(map(abs, dq.tolist()))
+                if big > max_step:
+                    dq *= max_step / big
+            qn = q + dq
+            if not clip_j:
+                return qn
+            nl = qn.tolist()
+            # one pass over the bounds (C-level map): the usual case, a step
+            # that stays inside the limits, needs no active-set work
+            if min(map(sub, nl, lo_l)) >= 0.0 and max(map(sub, nl, hi_l)) <= 0.0:
+                return qn
+        push = clip_pushed(nl, ql, clip_j, lo_l, hi_l)
         if not push or frozen + len(push) >= n:
             break
         if not frozen:
@@ -119,17 +125,32 @@ def _limited_step(
 def check_exact(P: Problem, q: Array, S: Settings) -> AttemptResult:
     """FK check of a closed-form start (no Jacobian; its σ_min is computed later).
 
-    Converged when the base-frame errors ``‖p_d − p‖`` and ``‖log3(R_d Rᵀ)‖``
-    are within the tolerances; otherwise the caller runs an attempt from q.
+    Converged when the base-frame errors ``‖p_d − p‖`` and the rotation angle θ
+    between ``R_d`` and ``R`` are within the tolerances; otherwise the caller
+    runs an attempt from q. θ comes from ``‖R_d − R‖_F² = 8 sin²(θ/2)`` (exact
+    for rotation matrices, accurate at small angles, no logarithm), on floats.
     """
     pin.forwardKinematics(P.model, P.data, q)
-    M = pin.updateFramePlacement(P.model, P.data, P.fid)
-    a, b, c = (P.p_t - M.translation).tolist()
-    x, y, z = pin.log3(P.R_t.dot(M.rotation.T)).tolist()
-    pe2 = a * a + b * b + c * c
-    re2 = x * x + y * y + z * z
-    ok = pe2 <= S.tp2 and re2 <= S.tr2
-    return AttemptResult(q, 0, math.sqrt(pe2), math.sqrt(re2), ok, (), q)
+    M = pin.updateFramePlacement(P.model, P.data, P.fid).homogeneous.tolist()
+    (a, b, c, x), (d, e, f, y), (g, h, i, z), _ = M
+    (A, B, C, X), (D, E, F, Y), (G, H, I, Z), _ = P.T.tolist()
+    x, y, z = X - x, Y - y, Z - z
+    pe2 = x * x + y * y + z * z
+    a, b, c, d, e, f, g, h, i = (
+        A - a,
+        B - b,
+        C - c,
+        D - d,
+        E - e,
+        F - f,
+        G - g,
+        H - h,
+        I - i,
+    )
+    s = a * a + b * b + c * c + d * d + e * e + f * f + g * g + h * h + i * i
+    re = 2.0 * math.asin(min(1.0, math.sqrt(0.125 * s)))
+    ok = pe2 <= S.tp2 and re * re <= S.tr2
+    return AttemptResult(q, 0, math.sqrt(pe2), re, ok, (), q)
 
 
 def fast_attempt(
@@ -141,11 +162,7 @@ def fast_attempt(
     """
     model, data, fid, Td = P.model, P.data, P.fid, P.target_se3()
     jn = P.joints
-    m = min(jn.n, 6)
-    eye = unit(m)
-    square = jn.n == 6 and not jn.clip_j
-    one = jn.n == 1
-    joint_form = jn.n <= 6
+    eye, square, one, joint_form = jn.form
     clip_j, lo_l, hi_l = jn.clip_j, jn.clo_l, jn.chi_l
     c, w = policy.gain, policy.floor
     tp2, tr2, max_iter, deadline = S.tp2, S.tr2, S.max_iter, S.deadline
@@ -155,11 +172,6 @@ def fast_attempt(
     while True:
         pin.computeJointJacobians(model, data, q)
         X = pin.updateFramePlacement(model, data, fid).actInv(Td)
-        J = pin.getFrameJacobian(model, data, fid, _LOCAL)
-        if one:
-            J = J.reshape(6, 1)  # (pinocchio returns (6,) for one joint)
-        if J0 is None:
-            J0 = J
         e = pin.log6(X).vector
         a, b, cc, x, y, z = e.tolist()
         pe2 = a * a + b * b + cc * cc
@@ -168,8 +180,15 @@ def fast_attempt(
             a, b, cc = X.translation.tolist()
             t2 = a * a + b * b + cc * cc
             if t2 <= tp2:
-                Js = (J0,) if J is J0 else (J0, J)
-                return AttemptResult(q, it, math.sqrt(t2), math.sqrt(re2), True, Js)
+                # σ_min at the start and at q: the Jacobian at q is not read
+                # here but on demand (``at``), like a closed-form branch's
+                Js = () if J0 is None else (J0,)
+                return AttemptResult(q, it, math.sqrt(t2), math.sqrt(re2), True, Js, q)
+        J = pin.getFrameJacobian(model, data, fid, _LOCAL)
+        if one:
+            J = J.reshape(6, 1)  # (pinocchio returns (6,) for one joint)
+        if J0 is None:
+            J0 = J
         E = pe2 + re2
         if stall is None:
             if E > probe:
@@ -177,12 +196,15 @@ def fast_attempt(
             stall = Stall(jn, E)
         if it >= max_iter or (it & 7 == 7 and time.perf_counter() > deadline):
             break
-        go = stall.check(E, q)
-        if go is False:
-            break
-        if go is not True:
-            q, it = go, it + 1
-            continue
+        if E <= STALL_RATIO * stall.prev:
+            stall.prev, stall.count = E, 0  # (progress: Stall.check's first case)
+        else:
+            go = stall.check(E, q)
+            if go is False:
+                break
+            if go is not True:
+                q, it = go, it + 1
+                continue
         lam2 = c * E + w
         qn = None
         if square and E < GN_E and it:
@@ -192,14 +214,14 @@ def fast_attempt(
         if qn is None:
             # the usual step (damped, short, inside the limits) inline; any
             # other case is re-solved by the active-set rule of the reference
-            # (damping.solve_damped, inline)
+            # (damping.solve_damped, inline; the Gram matrix and a fresh
+            # right-hand side are overwritten: positional flags, see there)
             if joint_form:
-                A = _dsyrk(1.0, J, lam2, eye, trans=1)
-                _, dq, info = _dposv(A, J.T.dot(e))
+                _, dq, info = _dposv(_dsyrk(1.0, J.T, lam2, eye), J.T.dot(e), 0, 1, 1)
             else:
-                A = _dsyrk(1.0, J, lam2, eye)
-                _, x, info = _dposv(A, e)
+                _, x, info = _dposv(_dsyrk(1.0, J, lam2, eye), e, 0, 1)
                 dq = J.T.dot(x)
+            nl = None
             if info != 0:
                 dq = None  # (the active-set step falls back to the pseudo-inverse)
             elif float(dq.dot(dq)) <= ms2:
@@ -209,7 +231,7 @@ def fast_attempt(
                     if min(map(sub, nl, lo_l)) < 0.0 or max(map(sub, nl, hi_l)) > 0.0:
                         qn = None
             if qn is None:
-                qn = _limited_step(q, J, e, lam2, P, S.max_step, dq)
+                qn = _limited_step(q, J, e, lam2, P, S.max_step, dq, nl)
                 if qn is None:
                     break
         it += 1

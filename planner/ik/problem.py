@@ -22,12 +22,14 @@ from __future__ import annotations
 import math
 import weakref
 from dataclasses import dataclass
+from operator import sub
 from typing import Any, NamedTuple
 
 import numpy as np
 import pinocchio as pin
 from numpy.typing import NDArray
 
+from .damping import unit
 from .nearest import near_constants
 
 Array = NDArray[np.float64]
@@ -70,6 +72,9 @@ class Joints:
         has_wrap: any joint wrapped.
         s_lo, s_span: (n,) ``robot.sampling_bounds()`` as low end and width.
         default_q: (n,) the robot's default configuration.
+        form: (identity of the damped Gram matrix, square Jacobian without
+            clipped joints, one joint, joint-space Gram ``JᵀJ`` (n ≤ 6)): the
+            kernel's per-robot constants.
     """
 
     n: int
@@ -88,6 +93,7 @@ class Joints:
     s_lo: Array
     s_span: Array
     default_q: Array
+    form: tuple[Array, bool, bool, bool]
 
     @classmethod
     def of(cls, robot: Any) -> Joints:
@@ -109,8 +115,9 @@ class Joints:
             j for j in clip_j if revolute[j] and span[j] >= TWO_PI - JUMP_GAP
         )
         s_lo, s_hi = robot.sampling_bounds()
+        n = int(robot.n)
         return cls(
-            n=int(robot.n),
+            n=n,
             lo=_frozen(lo),
             hi=_frozen(hi),
             wrap=_frozen(wrap).astype(bool),
@@ -126,6 +133,7 @@ class Joints:
             s_lo=_frozen(s_lo),
             s_span=_frozen(s_hi - s_lo),
             default_q=_frozen(robot.default_q),
+            form=(unit(min(n, 6)), n == 6 and not clip_j, n == 1, n <= 6),
         )
 
     def project(self, q: Array) -> bool:
@@ -134,10 +142,9 @@ class Joints:
         Joints whose range spans 2π or more are shifted by whole turns; the
         others are clipped.
         """
-        for x, a, b in zip(q.tolist(), self.lo_l, self.hi_l, strict=True):
-            if x < a or x > b:
-                break
-        else:
+        ql = q.tolist()
+        # (one C-level pass over the bounds: the usual case, q inside)
+        if min(map(sub, ql, self.lo_l)) >= 0.0 and max(map(sub, ql, self.hi_l)) <= 0.0:
             return False
         lo, hi = self.lo, self.hi
         w = ((q < lo) | (q > hi)) & self.wrap
@@ -263,15 +270,21 @@ class Problem:
         self.data = data
         self.fid = robot.tool_frame_id
         self.T = T
-        self.p_t = T[:3, 3]
-        self.R_t = T[:3, :3]
         self._Td = None
         self.full = len(rows) == 6
         if self.full:
             self.rows, self.pos_rows, self.rot_rows = _FULL_INDEX
+            self.p_t = self.R_t = None  # (made on first use: _target_parts)
         else:
             self.rows, self.pos_rows, self.rot_rows = _row_index(rows)
+            self.p_t, self.R_t = T[:3, 3], T[:3, :3]
         self.joints = joints
+
+    def _target_parts(self) -> tuple[Array, Array]:
+        """Return the target's (3,) position and (3, 3) rotation (views of T)."""
+        if self.p_t is None:
+            self.p_t, self.R_t = self.T[:3, 3], self.T[:3, :3]
+        return self.p_t, self.R_t
 
     def target_se3(self) -> Any:
         """Return the target as a pinocchio SE3 (made on first use)."""
@@ -296,9 +309,8 @@ class Problem:
 
     def _world_error(self, M: Any) -> tuple[Array, float, float]:
         """Return the base-frame task error rows of the tool pose M and its norms²."""
-        e6 = np.concatenate(
-            [self.p_t - M.translation, pin.log3(self.R_t @ M.rotation.T)]
-        )
+        p_t, R_t = self._target_parts()
+        e6 = np.concatenate([p_t - M.translation, pin.log3(R_t @ M.rotation.T)])
         e = e6[self.rows]
         ep, er = e[self.pos_rows], e[self.rot_rows]
         return e, float(ep @ ep), float(er @ er)
@@ -329,7 +341,8 @@ class Problem:
         if not self.full:
             _, pe2, re2 = self._world_error(M)
             return pe2 + w_rot * re2
-        dp = self.p_t - M.translation
-        ct = 0.5 * (float(np.vdot(self.R_t, M.rotation)) - 1.0)
+        p_t, R_t = self._target_parts()
+        dp = p_t - M.translation
+        ct = 0.5 * (float(np.vdot(R_t, M.rotation)) - 1.0)
         th = math.acos(1.0 if ct > 1.0 else -1.0 if ct < -1.0 else ct)
         return float(dp @ dp) + w_rot * th * th
