@@ -30,10 +30,15 @@ def _nearest_turns_oracle(x, ref, lo, hi):
     return np.array(out)
 
 
-@pytest.mark.parametrize("name", ["ur5", "elbow_6dof"])
-def test_analytic_seeds_are_the_in_limit_turns_nearest_the_reference(name):
-    robot = models.CATALOG[name]()
-    lo, hi = _limits(robot)
+@pytest.fixture(params=["ur5", "elbow_6dof"])
+def arm(request):
+    """A closed-form arm and its joint limits (lo, hi)."""
+    robot = models.CATALOG[request.param]()
+    return (robot, *_limits(robot))
+
+
+def test_analytic_seeds_are_the_in_limit_turns_nearest_the_reference(arm):
+    robot, lo, hi = arm
     rng = np.random.default_rng(3)
     for _ in range(50):
         T = robot.fk(robot.random_q(rng))
@@ -56,10 +61,8 @@ def test_analytic_seeds_are_the_in_limit_turns_nearest_the_reference(name):
             assert np.all(s >= lo) and np.all(s <= hi)
 
 
-@pytest.mark.parametrize("name", ["ur5", "elbow_6dof"])
-def test_nearest_branch_is_exact_in_limits_and_the_nearest_for_a_local_ref(name):
-    robot = models.CATALOG[name]()
-    lo, hi = _limits(robot)
+def test_nearest_branch_is_exact_in_limits_and_the_nearest_for_a_local_ref(arm):
+    robot, lo, hi = arm
     rng = np.random.default_rng(4)
     for _ in range(100):
         q = robot.random_q(rng)

@@ -12,30 +12,20 @@ target a few mrad away must lie a few mrad away, or the solve must fail.
 from __future__ import annotations
 
 import math
-import warnings
 
 import numpy as np
 import pytest
 
 from planner import PlanningError, ik, pick_and_place
-from robots import from_urdf
-from tests.robots.erd import robot_file, share_dir
+from tests.robots.erd import baxter_left_arm
 
-BAXTER_LEFT = ["left_s0", "left_s1", "left_e0", "left_e1", "left_w0", "left_w1"]
-BAXTER_LEFT.append("left_w2")
 # the sample before the failing one (rounded; joint 2 is set at its bound below)
 Q_PINNED = np.array([-1.5611, -2.147, 3.0463, 0.7463, -1.711, -0.7451, 2.4983])
 
 
 @pytest.fixture(scope="module")
 def baxter():
-    with warnings.catch_warnings():
-        warnings.simplefilter("ignore")  # the derived-limits warning
-        return from_urdf(
-            robot_file("baxter_description/urdf/baxter.urdf"),
-            package_dirs=[share_dir()],
-            joints=BAXTER_LEFT,
-        )
+    return baxter_left_arm()
 
 
 def test_warm_start_pinned_at_two_bounds_never_jumps_across_a_range(baxter):
