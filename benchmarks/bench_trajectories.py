@@ -282,18 +282,16 @@ def bench_ptp(n_pairs: int, seed: int, reps: int) -> None:
     vl, al, jl = robot.vlim, robot.alim, robot.jlim
     zeros = [0.0] * n
 
+    def fill(inp, a, b):  # the same settings for both raw variants
+        inp.current_position, inp.target_position = a, b
+        inp.current_velocity = inp.current_acceleration = zeros
+        inp.target_velocity = inp.target_acceleration = zeros
+        inp.max_velocity, inp.max_acceleration, inp.max_jerk = vl, al, jl
+
     def raw_fresh():
         for a, b in zip(Q0, Q1, strict=False):
             inp = ruckig.InputParameter(n)
-            inp.current_position = a
-            inp.current_velocity = zeros
-            inp.current_acceleration = zeros
-            inp.target_position = b
-            inp.target_velocity = zeros
-            inp.target_acceleration = zeros
-            inp.max_velocity = vl
-            inp.max_acceleration = al
-            inp.max_jerk = jl
+            fill(inp, a, b)
             tr = ruckig.Trajectory(n)
             ruckig.Ruckig(n).calculate(inp, tr)
 
@@ -301,15 +299,7 @@ def bench_ptp(n_pairs: int, seed: int, reps: int) -> None:
 
     def raw_reused():
         for a, b in zip(Q0, Q1, strict=False):
-            inp0.current_position = a
-            inp0.current_velocity = zeros
-            inp0.current_acceleration = zeros
-            inp0.target_position = b
-            inp0.target_velocity = zeros
-            inp0.target_acceleration = zeros
-            inp0.max_velocity = vl
-            inp0.max_acceleration = al
-            inp0.max_jerk = jl
+            fill(inp0, a, b)
             tr = ruckig.Trajectory(n)
             otg.calculate(inp0, tr)
 
