@@ -390,11 +390,11 @@ class Robot(JointSpace):
         validates the inputs and names the bad one. (A NaN/inf or huge input
         shows in the result, so the one check stands for three.)
         """
-        shp = self._shape
         try:
+            # a 1-D array of another length: pinocchio raises (the except below)
             if (
                 a.dtype is b.dtype is c.dtype is _f64
-                and a.shape == b.shape == c.shape == shp
+                and a.ndim == b.ndim == c.ndim == 1
             ):
                 out = fn(self.model, self._tls.data, a, b, c)
                 if _hypot(*out.tolist()) < _BIG:
