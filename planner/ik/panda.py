@@ -194,8 +194,14 @@ def panda_rows(
 ) -> list[list[float]]:
     """Return every DH-angle row (θ1..θ7) of flange target M for the given θ7.
 
-    ``ref1``: θ1 where the shoulder is singular (s2 = 0). Angles in (−π, π]
-    (θ7 as given).
+    Args:
+        dims: (d1, d3, a, d5, a7) of :func:`panda_dims` [m].
+        M: 4x4 target of DH frame 7 in DH frame 0 (``base⁻¹ T tool⁻¹``).
+        th7: the DH angle θ7 [rad].
+        ref1: θ1 [rad] where the shoulder is singular (s2 = 0).
+
+    Returns:
+        up to 8 rows of 7 DH angles [rad], each in (−π, π] (θ7 as given).
     """
     inf = [math.inf] * 7
     return _limited(dims, [0.0] * 7, M, th7, [-x for x in inf], inf, ref1)
