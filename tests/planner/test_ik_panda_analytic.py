@@ -41,7 +41,7 @@ def test_every_branch_reaches_the_target_and_one_is_the_generating_q(robot):
         T = robot.fk(q)
         sols = panda_ik(robot, T, q[6])
         counts.append(len(sols))
-        assert 1 <= len(sols) <= 8
+        assert 0 < len(sols) <= 8
         for s in sols:
             assert np.abs(robot.fk(s) - T).max() <= FK_ATOL
             assert s[6] == q[6]
