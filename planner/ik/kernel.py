@@ -5,10 +5,17 @@ It also holds :func:`check_transform`, the cheap form of the target check.
 The default case is all six task rows with ``"error"`` damping
 (``λ² = c ‖e‖² + w``). The iteration, the stall rules and the result are those
 of :func:`~planner.ik.attempt.run_attempt` (see that module); this version does
-fewer Python-level operations per step: the usual damped step is inline
-(``damping.solve_damped``'s BLAS/LAPACK calls), ``dgesv`` is called directly, and the
-scalar bookkeeping (norms, bound checks) is done on Python floats. The test
-``test_kernel_agrees_with_the_reference_attempt`` runs both on the same starts.
+fewer Python-level operations per step: the usual damped step (short, inside the
+limits) is one call of the compiled ``planner.ik._cstep.step`` (``_cstep.c``:
+Cholesky of the smaller damped Gram matrix, ``q + Δq`` and the bound check),
+else :func:`python_step` (``damping.solve_damped``'s BLAS/LAPACK calls inline,
+then the active-set rule), ``dgesv`` is called directly, and the scalar
+bookkeeping (norms, bound checks) is done on Python floats. The compiled module
+is optional (built by ``pip install``; without a C compiler :func:`python_step`
+does all steps). ``test_kernel_agrees_with_the_reference_attempt`` runs the
+kernel and the reference on the same starts; ``tests/planner/test_ik_cstep.py``
+checks the compiled step against ``solve_damped`` and the kernel with and
+without it.
 
 Everything mutable here is local to one call (no shared scratch buffers), so
 concurrent calls on one robot only need their own pinocchio Data.
@@ -34,7 +41,13 @@ from .problem import Problem
 
 Array = NDArray[np.float64]
 
+try:  # the compiled damped step (optional, see the module docstring)
+    from ._cstep import step as _c_step
+except ImportError:  # pragma: no cover - a build without a C compiler
+    _c_step = None
+
 _LOCAL = pin.ReferenceFrame.LOCAL
+_empty = np.empty
 _dposv = lapack.dposv
 _dgesv = lapack.dgesv
 _dsyrk = blas.dsyrk
@@ -153,6 +166,37 @@ def check_exact(P: Problem, q: Array, S: Settings) -> AttemptResult:
     return AttemptResult(q, 0, math.sqrt(pe2), re, ok, (), q)
 
 
+def python_step(
+    P: Problem, q: Array, J: Array, e: Array, lam2: float, max_step: float
+) -> Array | None:
+    """Return the next iterate of the damped step from q, or None (no step).
+
+    The Python form of the compiled step (see the module docstring): the usual
+    case (short, inside the limits) inline, with ``damping.solve_damped``'s
+    calls (the Gram matrix and a fresh right-hand side are overwritten:
+    positional flags, see there); any other case by the reference's active-set
+    rule (:func:`_limited_step`).
+    """
+    jn = P.joints
+    eye, _, _, joint_form = jn.form
+    if joint_form:
+        _, dq, info = _dposv(_dsyrk(1.0, J.T, lam2, eye), J.T.dot(e), 0, 1, 1)
+    else:
+        _, x, info = _dposv(_dsyrk(1.0, J, lam2, eye), e, 0, 1)
+        dq = J.T.dot(x)
+    nl = None
+    if info != 0:
+        dq = None  # (the active-set step falls back to the pseudo-inverse)
+    elif float(dq.dot(dq)) <= max_step * max_step:
+        qn = q + dq
+        if not jn.clip_j:
+            return qn
+        nl = qn.tolist()
+        if min(map(sub, nl, jn.clo_l)) >= 0.0 and max(map(sub, nl, jn.chi_l)) <= 0.0:
+            return qn
+    return _limited_step(q, J, e, lam2, P, max_step, dq, nl)
+
+
 def fast_attempt(
     P: Problem, q: Array, policy: ErrorDamping, S: Settings, probe: float = math.inf
 ) -> AttemptResult:
@@ -162,8 +206,8 @@ def fast_attempt(
     """
     model, data, fid, Td = P.model, P.data, P.fid, P.target_se3()
     jn = P.joints
-    eye, square, one, joint_form = jn.form
-    clip_j, lo_l, hi_l = jn.clip_j, jn.clo_l, jn.chi_l
+    square, one = jn.form[1:3]
+    n, clo, chi = jn.n, jn.clo, jn.chi
     c, w = policy.gain, policy.floor
     tp2, tr2, max_iter, deadline = S.tp2, S.tr2, S.max_iter, S.deadline
     ms2 = S.max_step * S.max_step
@@ -212,26 +256,11 @@ def fast_attempt(
             if info == 0 and float(dq.dot(dq)) <= ms2:
                 qn = q + dq
         if qn is None:
-            # the usual step (damped, short, inside the limits) inline; any
-            # other case is re-solved by the active-set rule of the reference
-            # (damping.solve_damped, inline; the Gram matrix and a fresh
-            # right-hand side are overwritten: positional flags, see there)
-            if joint_form:
-                _, dq, info = _dposv(_dsyrk(1.0, J.T, lam2, eye), J.T.dot(e), 0, 1, 1)
-            else:
-                _, x, info = _dposv(_dsyrk(1.0, J, lam2, eye), e, 0, 1)
-                dq = J.T.dot(x)
-            nl = None
-            if info != 0:
-                dq = None  # (the active-set step falls back to the pseudo-inverse)
-            elif float(dq.dot(dq)) <= ms2:
-                qn = q + dq
-                if clip_j:
-                    nl = qn.tolist()
-                    if min(map(sub, nl, lo_l)) < 0.0 or max(map(sub, nl, hi_l)) > 0.0:
-                        qn = None
-            if qn is None:
-                qn = _limited_step(q, J, e, lam2, P, S.max_step, dq, nl)
+            # the usual step (damped, short, inside the limits) in one compiled
+            # call; any other case (or no compiled module) in Python
+            qn = _empty(n)
+            if _c_step is None or _c_step(J, e, lam2, q, clo, chi, ms2, qn):
+                qn = python_step(P, q, J, e, lam2, S.max_step)
                 if qn is None:
                     break
         it += 1

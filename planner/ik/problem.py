@@ -64,7 +64,8 @@ class Joints:
         wrap: (n,) True on revolute joints whose range spans ≥ 2π (wrapped).
         lo_l, hi_l: ``lo``, ``hi`` as lists of floats.
         clip_j: indices of the joints clipped inside the loop (limited, not wrapped).
-        clo_l, chi_l: clip bounds as lists (±inf on joints not clipped).
+        clo, chi: (n,) clip bounds (±inf on joints not clipped).
+        clo_l, chi_l: ``clo``, ``chi`` as lists of floats.
         jump_j: clipped revolute joints whose range is within ``JUMP_GAP`` of 2π.
         bounce_j: clipped joints with both bounds finite (a stall may bounce
             them off a bound, see attempt.py).
@@ -84,6 +85,8 @@ class Joints:
     lo_l: list[float]
     hi_l: list[float]
     clip_j: tuple[int, ...]
+    clo: Array
+    chi: Array
     clo_l: list[float]
     chi_l: list[float]
     jump_j: tuple[int, ...]
@@ -124,6 +127,8 @@ class Joints:
             lo_l=lo.tolist(),
             hi_l=hi.tolist(),
             clip_j=clip_j,
+            clo=_frozen(clo),
+            chi=_frozen(chi),
             clo_l=clo.tolist(),
             chi_l=chi.tolist(),
             jump_j=jump_j,
