@@ -1,4 +1,5 @@
-/* The damped least-squares step of planner.ik's fast attempt, compiled.
+/* The damped least-squares step of planner.ik's fast attempt, compiled, and
+ * the cheap check of its target (rigid, at the end of this file).
  *
  * step(J, e, lam2, q, lo, hi, max_step2, out) -> status
  *
@@ -175,9 +176,53 @@ done:
     return status < 0 ? NULL : PyLong_FromLong(status);
 }
 
+/* rigid(T) -> bool: T is a float64 4x4 array (any strides) with finite entries,
+ * last row (0, 0, 0, 1) and an orthonormal rotation of det +1, each to 1e-6:
+ * the conditions of planner.ik.kernel.check_transform's Python form. */
+static PyObject *rigid(PyObject *self, PyObject *obj) {
+    Py_buffer v;
+    (void)self;
+    if (PyObject_GetBuffer(obj, &v, PyBUF_STRIDES | PyBUF_FORMAT) < 0) {
+        PyErr_Clear();
+        Py_RETURN_FALSE;
+    }
+    int ok = v.itemsize == 8 && v.format != NULL && strcmp(v.format, "d") == 0 &&
+             v.ndim == 2 && v.shape[0] == 4 && v.shape[1] == 4;
+    if (ok) {
+        double T[4][4];
+        const char *base = v.buf;
+        for (int i = 0; i < 4; i++) {
+            for (int j = 0; j < 4; j++) {
+                T[i][j] = *(const double *)(base + i * v.strides[0] + j * v.strides[1]);
+            }
+        }
+        const double tol = 1e-6;
+        double sum = 0.0;
+        for (int i = 0; i < 3; i++) {
+            for (int j = 0; j < 4; j++) sum += T[i][j];
+        }
+        ok = isfinite(sum) && fabs(T[3][0]) <= tol && fabs(T[3][1]) <= tol &&
+             fabs(T[3][2]) <= tol && fabs(T[3][3] - 1.0) <= tol;
+        for (int a = 0; a < 3 && ok; a++) {
+            for (int b = a; b < 3 && ok; b++) {
+                const double d = T[0][a] * T[0][b] + T[1][a] * T[1][b] + T[2][a] * T[2][b];
+                ok = fabs(d - (a == b ? 1.0 : 0.0)) <= tol;
+            }
+        }
+        ok = ok && T[0][0] * (T[1][1] * T[2][2] - T[1][2] * T[2][1]) -
+                           T[0][1] * (T[1][0] * T[2][2] - T[1][2] * T[2][0]) +
+                           T[0][2] * (T[1][0] * T[2][1] - T[1][1] * T[2][0]) >
+                       0.0;
+    }
+    PyBuffer_Release(&v);
+    return PyBool_FromLong(ok);
+}
+
 static PyMethodDef methods[] = {
     {"step", (PyCFunction)(void (*)(void))step, METH_FASTCALL,
      "step(J, e, lam2, q, lo, hi, max_step2, out) -> status: the damped step."},
+    {"rigid", rigid, METH_O,
+     "rigid(T) -> bool: T is a float64 4x4 rigid transform (to 1e-6)."},
     {NULL, NULL, 0, NULL},
 };
 

@@ -41,10 +41,11 @@ from .problem import Problem
 
 Array = NDArray[np.float64]
 
-try:  # the compiled damped step (optional, see the module docstring)
+try:  # the compiled step and target check (optional, see the module docstring)
+    from ._cstep import rigid as _c_rigid
     from ._cstep import step as _c_step
 except ImportError:  # pragma: no cover - a build without a C compiler
-    _c_step = None
+    _c_rigid = _c_step = None
 
 _LOCAL = pin.ReferenceFrame.LOCAL
 _empty = np.empty
@@ -58,28 +59,37 @@ def check_transform(T: Any, name: str) -> Array:
 
     Anything else goes through :func:`robots.validation.as_transform`, which
     raises the documented error (or accepts it, e.g. a nested list). The checks
-    are the same: last row (0, 0, 0, 1), rotation orthonormal with det +1 (1e-6).
+    are the same: last row (0, 0, 0, 1), rotation orthonormal with det +1 (1e-6);
+    made by the compiled ``_cstep.rigid`` when built, else by :func:`is_rigid`.
     """
-    if type(T) is np.ndarray and T.dtype == np.float64 and T.shape == (4, 4):
-        (a, b, c, x), (d, e, f, y), (g, h, i, z), (l0, l1, l2, l3) = T.tolist()
-        # (chained comparisons: -tol <= v <= tol is |v| <= tol without a call)
-        lo, hi, one_lo, one_hi = -1e-6, 1e-6, 1.0 - 1e-6, 1.0 + 1e-6
-        if (
-            math.isfinite(a + b + c + d + e + f + g + h + i + x + y + z)
-            and lo <= l0 <= hi
-            and lo <= l1 <= hi
-            and lo <= l2 <= hi
-            and one_lo <= l3 <= one_hi
-            and one_lo <= a * a + d * d + g * g <= one_hi
-            and one_lo <= b * b + e * e + h * h <= one_hi
-            and one_lo <= c * c + f * f + i * i <= one_hi
-            and lo <= a * b + d * e + g * h <= hi
-            and lo <= a * c + d * f + g * i <= hi
-            and lo <= b * c + e * f + h * i <= hi
-            and a * (e * i - f * h) - b * (d * i - f * g) + c * (d * h - e * g) > 0
-        ):
-            return T
+    if type(T) is np.ndarray and (
+        _c_rigid(T)
+        if _c_rigid is not None
+        else T.dtype == np.float64 and T.shape == (4, 4) and is_rigid(T)
+    ):
+        return T
     return as_transform(T, name)
+
+
+def is_rigid(T: Array) -> bool:
+    """True when the float64 (4, 4) T is rigid to 1e-6 (``check_transform``'s rule)."""
+    (a, b, c, x), (d, e, f, y), (g, h, i, z), (l0, l1, l2, l3) = T.tolist()
+    # (chained comparisons: -tol <= v <= tol is |v| <= tol without a call)
+    lo, hi, one_lo, one_hi = -1e-6, 1e-6, 1.0 - 1e-6, 1.0 + 1e-6
+    return (
+        math.isfinite(a + b + c + d + e + f + g + h + i + x + y + z)
+        and lo <= l0 <= hi
+        and lo <= l1 <= hi
+        and lo <= l2 <= hi
+        and one_lo <= l3 <= one_hi
+        and one_lo <= a * a + d * d + g * g <= one_hi
+        and one_lo <= b * b + e * e + h * h <= one_hi
+        and one_lo <= c * c + f * f + i * i <= one_hi
+        and lo <= a * b + d * e + g * h <= hi
+        and lo <= a * c + d * f + g * i <= hi
+        and lo <= b * c + e * f + h * i <= hi
+        and a * (e * i - f * h) - b * (d * i - f * g) + c * (d * h - e * g) > 0
+    )
 
 
 def _limited_step(

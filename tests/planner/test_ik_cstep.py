@@ -190,3 +190,64 @@ def test_ik_results_with_and_without_the_compiled_step(monkeypatch):
         np.testing.assert_allclose(ra.q, rb.q, rtol=0, atol=1e-9)
         H = robot.fk(ra.q)
         assert np.linalg.norm(H[:3, 3] - T[:3, 3]) <= 1e-6
+
+
+def _rigid_cases(rng):
+    from scipy.spatial.transform import Rotation
+
+    for k in range(600):
+        T = np.eye(4)
+        T[:3, :3] = Rotation.random(random_state=int(rng.integers(1 << 30))).as_matrix()
+        T[:3, 3] = rng.normal(size=3)
+        kind = k % 6
+        if kind == 1:  # noise around the 1e-6 tolerance
+            T[:3, :3] += rng.normal(size=(3, 3)) * 10.0 ** rng.uniform(-7.5, -5.5)
+        elif kind == 2:  # the last row off by about the tolerance
+            T[3, int(rng.integers(4))] += rng.choice([-1, 1]) * 10.0 ** rng.uniform(
+                -7, -5
+            )
+        elif kind == 3:  # a reflection
+            T[:3, int(rng.integers(3))] *= -1.0
+        elif kind == 4:  # non-finite entries
+            T[int(rng.integers(4)), int(rng.integers(4))] = rng.choice(
+                [np.nan, np.inf, -np.inf]
+            )
+        elif kind == 5:  # scaled
+            T[:3, :3] *= 1.0 + rng.choice([-1, 1]) * 10.0 ** rng.uniform(-7.5, -5.5)
+        yield T
+
+
+def test_rigid_equals_the_python_rule():
+    rigid = kernel._c_rigid
+    rng = np.random.default_rng(21)
+    seen = set()
+    for T in _rigid_cases(rng):
+        expected = kernel.is_rigid(T)
+        seen.add(expected)
+        assert rigid(T) is expected
+        # any strides: the same matrix as a Fortran copy and a strided view
+        assert rigid(np.asfortranarray(T)) is expected
+        big = np.zeros((8, 8))
+        big[::2, ::2] = T
+        assert rigid(big[::2, ::2]) is expected
+    assert seen == {True, False}
+    T = np.eye(4)
+    for other in (T.astype(np.float32), T[:3], T.reshape(4, 4, 1), T.tolist(), "T"):
+        assert rigid(other) is False
+
+
+def test_check_transform_without_the_compiled_check(monkeypatch):
+    from robots.errors import InvalidArgument
+
+    rng = np.random.default_rng(22)
+    cases = list(_rigid_cases(rng))
+
+    def outcome(T):
+        try:
+            return kernel.check_transform(T, "target") is T
+        except InvalidArgument:
+            return None
+
+    a = [outcome(T) for T in cases]
+    monkeypatch.setattr(kernel, "_c_rigid", None)
+    assert a == [outcome(T) for T in cases]
