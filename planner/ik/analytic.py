@@ -127,11 +127,7 @@ def elbow_ik(robot: Any, T: Array) -> list[Array]:
         Up to 8 joint vectors (6,) [rad]; empty if unreachable or if the table does
         not have this structure.
     """
-    return _wrapped(_elbow(robot, T))
-
-
-def _elbow(robot: Any, T: Array) -> Array:
-    return _to_q(robot, _elbow_rows(robot, T))
+    return _wrapped(_to_q(robot, _elbow_rows(robot, T)))
 
 
 def _elbow_rows(robot: Any, T: Array) -> list[list[float]]:
@@ -141,37 +137,56 @@ def _elbow_rows(robot: Any, T: Array) -> list[list[float]]:
     L = robot.links
     d1, a2, a3, d6 = L[0].d, L[1].a, L[2].a, L[5].d
     M = _flange_target(robot, T)
-    (r00, r01, r02, px), (r10, r11, r12, py), (r20, r21, r22, pz), _ = M.tolist()
+    *rows, _ = M.tolist()
+    (_, _, r02, px), (_, _, r12, py), (_, _, r22, pz) = rows
     xc, yc, zc = px - d6 * r02, py - d6 * r12, pz - d6 * r22 - d1
     rho = math.hypot(xc, yc)
     phi = math.atan2(yc, xc) if rho > 1e-12 else L[0].theta + L[0].offset
     out: list[list[float]] = []
     for th1, sgn in ((phi, 1.0), (phi + math.pi, -1.0)):
-        s1, c1 = math.sin(th1), math.cos(th1)
         for th2, th3 in _planar_signed(a2, a3, sgn * rho, zc):
-            # R_0^3 = Rz(θ1) Rx(90°) Rz(θ2 + θ3): columns (c1 c, s1 c, s),
-            # (−c1 s, −s1 s, c), (s1, −c1, 0) with c, s of θ2 + θ3; R36 = R03ᵀ R
-            s23, c23 = math.sin(th2 + th3), math.cos(th2 + th3)
-            u0, u1, u2 = c1 * c23, s1 * c23, s23
-            v0, v1, v2 = -c1 * s23, -s1 * s23, c23
-            R00 = u0 * r00 + u1 * r10 + u2 * r20
-            R02 = u0 * r02 + u1 * r12 + u2 * r22
-            R10 = v0 * r00 + v1 * r10 + v2 * r20
-            R12 = v0 * r02 + v1 * r12 + v2 * r22
-            R20 = s1 * r00 - c1 * r10
-            R21 = s1 * r01 - c1 * r11
-            c5 = max(-1.0, min(1.0, s1 * r02 - c1 * r12))
-            s5 = math.sqrt(max(0.0, 1.0 - c5 * c5))
-            if s5 < 1e-9:  # wrist singular: R36 = Rz(θ4 ± θ6); choose θ6 = 0
-                th4 = math.atan2(R10, R00)
-                out.append([th1, th2, th3, th4, math.atan2(s5, c5), 0.0])
-                continue
-            for s in (s5, -s5):
-                th5 = math.atan2(s, c5)
-                th4 = math.atan2(R12 / s, R02 / s)
-                th6 = math.atan2(R21 / s, -R20 / s)
-                out.append([th1, th2, th3, th4, th5, th6])
+            for wrist in spherical_wrist(th1, th2 + th3, rows):
+                out.append([th1, th2, th3, *wrist])
     return out
+
+
+def spherical_wrist(
+    th1: float, th23: float, rows: Any
+) -> list[tuple[float, float, float]]:
+    """(θ4, θ5, θ6) of the elbow arm's wrist for the arm angles θ1 and θ2 + θ3.
+
+    ``R_0^3 = Rz(θ1) Rx(90°) Rz(θ2 + θ3)`` has the columns ``(c1 c, s1 c, s)``,
+    ``(−c1 s, −s1 s, c)``, ``(s1, −c1, 0)`` (c, s of θ2 + θ3), and the wrist
+    solves ``R_3^6 = R_0^3ᵀ R`` (ZYZ-type: ``c5 = R_3^6[2, 2]``).
+
+    Args:
+        th1: θ1 [rad].
+        th23: θ2 + θ3 [rad].
+        rows: the first three rows of the flange target M (as lists).
+
+    Returns:
+        both signs of s5 (+s5 first); one triple with θ6 = 0 at a wrist
+        singularity (s5 < 1e-9: only θ4 ± θ6 is determined).
+    """
+    (r00, r01, r02, *_), (r10, r11, r12, *_), (r20, _, r22, *_) = rows
+    s1, c1 = math.sin(th1), math.cos(th1)
+    s23, c23 = math.sin(th23), math.cos(th23)
+    u0, u1, u2 = c1 * c23, s1 * c23, s23
+    v0, v1, v2 = -c1 * s23, -s1 * s23, c23
+    c5 = max(-1.0, min(1.0, s1 * r02 - c1 * r12))
+    s5 = math.sqrt(max(0.0, 1.0 - c5 * c5))
+    if s5 < 1e-9:  # wrist singular: R36 = Rz(θ4 ± θ6); choose θ6 = 0
+        R00 = u0 * r00 + u1 * r10 + u2 * r20
+        R10 = v0 * r00 + v1 * r10 + v2 * r20
+        return [(math.atan2(R10, R00), math.atan2(s5, c5), 0.0)]
+    R02 = u0 * r02 + u1 * r12 + u2 * r22
+    R12 = v0 * r02 + v1 * r12 + v2 * r22
+    R20 = s1 * r00 - c1 * r10
+    R21 = s1 * r01 - c1 * r11
+    return [
+        (math.atan2(R12 / s, R02 / s), math.atan2(s, c5), math.atan2(R21 / s, -R20 / s))
+        for s in (s5, -s5)
+    ]
 
 
 def ur_ik(robot: Any, T: Array) -> list[Array]:
@@ -184,11 +199,7 @@ def ur_ik(robot: Any, T: Array) -> list[Array]:
     Returns:
         Up to 8 joint vectors (6,) [rad]; empty if unreachable or not a UR table.
     """
-    return _wrapped(_ur(robot, T))
-
-
-def _ur(robot: Any, T: Array) -> Array:
-    return _to_q(robot, _ur_rows(robot, T))
+    return _wrapped(_to_q(robot, _ur_rows(robot, T)))
 
 
 def _ur_rows(robot: Any, T: Array) -> list[list[float]]:
@@ -309,9 +320,9 @@ def analytic_solutions(robot: Any, T: Array) -> list[Array]:
 def _solutions(robot: Any, T: Array) -> Array:
     structure = getattr(robot, "structure", None)
     if structure == "elbow_spherical_wrist":
-        return _elbow(robot, T)
+        return _to_q(robot, _elbow_rows(robot, T))
     if structure == "ur":
-        return _ur(robot, T)
+        return _to_q(robot, _ur_rows(robot, T))
     if structure == "planar":
         sols = planar_robot_ik(robot, T)
         return np.array(sols) if sols else np.empty((0, robot.n))

@@ -141,17 +141,21 @@ class Stall:
         self.jump_j, self.bounce_j = jn.jump_j, jn.bounce_j
         self.lo, self.hi = jn.clo_l, jn.chi_l
 
-    def check(self, E: float, q: Array) -> Array | bool:
-        """Return True to go on from q, False to stop, or the jumped iterate."""
+    def check(self, E: float, q: Array) -> Array | None:
+        """Return where the attempt goes on from q, or None to stop.
+
+        q itself means a step from q; another array is the jumped or bounced
+        iterate (an iteration without a step).
+        """
         if E <= STALL_RATIO * self.prev:
             self.count, self.prev = 0, E
-            return True
+            return q
         self.count += 1
         if self.count < STALL_N:
             self.prev = E
-            return True
+            return q
         if self.bounced:
-            return False
+            return None
         ql, lo, hi = q.tolist(), self.lo, self.hi
         self.count, self.prev = 0, math.inf
         if not self.jumped:
@@ -168,7 +172,7 @@ class Stall:
             if ql[j] <= a or ql[j] >= b:
                 out = q.copy() if out is None else out
                 out[j] = a + BOUNCE * (b - a) if ql[j] <= a else b - BOUNCE * (b - a)
-        return False if out is None else out
+        return out
 
 
 def clip_pushed(
@@ -280,17 +284,13 @@ def run_attempt(
             stall = Stall(jn, E)
         if it >= S.max_iter or (it & 7 == 7 and time.perf_counter() > S.deadline):
             break
-        go = stall.check(E, q)
-        if go is False:
-            break
-        if go is not True:
-            q, it = go, it + 1
-            continue
-        qn = None
-        if square and not jn.clip_j and E < GN_E and it:
-            dq = _gauss_newton(ev.J, ev.e, S.max_step * S.max_step)
-            qn = None if dq is None else q + dq
+        qn = stall.check(E, q)  # (q: step from q; another array: jumped)
         if qn is None:
+            break
+        if qn is q and square and not jn.clip_j and E < GN_E and it:
+            dq = _gauss_newton(ev.J, ev.e, S.max_step * S.max_step)
+            qn = q if dq is None else q + dq
+        if qn is q:
             qn = _active_set_step(P, q, ev.J, ev.e, E, policy, S)
             if qn is None:
                 break

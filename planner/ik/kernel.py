@@ -252,22 +252,19 @@ def fast_attempt(
             break
         if E <= STALL_RATIO * stall.prev:
             stall.prev, stall.count = E, 0  # (progress: Stall.check's first case)
+            qn = q
         else:
-            go = stall.check(E, q)
-            if go is False:
+            qn = stall.check(E, q)  # (q: step from q; another array: jumped)
+            if qn is None:
                 break
-            if go is not True:
-                q, it = go, it + 1
-                continue
-        lam2 = c * E + w
-        qn = None
-        if square and E < GN_E and it:
+        if qn is q and square and E < GN_E and it:
             _, _, dq, info = _dgesv(J, e)
             if info == 0 and float(dq.dot(dq)) <= ms2:
                 qn = q + dq
-        if qn is None:
+        if qn is q:
             # the usual step (damped, short, inside the limits) in one compiled
             # call; any other case (or no compiled module) in Python
+            lam2 = c * E + w
             qn = _empty(n)
             if _c_step is None or _c_step(J, e, lam2, q, clo, chi, ms2, qn):
                 qn = python_step(P, q, J, e, lam2, S.max_step)

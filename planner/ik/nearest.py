@@ -21,6 +21,7 @@ from .analytic import (
     _UR,
     _flange_target,
     _matches,
+    spherical_wrist,
     ur_arm_plane,
 )
 from .panda import panda_dims, panda_near_rows
@@ -179,7 +180,8 @@ def _elbow_near_rows(
     """The elbow branch nearest ``r`` (DH lengths, offsets, flange target, DH ref)."""
     d1, a2, a3, d6 = dims
     r0, r1, r2, r3, r4, r5 = r
-    (r00, r01, r02, px), (r10, r11, r12, py), (r20, r21, r22, pz), _ = M.tolist()
+    *rows, _ = M.tolist()
+    (_, _, r02, px), (_, _, r12, py), (_, _, r22, pz) = rows
     xc, yc, zc = px - d6 * r02, py - d6 * r12, pz - d6 * r22 - d1
     rho = math.hypot(xc, yc)
     phi = math.atan2(yc, xc) if rho > 1e-12 else o[0]
@@ -205,38 +207,22 @@ def _elbow_near_rows(
         break
     else:
         return None
-    # the wrist: R_3^6 = R_0^3ᵀ R (analytic.py), the nearer sign of s5
-    s1, c1 = math.sin(th1), math.cos(th1)
-    s23, c23 = math.sin(th2 + th3), math.cos(th2 + th3)
-    u0, u1, u2 = c1 * c23, s1 * c23, s23
-    v0, v1, v2 = -c1 * s23, -s1 * s23, c23
-    R02 = u0 * r02 + u1 * r12 + u2 * r22
-    R12 = v0 * r02 + v1 * r12 + v2 * r22
-    R20 = s1 * r00 - c1 * r10
-    R21 = s1 * r01 - c1 * r11
-    c5 = max(-1.0, min(1.0, s1 * r02 - c1 * r12))
-    s5 = math.sqrt(max(0.0, 1.0 - c5 * c5))
-    if s5 < 1e-9:
-        R00 = u0 * r00 + u1 * r10 + u2 * r20
-        R10 = v0 * r00 + v1 * r10 + v2 * r20
-        return [th1, th2, th3, math.atan2(R10, R00), math.atan2(s5, c5), 0.0]
-    th4 = math.atan2(R12 / s5, R02 / s5)
-    th5 = math.atan2(s5, c5)
-    th6 = math.atan2(R21 / s5, -R20 / s5)
-    th4b = math.atan2(R12 / -s5, R02 / -s5)
-    th5b = math.atan2(-s5, c5)
-    th6b = math.atan2(R21 / -s5, -R20 / -s5)
-    if (
-        abs((th4b - r3 + _PI) % _TWO_PI - _PI)
-        + abs((th5b - r4 + _PI) % _TWO_PI - _PI)
-        + abs((th6b - r5 + _PI) % _TWO_PI - _PI)
-    ) < (
-        abs((th4 - r3 + _PI) % _TWO_PI - _PI)
-        + abs((th5 - r4 + _PI) % _TWO_PI - _PI)
-        + abs((th6 - r5 + _PI) % _TWO_PI - _PI)
-    ):
-        return [th1, th2, th3, th4b, th5b, th6b]
-    return [th1, th2, th3, th4, th5, th6]
+    # the wrist (analytic.spherical_wrist), the nearer sign of s5
+    w = spherical_wrist(th1, th2 + th3, rows)
+    if len(w) == 2 and _wrist_dist(w[1], r3, r4, r5) < _wrist_dist(w[0], r3, r4, r5):
+        return [th1, th2, th3, *w[1]]
+    return [th1, th2, th3, *w[0]]
+
+
+def _wrist_dist(
+    w: tuple[float, float, float], r3: float, r4: float, r5: float
+) -> float:
+    """Circular distance of the wrist angles w = (θ4, θ5, θ6) to (r3, r4, r5)."""
+    return (
+        abs((w[0] - r3 + _PI) % _TWO_PI - _PI)
+        + abs((w[1] - r4 + _PI) % _TWO_PI - _PI)
+        + abs((w[2] - r5 + _PI) % _TWO_PI - _PI)
+    )
 
 
 def _elbows(

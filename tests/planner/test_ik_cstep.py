@@ -19,6 +19,7 @@ from planner.ik.attempt import Settings
 from planner.ik.damping import ErrorDamping, solve_damped
 from planner.ik.problem import FULL_ROWS, Problem, joints_of
 from robots import models
+from tests.support.arms import ik_starts
 
 _step = kernel._c_step
 
@@ -130,15 +131,8 @@ def test_bad_arguments_raise():
         _step(J, e, 1e-3, q, lo, hi, 1.0, out)
 
 
-_S = Settings(
-    max_iter=30,
-    tol_pos=1e-6,
-    tol_rot=1e-6,
-    tp2=1e-12,
-    tr2=1e-12,
-    max_step=1.0,
-    deadline=math.inf,
-)
+# (max_iter, tol_pos, tol_rot, tp2, tr2, max_step, deadline): ik's defaults
+_S = Settings(30, 1e-6, 1e-6, 1e-12, 1e-12, 1.0, math.inf)
 
 
 @pytest.mark.parametrize("name", ["ur5", "elbow_6dof", "panda", "planar_3r"])
@@ -146,16 +140,7 @@ def test_kernel_with_and_without_the_compiled_step(name, monkeypatch):
     # same iterates and outcome, starts on the limits included (active set)
     robot = models.CATALOG[name]()
     jn, _ = joints_of(robot)
-    rng = np.random.default_rng(11)
-    runs = []
-    for i in range(30):
-        T = robot.fk(robot.random_q(rng))
-        q0 = robot.random_q(rng)
-        if i % 3 == 0:
-            j = i % robot.n
-            q0[j] = jn.lo[j] if i % 2 else jn.hi[j]
-        jn.project(q0)
-        runs.append((T, q0))
+    runs = list(ik_starts(robot, jn, np.random.default_rng(11), 30))
 
     def attempts():
         out = []

@@ -9,6 +9,7 @@ from planner import ik
 from planner.ik.analytic import analytic_seeds, analytic_solutions
 from planner.ik.nearest import nearest_branch
 from robots import ArmtrackError, models
+from tests.support.arms import ik_starts
 
 FK_ATOL = 1e-9
 
@@ -246,13 +247,7 @@ def test_kernel_agrees_with_the_reference_attempt(name):
     )
     rng = np.random.default_rng(5)
     outcomes = set()
-    for i in range(40):
-        T = robot.fk(robot.random_q(rng))
-        q0 = robot.random_q(rng)
-        if i % 3 == 0:
-            j = i % robot.n
-            q0[j] = jn.lo[j] if i % 2 else jn.hi[j]
-        jn.project(q0)
+    for T, q0 in ik_starts(robot, jn, rng, 40):
         P = Problem(robot, robot.data, T, FULL_ROWS, jn)
         for policy in (ErrorDamping(), ErrorDamping(0.5, 1e-6)):
             a = fast_attempt(P, q0.copy(), policy, S)

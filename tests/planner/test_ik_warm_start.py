@@ -65,7 +65,7 @@ def _stall_until_it_acts(stall, q):
     """Feed a constant error until the rule acts; return its answer."""
     for _ in range(10):
         go = stall.check(1.0, q)
-        if go is not True:
+        if go is not q:
             return go
     raise AssertionError("the stall rule never acted")
 
@@ -92,6 +92,6 @@ def test_stall_jumps_then_bounces_once_and_never_from_a_local_start():
     expect[3] = hi[3] - BOUNCE * (hi[3] - lo[3])
     np.testing.assert_allclose(bounced, expect, rtol=0, atol=1e-15)
     assert (bounced >= lo).all() and (bounced <= hi).all()
-    assert _stall_until_it_acts(stall, bounced) is False  # then it stops
+    assert _stall_until_it_acts(stall, bounced) is None  # then it stops
     # a local start stops at its first stall
-    assert _stall_until_it_acts(Stall(jn, LOCAL_E), q) is False
+    assert _stall_until_it_acts(Stall(jn, LOCAL_E), q) is None

@@ -37,3 +37,19 @@ def plate_scene() -> tuple[Robot, Scene]:
     T[:3, 3] = [-0.5, 0.0, 0.35]
     scene.add(Box((0.3, 0.05, 0.4)), T, name="plate")
     return robot, scene
+
+
+def ik_starts(robot: Robot, jn, rng: np.random.Generator, count: int):
+    """Yield ``count`` pairs (T, q0) for IK attempts: a reachable target and a start.
+
+    Every third start has one joint on a limit (the active set); each start is
+    projected onto the joint data ``jn`` (``planner.ik.problem.joints_of``).
+    """
+    for i in range(count):
+        T = robot.fk(robot.random_q(rng))
+        q0 = robot.random_q(rng)
+        if i % 3 == 0:
+            j = i % robot.n
+            q0[j] = jn.lo[j] if i % 2 else jn.hi[j]
+        jn.project(q0)
+        yield T, q0
