@@ -10,7 +10,7 @@ $(PY):
 	$(PYTHON) -m venv $(VENV)
 	$(PY) -m pip install --quiet --upgrade pip
 
-$(STAMP): pyproject.toml setup.py planner/ik/_cstep.c | $(PY)
+$(STAMP): pyproject.toml setup.py planner/ik/_cstep.c robots/_native.c | $(PY)
 	$(PY) -m pip install --quiet -e '.[dev]'
 	touch $(STAMP)
 
@@ -43,4 +43,4 @@ bench: $(STAMP)
 	$(PY) benchmarks/run_all.py
 
 clean:
-	rm -rf $(VENV) out build *.egg-info planner/ik/*.so
+	rm -rf $(VENV) out build *.egg-info planner/ik/*.so robots/*.so

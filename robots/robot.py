@@ -59,6 +59,25 @@ _f64 = np.dtype(np.float64)
 _BIG = MAX_MAGNITUDE
 
 
+def _py_vectors(*arrays: Any) -> bool:
+    """Every argument is a 1-D float64 array (the Python form of ``_native``'s)."""
+    return all(
+        type(a) is np.ndarray and a.dtype is _f64 and a.ndim == 1 for a in arrays
+    )
+
+
+def _py_small(*arrays: Any) -> bool:
+    """``_py_vectors`` and the joint norm of the entries is finite and below _BIG."""
+    return _py_vectors(*arrays) and _hypot(*np.concatenate(arrays).tolist()) < _BIG
+
+
+try:  # the compiled checks (robots/_native.c), the same decisions in one call
+    from ._native import small as _small
+    from ._native import vectors as _vectors
+except ImportError:  # pragma: no cover - a build without a C compiler
+    _small, _vectors = _py_small, _py_vectors
+
+
 class _ThreadData(threading.local):
     """One pinocchio Data per thread, made from ``model`` on the thread's first use."""
 
@@ -280,22 +299,23 @@ class Robot(JointSpace):
         return singularity_report(self, q, self.jacobian(q), thr)
 
     # ---------------------------------------------------------------- dynamics
-    # The hot calls check their inputs inline rather than through as_vector: the
-    # call overhead alone would break the 1.5x floor over raw pinocchio
-    # (benchmarks/bench_dynamics.py). ``hypot(*x.tolist(), ...)`` never overflows
-    # and is below MAX_MAGNITUDE only for 1-D arrays of finite numbers whose
-    # combined norm is below it (a 2-D array makes it raise TypeError); the
-    # ``dtype is`` tests reject byte-swapped arrays, which pinocchio would misread;
-    # pinocchio raises on a wrong length. Anything unusual goes to the validated
-    # path, which raises the ArmtrackError. inverse/forward_dynamics check their
-    # result instead of the magnitudes of their inputs, on both paths.
-    # test_fast_and_validated_paths_agree (tests/robots/test_dynamics.py) checks
-    # that both paths give the same numbers and errors.
+    # The hot calls check their inputs with one call rather than through
+    # as_vector: the call overhead alone would break the 1.5x floor over raw
+    # pinocchio (benchmarks/bench_dynamics.py). ``_small(x, ...)`` (compiled in
+    # robots/_native.c, else ``_py_small``) is true only for 1-D float64 arrays
+    # in native byte order (pinocchio would misread byte-swapped ones) whose
+    # combined norm is finite and below MAX_MAGNITUDE; ``_vectors`` checks the
+    # kind only. pinocchio raises on a wrong length. Anything unusual goes to
+    # the validated path, which raises the ArmtrackError. inverse/forward_dynamics
+    # check their result instead of the magnitudes of their inputs, on both
+    # paths. test_fast_and_validated_paths_agree (tests/robots/test_dynamics.py)
+    # checks that both paths give the same numbers and errors;
+    # tests/robots/test_native.py that the compiled and Python checks agree.
     def mass_matrix(self, q: Any) -> Array:
         """Return the (n, n) joint-space inertia matrix D(q) (symmetric, PD)."""
         data = self._tls.data
         try:
-            if q.dtype is _f64 and _hypot(*q.tolist()) < _BIG:
+            if _small(q):
                 return _crba(self.model, data, q)
         except Exception:  # noqa: BLE001 - any oddity: validate properly below
             pass
@@ -308,11 +328,7 @@ class Robot(JointSpace):
         """
         data = self._tls.data
         try:
-            if (
-                q.dtype is _f64
-                and qd.dtype is _f64
-                and _hypot(*q.tolist(), *qd.tolist()) < _BIG
-            ):
+            if _small(q, qd):
                 return _coriolis(self.model, data, q, qd)
         except Exception:  # noqa: BLE001
             pass
@@ -337,7 +353,7 @@ class Robot(JointSpace):
         """Return the (n,) gravity torques g(q) = ∂P/∂q [N·m or N]."""
         data = self._tls.data
         try:
-            if q.dtype is _f64 and _hypot(*q.tolist()) < _BIG:
+            if _small(q):
                 return _gravity(self.model, data, q)
         except Exception:  # noqa: BLE001
             pass
@@ -392,12 +408,9 @@ class Robot(JointSpace):
         """
         try:
             # a 1-D array of another length: pinocchio raises (the except below)
-            if (
-                a.dtype is b.dtype is c.dtype is _f64
-                and a.ndim == b.ndim == c.ndim == 1
-            ):
+            if _vectors(a, b, c):
                 out = fn(self.model, self._tls.data, a, b, c)
-                if _hypot(*out.tolist()) < _BIG:
+                if _small(out):
                     return out
         except Exception:  # noqa: BLE001 - any oddity: the caller validates
             pass

@@ -229,7 +229,7 @@ static PyMethodDef methods[] = {
 static struct PyModuleDef module = {
     PyModuleDef_HEAD_INIT, "_cstep",
     "The damped least-squares step of planner.ik's fast attempt, compiled.", -1,
-    methods,
+    methods, NULL, NULL, NULL, NULL,
 };
 
 PyMODINIT_FUNC PyInit__cstep(void) { return PyModule_Create(&module); }
