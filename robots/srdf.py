@@ -11,12 +11,11 @@ Joint names are resolved against the URDF's joint tree by :func:`group_joints`.
 from __future__ import annotations
 
 import math
-import xml.etree.ElementTree as ET
 from dataclasses import dataclass, field
 from typing import Any
 
 from .errors import InvalidURDF
-from .urdf_checks import read_xml
+from .urdf_checks import parse_xml, read_xml
 
 #: Largest SRDF accepted [bytes] (the biggest example-robot-data SRDF is 0.1 MB).
 MAX_SRDF_BYTES = 20_000_000
@@ -65,12 +64,7 @@ def read_srdf(srdf: Any) -> SRDF:
             not a finite number (``argument="srdf"``).
     """
     text = read_xml(srdf, "srdf", "SRDF", MAX_SRDF_BYTES)[0]
-    try:
-        root = ET.fromstring(text)
-    except ET.ParseError as err:
-        raise InvalidURDF(
-            f"srdf: does not parse as XML: {err}", argument="srdf"
-        ) from err
+    root = parse_xml(text, "srdf", "srdf:")
     groups: dict[str, list[tuple[str, Any]]] = {}
     for g in root.findall("group"):  # top level only: nested ones are references
         members: list[tuple[str, Any]] = []

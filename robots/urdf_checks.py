@@ -91,14 +91,24 @@ def read_xml(
         ) from err
 
 
-def parse_root(xml: str) -> ET.Element:
-    """Parse the XML and check the root element and the size of the tree."""
+def parse_xml(xml: str, argument: str, prefix: str) -> ET.Element:
+    """Return the root element of ``xml``.
+
+    Raises:
+        InvalidURDF: the text does not parse (message ``"{prefix} does not parse
+            as XML: ..."``, ``argument=argument``).
+    """
     try:
-        root = ET.fromstring(xml)
+        return ET.fromstring(xml)
     except ET.ParseError as err:
         raise InvalidURDF(
-            f"path: URDF does not parse as XML: {err}", argument="path"
+            f"{prefix} does not parse as XML: {err}", argument=argument
         ) from err
+
+
+def parse_root(xml: str) -> ET.Element:
+    """Parse the XML and check the root element and the size of the tree."""
+    root = parse_xml(xml, "path", "path: URDF")
     if root.tag != "robot":
         raise InvalidURDF(
             f"path: URDF root element must be <robot>, got <{root.tag}>",
