@@ -40,8 +40,20 @@ from .validation import as_scalar
 Array = NDArray[np.float64]
 
 
-def _positive(value: Any, name: str, *, zero_ok: bool = False) -> float:
-    return as_scalar(value, name, positive=not zero_ok, nonnegative=zero_ok)
+def _check_lengths(shape: Any, *fields: str, zero_ok: str = "") -> None:
+    """Replace each named field of a frozen shape by its checked value [m].
+
+    Every field must be a finite number > 0, the one named ``zero_ok`` >= 0;
+    errors name ``"<Class>.<field>"``.
+    """
+    for name in fields:
+        value = as_scalar(
+            getattr(shape, name),
+            f"{type(shape).__name__}.{name}",
+            positive=name != zero_ok,
+            nonnegative=name == zero_ok,
+        )
+        object.__setattr__(shape, name, value)
 
 
 def _positive3(value: Any, name: str, *, scalar_ok: bool = False) -> tuple[float, ...]:
@@ -78,7 +90,7 @@ class Sphere:
     radius: float
 
     def __post_init__(self) -> None:
-        object.__setattr__(self, "radius", _positive(self.radius, "Sphere.radius"))
+        _check_lengths(self, "radius")
 
 
 @dataclass(frozen=True)
@@ -89,8 +101,7 @@ class Cylinder:
     length: float
 
     def __post_init__(self) -> None:
-        object.__setattr__(self, "radius", _positive(self.radius, "Cylinder.radius"))
-        object.__setattr__(self, "length", _positive(self.length, "Cylinder.length"))
+        _check_lengths(self, "radius", "length")
 
 
 @dataclass(frozen=True)
@@ -101,9 +112,7 @@ class Capsule:
     length: float
 
     def __post_init__(self) -> None:
-        object.__setattr__(self, "radius", _positive(self.radius, "Capsule.radius"))
-        length = _positive(self.length, "Capsule.length", zero_ok=True)
-        object.__setattr__(self, "length", length)
+        _check_lengths(self, "radius", "length", zero_ok="length")
 
 
 @dataclass(frozen=True)
