@@ -289,18 +289,14 @@ def lagrangian(
     if simplify:
         Dm = _simplify_matrix(Dm)
         Ve = _tidy(Ve)
-    return _assemble(Dm, Ve, qs, qds, qdds, simplify=simplify)
+    c, g = _christoffel_and_gravity(Dm, Ve, qs, simplify=simplify)
+    return _finish(Dm, Ve, qs, qds, qdds, c, g)
 
 
-def _assemble(
-    Dm: sp.Matrix,
-    Ve: sp.Expr,
-    qs: tuple[sp.Symbol, ...],
-    qds: tuple[sp.Symbol, ...],
-    qdds: tuple[sp.Symbol, ...],
-    *,
-    simplify: bool,
-) -> EquationsOfMotion:
+def _christoffel_and_gravity(
+    Dm: sp.Matrix, Ve: sp.Expr, qs: tuple[sp.Symbol, ...], *, simplify: bool
+) -> tuple[list[list[list[sp.Expr]]], sp.Matrix]:
+    """Return ``c[i][j][k]`` (of D, in q) and ``g = ∂V/∂q``, tidied if asked."""
     n = len(qs)
     dD = [Dm.diff(qs[i]).tolist() for i in range(n)]  # dD[i][a][b] = ∂d_ab/∂q_i
     c = christoffel_from_derivatives(dD, sp.Rational(1, 2))
@@ -309,7 +305,7 @@ def _assemble(
     g = sp.Matrix([Ve.diff(s) for s in qs])
     if simplify:
         g = _simplify_matrix(g)
-    return _finish(Dm, Ve, qs, qds, qdds, c, g)
+    return c, g
 
 
 def _finish(
