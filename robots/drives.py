@@ -48,6 +48,7 @@ closed forms and against the DH model):
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 from functools import cache
 from typing import TYPE_CHECKING, Any
 
@@ -113,10 +114,33 @@ def _decoupling_lc4(values: dict[str, float], given: bool) -> float:
     return need
 
 
-def _used(eom: EquationsOfMotion, values: dict[str, float]) -> dict[str, float]:
-    """Return the values of the parameters that appear in D or V."""
+def _planar_model(
+    equations: tuple[EquationsOfMotion, CompiledDynamics],
+    values: dict[str, float],
+    name: str,
+    factory: Callable[..., LagrangianModel],
+    factory_kwargs: dict[str, Any],
+) -> LagrangianModel:
+    """Return the model of a two-motor arm in the vertical x0–y0 plane.
+
+    Gravity ``(0, -g0, 0)``; limits ±π rad, π rad/s, 4π rad/s² on both
+    coordinates. ``values`` holds every checked parameter; the model keeps those
+    that appear in D or V.
+    """
+    eom, compiled = equations
     names = {p.name for p in eom.params}
-    return {k: v for k, v in values.items() if k in names}
+    return LagrangianModel.from_equations(
+        eom,
+        {k: v for k, v in values.items() if k in names},
+        compiled=compiled,
+        name=name,
+        gravity_vector=(0.0, -values["g0"], 0.0),
+        qlim=[(-PI, PI), (-PI, PI)],
+        vlim=PI,
+        alim=4 * PI,
+        factory=factory,
+        factory_kwargs=factory_kwargs,
+    )
 
 
 @cache
@@ -213,18 +237,8 @@ def remote_2link(
     values = _check(
         dict(l1=l1, l2=l2, lc1=lc1, lc2=lc2, m1=m1, m2=m2, I1=I1, I2=I2, g0=g0)
     )
-    eom, compiled = _remote_equations()
-    return LagrangianModel.from_equations(
-        eom,
-        _used(eom, values),
-        compiled=compiled,
-        name="remote_2link",
-        gravity_vector=(0.0, -values["g0"], 0.0),
-        qlim=[(-PI, PI), (-PI, PI)],
-        vlim=PI,
-        alim=4 * PI,
-        factory=remote_2link,
-        factory_kwargs=values,
+    return _planar_model(
+        _remote_equations(), values, "remote_2link", remote_2link, values
     )
 
 
@@ -291,22 +305,12 @@ def five_bar(
     values = _check({k: given[k] for k in _FIVE_BAR_PARAMS})
     if _flag(decoupled, "decoupled"):
         values["lc4"] = _decoupling_lc4(values, lc4 is not None)
-    eom, compiled = _five_bar_equations(decoupled)
-    return LagrangianModel.from_equations(
-        eom,
-        _used(eom, values),
-        compiled=compiled,
-        name="five_bar_decoupled" if decoupled else "five_bar",
-        gravity_vector=(0.0, -values["g0"], 0.0),
-        qlim=[(-PI, PI), (-PI, PI)],
-        vlim=PI,
-        alim=4 * PI,
-        factory=five_bar,
-        factory_kwargs={
-            **values,
-            "lc4": None if decoupled else values["lc4"],
-            "decoupled": decoupled,
-        },
+    return _planar_model(
+        _five_bar_equations(decoupled),
+        values,
+        "five_bar_decoupled" if decoupled else "five_bar",
+        five_bar,
+        {**values, "lc4": None if decoupled else values["lc4"], "decoupled": decoupled},
     )
 
 
