@@ -417,13 +417,8 @@ def lin(
     """
     T1 = as_transform(target, "target")
     q0, T0 = _start(robot, q_start)
-    o, rot_scale = _options(
-        robot,
-        scene,
-        (on_singularity, singular_threshold, step, rot_scale, max_deviation),
-        n_grid,
-        label,
-    )
+    follow = (on_singularity, singular_threshold, step, rot_scale, max_deviation)
+    o, rot_scale = _options(robot, scene, follow, n_grid, label)
     return line_motion(_timed_robot(robot, o), q0, T0, T1, limits, o, rot_scale)
 
 
@@ -479,11 +474,6 @@ def circ(
     Tv = as_transform(via, "via")
     T1 = as_transform(target, "target")
     q0, T0 = _start(robot, q_start)
-    o, rot_scale = _options(
-        robot,
-        scene,
-        (on_singularity, singular_threshold, step, rot_scale, max_deviation),
-        n_grid,
-        label,
-    )
+    follow = (on_singularity, singular_threshold, step, rot_scale, max_deviation)
+    o, rot_scale = _options(robot, scene, follow, n_grid, label)
     return arc_motion(_timed_robot(robot, o), q0, T0, Tv, T1, limits, o, rot_scale)
