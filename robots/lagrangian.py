@@ -25,6 +25,7 @@ from __future__ import annotations
 
 import re
 from collections.abc import Callable, Mapping, Sequence
+from dataclasses import dataclass
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
@@ -50,6 +51,18 @@ def _substituted(name: str, doc: str) -> property:
         return getattr(self.numeric_equations, name)
 
     return property(get, doc=f"{doc[:-1]}, parameter values substituted.")
+
+
+@dataclass(frozen=True)
+class _Derived:
+    """Equations derived already (compiled or not).
+
+    :meth:`LagrangianModel.from_equations` hands them to the constructor in
+    place of ``D``, so the constructor's keyword options are written once.
+    """
+
+    equations: EquationsOfMotion
+    compiled: CompiledDynamics | None
 
 
 class LagrangianModel(JointSpace):
@@ -114,97 +127,16 @@ class LagrangianModel(JointSpace):
     ) -> None:
         from . import symbolic
 
-        eom = symbolic.lagrangian(D, V, q, simplify=simplify)
-        self._setup(
-            eom,
-            None,
-            params,
-            name=name,
-            gravity_vector=gravity_vector,
-            qlim=qlim,
-            vlim=vlim,
-            alim=alim,
-            jlim=jlim,
-            tau_lim=tau_lim,
-            joint_types=joint_types,
-            mass_params=mass_params,
-            inertia_params=inertia_params,
-            factory=factory,
-            factory_kwargs=factory_kwargs,
-        )
-
-    @classmethod
-    def from_equations(
-        cls,
-        equations: EquationsOfMotion,
-        params: Mapping[Any, float] | None = None,
-        *,
-        compiled: CompiledDynamics | None = None,
-        **kwargs: Any,
-    ) -> LagrangianModel:
-        """Build a model from already derived equations (and compiled functions).
-
-        Args:
-            equations: from :func:`robots.symbolic.lagrangian` or
-                :func:`robots.symbolic.derive`.
-            params: parameter values, as for the constructor.
-            compiled: :func:`robots.symbolic.compile_dynamics` of ``equations``
-                (reused, e.g. cached by a catalog factory); compiled when None.
-            **kwargs: the constructor's keyword arguments other than ``simplify``.
-        """
-        self = cls.__new__(cls)
-        self._setup(equations, compiled, params, **kwargs)
-        return self
-
-    def _setup(
-        self,
-        eom: EquationsOfMotion,
-        compiled: CompiledDynamics | None,
-        params: Mapping[Any, float] | None,
-        *,
-        name: str = "",
-        gravity_vector: Any = (0.0, 0.0, -9.81),
-        qlim: Any = None,
-        vlim: Any = None,
-        alim: Any = None,
-        jlim: Any = None,
-        tau_lim: Any = None,
-        joint_types: Sequence[str] | None = None,
-        mass_params: Sequence[str] | None = None,
-        inertia_params: Sequence[str] | None = None,
-        factory: Callable[..., LagrangianModel] | None = None,
-        factory_kwargs: Mapping[str, Any] | None = None,
-    ) -> None:
-        from . import symbolic
-
+        if isinstance(D, _Derived):  # from_equations: nothing to derive
+            eom, compiled = D.equations, D.compiled
+        else:
+            eom, compiled = symbolic.lagrangian(D, V, q, simplify=simplify), None
         n = eom.n
         self.n: int = n
         self.equations = eom
         self.name = name or "lagrangian"
         names = [p.name for p in eom.params]
-        given: dict[str, float] = {}
-        for key, val in (params or {}).items():
-            key_name = getattr(key, "name", key)
-            if not isinstance(key_name, str):
-                raise InvalidArgument(
-                    f"params keys must be sympy Symbols or names, got {key!r}",
-                    argument="params",
-                )
-            if key_name not in names:
-                raise InvalidArgument(
-                    f"params has unknown parameter {key_name!r}; D and V have the "
-                    f"parameters {names}",
-                    argument="params",
-                )
-            given[key_name] = as_scalar(val, f"params[{key_name!r}]")
-        missing = [p for p in names if p not in given]
-        if missing:
-            raise InvalidArgument(
-                f"params must give a value for every parameter of D and V; missing "
-                f"{missing}",
-                argument="params",
-            )
-        self.params: dict[str, float] = {p: given[p] for p in names}
+        self.params: dict[str, float] = _param_values(params, names)
         if compiled is None:
             compiled = symbolic.compile_dynamics(eom)
         self._use(compiled)
@@ -234,6 +166,31 @@ class LagrangianModel(JointSpace):
         self.factory = factory
         self.factory_kwargs: dict[str, Any] = dict(factory_kwargs or {})
         self._numeric_eom: EquationsOfMotion | None = None
+
+    @classmethod
+    def from_equations(
+        cls,
+        equations: EquationsOfMotion,
+        params: Mapping[Any, float] | None = None,
+        *,
+        compiled: CompiledDynamics | None = None,
+        **kwargs: Any,
+    ) -> LagrangianModel:
+        """Build a model from already derived equations (and compiled functions).
+
+        Args:
+            equations: from :func:`robots.symbolic.lagrangian` or
+                :func:`robots.symbolic.derive`.
+            params: parameter values, as for the constructor.
+            compiled: :func:`robots.symbolic.compile_dynamics` of ``equations``
+                (reused, e.g. cached by a catalog factory); compiled when None.
+            **kwargs: the constructor's keyword arguments other than ``simplify``.
+        """
+        if "simplify" in kwargs:
+            raise TypeError(
+                "from_equations() got an unexpected keyword argument 'simplify'"
+            )
+        return cls(_Derived(equations, compiled), None, None, params=params, **kwargs)
 
     def _use(self, compiled: CompiledDynamics) -> None:
         self._compiled = compiled
@@ -442,6 +399,38 @@ def _limits(
     ]
     t_lim = inf.copy() if tau_lim is None else as_limit_vector(tau_lim, n, "tau_lim")
     return q_lim, sym[0], sym[1], sym[2], t_lim
+
+
+def _param_values(
+    params: Mapping[Any, float] | None, names: list[str]
+) -> dict[str, float]:
+    """Return ``{name: value}`` for every parameter in ``names``, in that order.
+
+    ``params`` keys are sympy Symbols or their names; each value is checked.
+    """
+    given: dict[str, float] = {}
+    for key, val in (params or {}).items():
+        key_name = getattr(key, "name", key)
+        if not isinstance(key_name, str):
+            raise InvalidArgument(
+                f"params keys must be sympy Symbols or names, got {key!r}",
+                argument="params",
+            )
+        if key_name not in names:
+            raise InvalidArgument(
+                f"params has unknown parameter {key_name!r}; D and V have the "
+                f"parameters {names}",
+                argument="params",
+            )
+        given[key_name] = as_scalar(val, f"params[{key_name!r}]")
+    missing = [p for p in names if p not in given]
+    if missing:
+        raise InvalidArgument(
+            f"params must give a value for every parameter of D and V; missing "
+            f"{missing}",
+            argument="params",
+        )
+    return {p: given[p] for p in names}
 
 
 def _joint_types(joint_types: Sequence[str] | None, n: int) -> tuple[str, ...]:
