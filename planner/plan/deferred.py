@@ -31,7 +31,7 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import NDArray
 
-from .smoothing import SHORTCUT_TRIES, _point, greedy_indices
+from .smoothing import SHORTCUT_TRIES, greedy_indices, random_points
 from .validity import Validity
 
 Array = NDArray[np.float64]
@@ -102,10 +102,7 @@ def _shortcut(
 ) -> None:
     """One random shortcut attempt on P (lazy acceptance, see module docstring)."""
     V = P.V
-    cum = np.concatenate([[0.0], np.cumsum(np.linalg.norm(np.diff(V, axis=0), axis=1))])
-    x, y = np.sort(rng.uniform(0.0, cum[-1], 2))
-    i, a = _point(V, cum, x)
-    j, b = _point(V, cum, y)
+    i, a, j, b = random_points(V, rng)
     if j <= i:
         return
     # only pieces of certified segments are kept: on a pending segment the

@@ -57,6 +57,20 @@ def _point(W: Array, cum: Array, x: float) -> tuple[int, Array]:
     return k, W[k] + u * (W[k + 1] - W[k])
 
 
+def random_points(W: Array, rng: np.random.Generator) -> tuple[int, Array, int, Array]:
+    """Draw two points of the path ``W`` (m, n), uniform in joint-space arc length.
+
+    Returns:
+        ``(i, a, j, b)``: ``a`` lies on segment ``i`` (``W[i] → W[i + 1]``) and
+        ``b`` on segment ``j``, with ``a`` first along the path (``j >= i``).
+    """
+    cum = np.concatenate([[0.0], np.cumsum(np.linalg.norm(np.diff(W, axis=0), axis=1))])
+    x, y = np.sort(rng.uniform(0.0, cum[-1], 2))
+    i, a = _point(W, cum, x)
+    j, b = _point(W, cum, y)
+    return i, a, j, b
+
+
 def random_shortcuts(
     W: Array,
     validity: Validity,
@@ -76,12 +90,7 @@ def random_shortcuts(
     for _ in range(tries):
         if W.shape[0] < 3 or time.perf_counter() > deadline:
             break
-        cum = np.concatenate(
-            [[0.0], np.cumsum(np.linalg.norm(np.diff(W, axis=0), axis=1))]
-        )
-        x, y = np.sort(rng.uniform(0.0, cum[-1], 2))
-        i, a = _point(W, cum, x)
-        j, b = _point(W, cum, y)
+        i, a, j, b = random_points(W, rng)
         if (
             j <= i
             or min(validity.sigma(a), validity.sigma(b)) < validity.state_clearance
