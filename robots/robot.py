@@ -36,6 +36,8 @@ from .errors import InvalidArgument, SingularMassMatrix
 from .joint_space import JointSpace
 from .singularity import SINGULAR_THRESHOLD, SingularityReport, singularity_report
 from .validation import MAX_MAGNITUDE, as_scalar, as_vector
+from .validation import are_small_vectors as _small
+from .validation import are_vectors as _vectors
 
 Array = NDArray[np.float64]
 
@@ -55,27 +57,7 @@ _aba = pin.aba
 _coriolis = pin.computeCoriolisMatrix
 _gravity = pin.computeGeneralizedGravity
 _hypot = math.hypot
-_f64 = np.dtype(np.float64)
 _BIG = MAX_MAGNITUDE
-
-
-def _py_vectors(*arrays: Any) -> bool:
-    """Every argument is a 1-D float64 array (the Python form of ``_native``'s)."""
-    return all(
-        type(a) is np.ndarray and a.dtype is _f64 and a.ndim == 1 for a in arrays
-    )
-
-
-def _py_small(*arrays: Any) -> bool:
-    """``_py_vectors`` and the joint norm of the entries is finite and below _BIG."""
-    return _py_vectors(*arrays) and _hypot(*np.concatenate(arrays).tolist()) < _BIG
-
-
-try:  # the compiled checks (robots/_native.c), the same decisions in one call
-    from ._native import small as _small
-    from ._native import vectors as _vectors
-except ImportError:  # pragma: no cover - a build without a C compiler
-    _small, _vectors = _py_small, _py_vectors
 
 
 class _ThreadData(threading.local):
@@ -301,16 +283,16 @@ class Robot(JointSpace):
     # ---------------------------------------------------------------- dynamics
     # The hot calls check their inputs with one call rather than through
     # as_vector: the call overhead alone would break the 1.5x floor over raw
-    # pinocchio (benchmarks/bench_dynamics.py). ``_small(x, ...)`` (compiled in
-    # robots/_native.c, else ``_py_small``) is true only for 1-D float64 arrays
-    # in native byte order (pinocchio would misread byte-swapped ones) whose
-    # combined norm is finite and below MAX_MAGNITUDE; ``_vectors`` checks the
-    # kind only. pinocchio raises on a wrong length. Anything unusual goes to
-    # the validated path, which raises the ArmtrackError. inverse/forward_dynamics
-    # check their result instead of the magnitudes of their inputs, on both
-    # paths. test_fast_and_validated_paths_agree (tests/robots/test_dynamics.py)
-    # checks that both paths give the same numbers and errors;
-    # tests/robots/test_native.py that the compiled and Python checks agree.
+    # pinocchio (benchmarks/bench_dynamics.py). ``_small(x, ...)``
+    # (robots.validation.are_small_vectors, compiled in robots/_native.c) is true
+    # only for 1-D float64 arrays in native byte order (pinocchio would misread
+    # byte-swapped ones) whose combined norm is finite and below MAX_MAGNITUDE;
+    # ``_vectors`` (are_vectors) checks the kind only. pinocchio raises on a
+    # wrong length. Anything unusual goes to the validated path, which raises
+    # the ArmtrackError. inverse/forward_dynamics check their result instead of
+    # the magnitudes of their inputs, on both paths.
+    # test_fast_and_validated_paths_agree (tests/robots/test_dynamics.py) checks
+    # that both paths give the same numbers and errors.
     def mass_matrix(self, q: Any) -> Array:
         """Return the (n, n) joint-space inertia matrix D(q) (symmetric, PD)."""
         data = self._tls.data

@@ -31,6 +31,34 @@ MAX_MAGNITUDE = 1e50
 _NAME_MAX = 255
 
 
+_F64 = np.dtype(np.float64)
+
+
+def _are_vectors(*arrays: Any) -> bool:
+    """True when every argument is a 1-D float64 array in native byte order."""
+    return all(
+        type(a) is np.ndarray and a.dtype is _F64 and a.ndim == 1 for a in arrays
+    )
+
+
+def _are_small_vectors(*arrays: Any) -> bool:
+    """``_are_vectors`` and the norm of all the entries is finite, < MAX_MAGNITUDE."""
+    return (
+        _are_vectors(*arrays)
+        and math.hypot(*np.concatenate(arrays).tolist()) < MAX_MAGNITUDE
+    )
+
+
+# are_vectors(*arrays) / are_small_vectors(*arrays) -> bool: the cheap tests of
+# the hot paths (anything they reject goes to as_vector), compiled in
+# robots/_native.c (one call each); the Python forms above without a compiler.
+try:
+    from ._native import small as are_small_vectors
+    from ._native import vectors as are_vectors
+except ImportError:  # pragma: no cover - a build without a C compiler
+    are_small_vectors, are_vectors = _are_small_vectors, _are_vectors
+
+
 def _describe(x: Any) -> str:
     if isinstance(x, np.ndarray):
         return f"array of shape {x.shape} and dtype {x.dtype}"

@@ -1,6 +1,7 @@
 """The compiled input checks of Robot's dynamics (robots/_native.c) against Python.
 
-Oracle: the Python forms in robots/robot.py (``_py_small``, ``_py_vectors``:
+Oracle: the Python forms in robots/validation.py (``_are_small_vectors``,
+``_are_vectors``:
 ``dtype is float64``, ``ndim == 1`` and ``math.hypot`` of the entries), and
 Robot's dynamics with the Python forms swapped in.
 """
@@ -11,6 +12,7 @@ import numpy as np
 import pytest
 
 import robots.robot as robot_module
+import robots.validation as validation
 from robots import models
 from robots.errors import ArmtrackError
 from robots.validation import MAX_MAGNITUDE
@@ -64,16 +66,16 @@ def test_checks_equal_the_python_forms():
     xs = list(_inputs())
     seen = set()
     for a in xs:
-        expected = robot_module._py_small(a)
+        expected = validation._are_small_vectors(a)
         seen.add(expected)
         assert nat.small(a) is expected, a
-        assert nat.vectors(a) is robot_module._py_vectors(a), a
+        assert nat.vectors(a) is validation._are_vectors(a), a
     assert seen == {True, False}
     rng = np.random.default_rng(5)
     for _ in range(300):  # several arguments at once
         a, b, c = (xs[int(i)] for i in rng.integers(len(xs), size=3))
-        assert nat.small(a, b) is robot_module._py_small(a, b)
-        assert nat.vectors(a, b, c) is robot_module._py_vectors(a, b, c)
+        assert nat.small(a, b) is validation._are_small_vectors(a, b)
+        assert nat.vectors(a, b, c) is validation._are_vectors(a, b, c)
 
 
 def _outcomes(robot, cases):
@@ -106,8 +108,8 @@ def test_dynamics_with_the_python_checks(monkeypatch):
         ("mass_matrix", (q[:5],)),
     ]
     compiled = _outcomes(robot, cases)
-    monkeypatch.setattr(robot_module, "_small", robot_module._py_small)
-    monkeypatch.setattr(robot_module, "_vectors", robot_module._py_vectors)
+    monkeypatch.setattr(robot_module, "_small", validation._are_small_vectors)
+    monkeypatch.setattr(robot_module, "_vectors", validation._are_vectors)
     python = _outcomes(robot, cases)
     for a, b in zip(compiled, python, strict=True):
         if isinstance(a, np.ndarray):
