@@ -20,7 +20,7 @@ from numpy.typing import NDArray
 
 from robots import Robot
 from robots.errors import InvalidArgument
-from robots.validation import MAX_MAGNITUDE, as_array, as_vector
+from robots.validation import MAX_MAGNITUDE, as_array, as_real_array, as_vector
 
 Array = NDArray[np.float64]
 
@@ -74,20 +74,9 @@ def as_gain(k: Any, n: int | None, name: str) -> float | Array:
             :data:`MAX_GAIN`, or a matrix that is not symmetric positive
             semidefinite.
     """
-    if isinstance(k, (bool, np.bool_, str, bytes)) or k is None:
-        raise InvalidArgument(
-            f"{name} must be a number >= 0, a vector of {n or 'n'} numbers >= 0 or "
-            f"a symmetric PSD ({n or 'n'}, {n or 'n'}) matrix, got {k!r}",
-            argument=name,
-        )
-    try:
-        a = np.array(k, dtype=np.float64)
-    except (TypeError, ValueError, OverflowError) as err:
-        raise InvalidArgument(
-            f"{name} must be a number, an (n,) vector or an (n, n) matrix, got "
-            f"{repr(k)[:80]}",
-            argument=name,
-        ) from err
+    m = n or "n"
+    form = f"a number >= 0, a vector of {m} numbers >= 0 or a symmetric PSD ({m}, {m}) "
+    a = np.array(as_real_array(k, name, form + "matrix"))  # (a fresh copy)
     if a.ndim > 2 or (a.ndim == 2 and a.shape[0] != a.shape[1]):
         raise InvalidArgument(
             f"{name} must be a scalar, an (n,) vector or a square (n, n) matrix, "

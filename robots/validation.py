@@ -90,7 +90,7 @@ def as_vector(
     if type(x) is _ndarray and x.dtype is _f64 and x.shape == (n,):
         v = x
     else:
-        v = _slow_array(x, name, f"a vector of length {n}")
+        v = as_real_array(x, name, f"a vector of length {n}")
         if v.ndim == 0 and n == 1:
             v = v.reshape(1)
         if v.shape != (n,):
@@ -147,16 +147,28 @@ def _dtype_kind(x: Any) -> str:
         return "O"
 
 
-def _slow_array(x: Any, name: str, form: str) -> NDArray[np.float64]:
+def as_real_array(x: Any, name: str, form: str) -> NDArray[np.float64]:
+    """Return ``x`` as a float64 array of any shape (values not checked).
+
+    Args:
+        x: numbers (a scalar, nested sequences, an array).
+        name: the argument's name for the error message.
+        form: what the argument should be, for the message (e.g. ``"a vector
+            of length 3"``).
+
+    Raises:
+        InvalidArgument: None, strings, bytes, booleans, dates, complex values,
+            ragged sequences or anything else that is not real numbers.
+    """
     if isinstance(x, (str, bytes)) or x is None:
         raise InvalidArgument(
             f"{name} must be {form}, got {_describe(x)}", argument=name
         )
-    if np.iscomplexobj(x):
+    kind = _dtype_kind(x)  # ('O' for ragged sequences: the conversion raises)
+    if kind == "c":
         raise InvalidArgument(
             f"{name} must be {form} of real numbers, got complex values", argument=name
         )
-    kind = _dtype_kind(x)
     if kind in _NOT_NUMBERS:
         raise InvalidArgument(
             f"{name} must be {form} of real numbers, got {_NOT_NUMBERS[kind]} "
@@ -192,7 +204,7 @@ def as_array(
         "m" if s is None else str(s) for s in shape
     )
     form += ",)" if len(shape) == 1 else ")"
-    v = _slow_array(x, name, form)
+    v = as_real_array(x, name, form)
     if v.ndim != len(shape) or any(
         s is not None and s != d for s, d in zip(shape, v.shape, strict=True)
     ):

@@ -154,3 +154,18 @@ def test_design_computed_torque_n_must_be_a_count(n):
 
     with pytest.raises(ArmtrackError, match="n must be an integer >= 1"):
         design_computed_torque(10.0, 1.0, n=n)
+
+
+@pytest.mark.parametrize("x", [[1.0, [2.0]], [[1.0, 2.0], [3.0]], [1.0, (2.0, 3.0)]])
+def test_ragged_sequences_are_invalid_arguments(x):
+    # numpy raises a bare ValueError for them; the validators name the argument
+    from robots.errors import InvalidArgument
+    from robots.validation import as_array, as_vector
+
+    with pytest.raises(InvalidArgument, match="q must be a vector of length 2") as e:
+        as_vector(x, 2, "q")
+    assert e.value.argument == "q"
+    with pytest.raises(InvalidArgument, match="P must be an array"):
+        as_array(x, (None, None), "P")
+    with pytest.raises(InvalidArgument, match="q must be"):
+        models.ur5().gravity(x)

@@ -1,0 +1,24 @@
+"""controllers.base.as_gain: what a gain may be (oracle: the documented forms)."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from controllers.base import as_gain
+from robots.errors import InvalidArgument
+
+
+@pytest.mark.parametrize("k", [np.array([1 + 2j, 1.0, 1.0]), [1j, 0, 0], 2j])
+def test_complex_gains_are_refused(k):
+    # (they used to lose their imaginary part with only a numpy ComplexWarning)
+    with pytest.raises(InvalidArgument, match="kp must be .*real numbers") as e:
+        as_gain(k, 3, "kp")
+    assert e.value.argument == "kp"
+
+
+def test_gains_are_fresh_read_only_copies():
+    k = np.array([1.0, 2.0, 3.0])
+    g = as_gain(k, 3, "kp")
+    assert g is not k and k.flags.writeable and not g.flags.writeable
+    np.testing.assert_array_equal(g, k)
