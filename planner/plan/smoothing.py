@@ -1,17 +1,14 @@
-"""Certified path shortening: a greedy vertex shortcut, then random shortcuts.
+"""Path shortening pieces: the greedy vertex shortcut and random shortcut points.
 
-Both only ever replace a piece of the path by a straight joint segment that
-the leg's motion check (:meth:`planner.plan.validity.Validity.motion`:
-certified collision and σ_min checks) accepts, so the result is as valid as
-the input. The random shortcuts (Geraerts & Overmars 2007's "partial"
-shortcuts without the per-joint variant) join two random points of the path
-when the segment between them is valid; their generator is seeded from the
+The greedy shortcut keeps only waypoints joined by a straight joint segment
+that the leg's motion check (:meth:`planner.plan.validity.Validity.motion`)
+accepts. The random shortcuts (Geraerts & Overmars 2007's "partial" shortcuts
+without the per-joint variant, :mod:`planner.plan.deferred`) join two random
+points of the path (:func:`random_points`); their generator is seeded from the
 plan's seed, so a plan stays deterministic.
 """
 
 from __future__ import annotations
-
-import time
 
 import numpy as np
 from numpy.typing import NDArray
@@ -41,15 +38,6 @@ def greedy_indices(W: Array, validity: Validity) -> list[int]:
     return out
 
 
-def greedy(W: Array, validity: Validity) -> Array:
-    """Return the greedy certified shortcut of the path ``W`` (m, n).
-
-    The waypoints of :func:`greedy_indices`: the ends stay, every segment of a
-    valid path stays valid.
-    """
-    return W[greedy_indices(W, validity)]
-
-
 def _point(W: Array, cum: Array, x: float) -> tuple[int, Array]:
     k = int(np.clip(np.searchsorted(cum, x, side="right") - 1, 0, W.shape[0] - 2))
     seg = cum[k + 1] - cum[k]
@@ -69,37 +57,3 @@ def random_points(W: Array, rng: np.random.Generator) -> tuple[int, Array, int, 
     i, a = _point(W, cum, x)
     j, b = _point(W, cum, y)
     return i, a, j, b
-
-
-def random_shortcuts(
-    W: Array,
-    validity: Validity,
-    rng: np.random.Generator,
-    tries: int = SHORTCUT_TRIES,
-    deadline: float = np.inf,
-) -> Array:
-    """Return ``W`` shortened by up to ``tries`` random certified shortcuts.
-
-    Args:
-        W: (m, n) valid path.
-        validity: the leg's checks.
-        rng: seeded generator of the shortcut points.
-        tries: number of attempts.
-        deadline: ``time.perf_counter()`` value after which it stops.
-    """
-    for _ in range(tries):
-        if W.shape[0] < 3 or time.perf_counter() > deadline:
-            break
-        i, a, j, b = random_points(W, rng)
-        if (
-            j <= i
-            or min(validity.sigma(a), validity.sigma(b)) < validity.state_clearance
-        ):
-            continue
-        if validity.motion(a, b):
-            W = np.vstack([W[: i + 1], a[None], b[None], W[j + 1 :]])
-            keep = np.concatenate(
-                [[True], np.linalg.norm(np.diff(W, axis=0), axis=1) > 1e-9]
-            )
-            W = W[keep]
-    return W

@@ -3,7 +3,7 @@
 import numpy as np
 import pytest
 
-from planner.plan.smoothing import greedy, random_shortcuts
+from planner.plan.smoothing import greedy_indices
 from planner.plan.validity import Validity, _bisection_order, jacobian_lipschitz
 from robots import Scene, models
 from tests.support.arms import plate_scene
@@ -78,7 +78,8 @@ def test_bisection_order_visits_every_interior_sample_once():
     assert _bisection_order(8)[0] == 0.5
 
 
-def test_shortcuts_keep_every_segment_certified():
+def test_the_greedy_shortcut_keeps_every_segment_certified():
+    # (the random shortcuts: tests/planner/test_plan_deferred.py)
     robot, scene = plate_scene()
     v = Validity(robot, scene, 0.01)
     rng = np.random.default_rng(3)
@@ -89,11 +90,10 @@ def test_shortcuts_keep_every_segment_certified():
         if v.state(q) and v.motion(W[-1], q):
             W.append(q)
     W = np.array(W)
-    for out in (greedy(W, v), random_shortcuts(W, v, np.random.default_rng(4))):
-        np.testing.assert_array_equal(out[0], W[0])
-        np.testing.assert_array_equal(out[-1], W[-1])
-        assert all(
-            scene.check_motion(a, b) for a, b in zip(out[:-1], out[1:], strict=True)
-        )
-        length = lambda P: np.linalg.norm(np.diff(P, axis=0), axis=1).sum()  # noqa: E731
-        assert length(out) <= length(W) + 1e-12
+    out = W[greedy_indices(W, v)]
+    np.testing.assert_array_equal(out[0], W[0])
+    np.testing.assert_array_equal(out[-1], W[-1])
+    assert all(scene.check_motion(a, b) for a, b in zip(out[:-1], out[1:], strict=True))
+    length = lambda P: np.linalg.norm(np.diff(P, axis=0), axis=1).sum()  # noqa: E731
+    assert length(out) <= length(W) + 1e-12
+    assert len(out) < len(W)  # (the zig-zag has shortcuts to take)
