@@ -10,7 +10,17 @@ $(PY):
 	$(PYTHON) -m venv $(VENV)
 	$(PY) -m pip install --quiet --upgrade pip
 
+# setup.py builds two small C modules (planner/ik/_cstep.c, robots/_native.c):
+# they need a C compiler and Python's headers, installed like Chromium where we
+# can (root with apt-get, as on CI). Without them the install still works (the
+# Python forms run, slower) and the two tests that check the build say why.
 $(STAMP): pyproject.toml setup.py planner/ik/_cstep.c robots/_native.c | $(PY)
+	@$(PY) -c "import os, shutil, sysconfig as s; cc = (s.get_config_var('CC') or 'cc').split()[0]; raise SystemExit(not (shutil.which(cc) and os.path.exists(os.path.join(s.get_paths()['include'], 'Python.h'))))" || { \
+	  if [ "$$(id -u)" = 0 ] && command -v apt-get >/dev/null 2>&1; then \
+	    { apt-get update -qq && DEBIAN_FRONTEND=noninteractive apt-get install -y -qq gcc python3-dev >/dev/null; } || echo "could not install gcc/python3-dev" >&2; \
+	  else \
+	    echo "armtrack's C modules need a C compiler and Python headers; run: sudo apt-get install -y gcc python3-dev" >&2; \
+	  fi; }
 	$(PY) -m pip install --quiet -e '.[dev]'
 	touch $(STAMP)
 

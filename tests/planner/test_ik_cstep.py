@@ -22,14 +22,11 @@ from robots import models
 from tests.support.arms import ik_starts
 
 _step = kernel._c_step
-
-
-def test_the_compiled_step_is_built():
-    # `pip install -e .` (make install) builds it; without it every test below
-    # would pass on the Python path alone
-    assert _step is not None, (
-        "planner.ik._cstep is not built: run `make install` (needs a C compiler)"
-    )
+# (without the build, tests/test_compiled_modules.py fails and says why; the
+# tests here would only repeat it)
+pytestmark = pytest.mark.skipif(
+    _step is None, reason="planner.ik._cstep not built (see the build test)"
+)
 
 
 def _case(rng, m, n, layout):

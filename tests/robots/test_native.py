@@ -17,13 +17,11 @@ from robots import models
 from robots.errors import ArmtrackError
 from robots.validation import MAX_MAGNITUDE
 
-
-def _native():
-    try:
-        from robots import _native
-    except ImportError:  # pragma: no cover
-        pytest.fail("robots._native is not built: run `make install` (C compiler)")
-    return _native
+try:
+    from robots import _native
+except ImportError:  # (tests/test_compiled_modules.py fails and says why)
+    _native = None
+pytestmark = pytest.mark.skipif(_native is None, reason="robots._native not built")
 
 
 def _inputs():
@@ -58,11 +56,11 @@ def _inputs():
 
 
 def test_constant_is_the_validation_bound():
-    assert _native().MAX_MAGNITUDE == MAX_MAGNITUDE
+    assert _native.MAX_MAGNITUDE == MAX_MAGNITUDE
 
 
 def test_checks_equal_the_python_forms():
-    nat = _native()
+    nat = _native
     xs = list(_inputs())
     seen = set()
     for a in xs:
