@@ -36,17 +36,20 @@ _F64 = np.dtype(np.float64)
 
 def _are_vectors(*arrays: Any) -> bool:
     """True when every argument is a 1-D float64 array in native byte order."""
-    return all(
-        type(a) is np.ndarray and a.dtype is _F64 and a.ndim == 1 for a in arrays
-    )
+    for a in arrays:
+        if type(a) is not np.ndarray or a.dtype is not _F64 or a.ndim != 1:
+            return False
+    return True
 
 
 def _are_small_vectors(*arrays: Any) -> bool:
     """``_are_vectors`` and the norm of all the entries is finite, < MAX_MAGNITUDE."""
-    return (
-        _are_vectors(*arrays)
-        and math.hypot(*np.concatenate(arrays).tolist()) < MAX_MAGNITUDE
-    )
+    norm = 0.0
+    for a in arrays:
+        if type(a) is not np.ndarray or a.dtype is not _F64 or a.ndim != 1:
+            return False
+        norm = math.hypot(norm, *a.tolist())  # (never overflows)
+    return norm < MAX_MAGNITUDE
 
 
 # are_vectors(*arrays) / are_small_vectors(*arrays) -> bool: the cheap tests of
