@@ -51,7 +51,7 @@ from ..trajectory import Trajectory
 from .aspects import Aspects, sign_rows
 from .deferred import PendingPath, deferred_smoothing
 from .goal import choose_goal
-from .inputs import check_end, check_inputs
+from .inputs import PlanOptions, check_end, check_inputs, plan_options
 from .search import search
 from .smoothing import greedy_indices
 from .validity import SEARCH_RATE_FACTOR, Validity
@@ -87,15 +87,15 @@ def _payload_robot(scene: Any, robot: Any) -> Any:
 class _Plan:
     """The mutable state of one plan call (phase times, counters, legs)."""
 
-    def __init__(self, robot: Any, scene: Any, clearance: float, opts: dict[str, Any]):
+    def __init__(self, robot: Any, scene: Any, opts: PlanOptions):
         self.robot = robot
         self.scene = scene
         self.opts = opts
         self.t0 = time.perf_counter()
-        self.deadline = self.t0 + float(opts["time_budget"])
+        self.deadline = self.t0 + opts.time_budget
         self.phase: dict[str, float] = {}
         self.aspects = Aspects.of(robot)
-        self.base = Validity(robot, scene, clearance)
+        self.base = Validity(robot, scene, opts.clearance)
         self.checkers: list[Validity] = [self.base]
         self.tried: list[str] = []
 
@@ -123,7 +123,7 @@ class _Plan:
             x.ends = (qa, qb)
         self.checkers += [v, lazy]
         budget = min(cap, self.deadline - time.perf_counter())
-        res = search(lazy, qa, qb, self.opts["planner"], budget, seed)
+        res = search(lazy, qa, qb, self.opts.planner, budget, seed)
         self.timed("search", t)
         t = time.perf_counter()
         if res.waypoints is not None:
@@ -131,22 +131,22 @@ class _Plan:
             keep = [0, len(W) - 1] if res.direct else greedy_indices(W, lazy)
             repaired = self._repair(W, keep, v, seed)
             if repaired is None:  # a segment end too close to certify from
-                self.tried.append(f"certified {self.opts['planner']} from the start")
+                self.tried.append(f"certified {self.opts.planner} from the start")
                 budget = self.deadline - time.perf_counter()
-                res = search(v, qa, qb, self.opts["planner"], budget, seed)
+                res = search(v, qa, qb, self.opts.planner, budget, seed)
             else:
                 res.waypoints = repaired
         self.timed("search", t)
         self.tried.append(
-            f"{'direct segment' if res.direct else self.opts['planner']} "
+            f"{'direct segment' if res.direct else self.opts.planner} "
             f"({res.status}, {res.time:.3f} s)"
         )
         if res.waypoints is None:
             raise NoPathFound(
-                f"no path found within time_budget={self.opts['time_budget']:g} s; "
+                f"no path found within time_budget={self.opts.time_budget:g} s; "
                 f"tried: {'; '.join(self.tried)}",
                 tried=list(self.tried),
-                time_budget=self.opts["time_budget"],
+                time_budget=self.opts.time_budget,
             )
         t = time.perf_counter()
         W = res.waypoints
@@ -184,9 +184,9 @@ class _Plan:
         """The segment a→b if certified, else a certified path (without a), or None."""
         if v.motion(a, b, precheck=False):
             return b[None]
-        self.tried.append(f"repair of a lazy {self.opts['planner']} segment")
+        self.tried.append(f"repair of a lazy {self.opts.planner} segment")
         budget = min(REPAIR_BUDGET, self.deadline - time.perf_counter())
-        sub = search(v, a, b, self.opts["planner"], budget, seed)
+        sub = search(v, a, b, self.opts.planner, budget, seed)
         return None if sub.waypoints is None else sub.waypoints[1:]
 
 
@@ -238,7 +238,7 @@ def _legs(
     ``LEG_BUDGET`` s each (an aspect cut in two by obstacles has no path to some
     crossings), the next candidate being tried when one fails.
     """
-    seed = P.opts["seed"]
+    seed = P.opts.seed
     if not kinds:
         return [P.leg(qs, qg, seed)], 0
     t = time.perf_counter()
@@ -261,7 +261,7 @@ def _legs(
         f"no collision-free way to cross the {', '.join(kinds)} singularity once "
         f"was found; tried: {'; '.join(P.tried)}",
         tried=list(P.tried),
-        time_budget=P.opts["time_budget"],
+        time_budget=P.opts.time_budget,
     )
 
 
@@ -318,7 +318,7 @@ def _verify_and_time(
     traj = through(
         _payload_robot(P.scene, P.robot),
         W,
-        P.opts["limits"],
+        P.opts.limits,
         n_grid=N_GRID,
         label="plan",
     )
@@ -408,16 +408,9 @@ def plan(
             (names the kinds).
         NoPathFound: nothing found within the budget (says what was tried).
     """
-    opts = dict(
-        planner=planner,
-        time_budget=time_budget,
-        clearance=clearance,
-        cross=cross,
-        seed=seed,
-        limits=limits,
-    )
-    qs, g, is_pose = check_inputs(robot, q_start, goal, scene, opts)
-    P = _Plan(robot, scene, float(clearance), opts)
+    qs, g, is_pose = check_inputs(robot, q_start, goal, scene)
+    opts = plan_options(planner, time_budget, clearance, cross, seed, limits)
+    P = _Plan(robot, scene, opts)
     rng = np.random.default_rng(seed)
     t = time.perf_counter()
     check_end(robot, qs, "start", P.base)

@@ -6,6 +6,7 @@ get checked values.
 
 from __future__ import annotations
 
+from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
@@ -22,13 +23,58 @@ from .validity import Validity
 Array = NDArray[np.float64]
 
 
-def check_inputs(
-    robot: Any, q_start: Any, goal: Any, scene: Any, opts: dict[str, Any]
-) -> tuple[Array, Array, bool]:
-    """The checked ``(q_start, goal, goal is a pose)``; ``opts`` checked too.
+@dataclass(frozen=True)
+class PlanOptions:
+    """:func:`planner.plan`'s keywords, checked (:func:`plan_options`).
 
-    ``opts`` holds :func:`planner.plan`'s keywords (planner, time_budget,
-    clearance, cross, seed, limits).
+    Attributes:
+        planner: the OMPL planner's name.
+        time_budget: the call's wall-time budget [s] (> 0).
+        clearance: the σ_min clearance (≥ 0).
+        cross: ``"allow"`` or ``"refuse"`` (aspect crossings).
+        seed: integer seed of the random choices, or None.
+        limits: the timing limits (``planner.Limits``) or None.
+    """
+
+    planner: str
+    time_budget: float
+    clearance: float
+    cross: str
+    seed: int | None
+    limits: Limits | None
+
+
+def plan_options(
+    planner: Any, time_budget: Any, clearance: Any, cross: Any, seed: Any, limits: Any
+) -> PlanOptions:
+    """Check :func:`planner.plan`'s keywords (same order) into a :class:`PlanOptions`.
+
+    Raises:
+        InvalidArgument: the first bad keyword, named.
+    """
+    check_planner(planner)
+    budget = as_scalar(time_budget, "time_budget", positive=True)
+    clear = as_scalar(clearance, "clearance", nonnegative=True)
+    if cross not in ("allow", "refuse"):
+        raise InvalidArgument(
+            f"cross must be 'allow' or 'refuse', got {cross!r}", argument="cross"
+        )
+    if seed is not None and (isinstance(seed, bool) or not isinstance(seed, int)):
+        raise InvalidArgument(
+            f"seed must be an integer or None, got {seed!r}", argument="seed"
+        )
+    if limits is not None and not isinstance(limits, Limits):
+        raise InvalidArgument(
+            f"limits must be a planner.Limits or None, got {limits!r}",
+            argument="limits",
+        )
+    return PlanOptions(planner, budget, clear, cross, seed, limits)
+
+
+def check_inputs(
+    robot: Any, q_start: Any, goal: Any, scene: Any
+) -> tuple[Array, Array, bool]:
+    """The checked ``(q_start, goal, goal is a pose)``.
 
     Raises:
         InvalidArgument: the first bad argument, named.
@@ -49,34 +95,14 @@ def check_inputs(
     qs = as_vector(q_start, n, "q_start")
     g = np.asarray(goal, dtype=float) if not isinstance(goal, str) else None
     if g is not None and g.shape == (4, 4):
-        g, is_pose = as_transform(goal, "goal"), True
-    elif g is not None and g.shape == (n,):
-        g, is_pose = as_vector(goal, n, "goal"), False
-    else:
-        raise InvalidArgument(
-            f"goal must be a configuration of shape ({n},) or a 4x4 tool pose, got "
-            f"{goal!r:.60}",
-            argument="goal",
-        )
-    check_planner(opts["planner"])
-    as_scalar(opts["time_budget"], "time_budget", positive=True)
-    as_scalar(opts["clearance"], "clearance", nonnegative=True)
-    if opts["cross"] not in ("allow", "refuse"):
-        raise InvalidArgument(
-            f"cross must be 'allow' or 'refuse', got {opts['cross']!r}",
-            argument="cross",
-        )
-    seed = opts["seed"]
-    if seed is not None and (isinstance(seed, bool) or not isinstance(seed, int)):
-        raise InvalidArgument(
-            f"seed must be an integer or None, got {seed!r}", argument="seed"
-        )
-    if opts["limits"] is not None and not isinstance(opts["limits"], Limits):
-        raise InvalidArgument(
-            f"limits must be a planner.Limits or None, got {opts['limits']!r}",
-            argument="limits",
-        )
-    return qs, g, is_pose
+        return qs, as_transform(goal, "goal"), True
+    if g is not None and g.shape == (n,):
+        return qs, as_vector(goal, n, "goal"), False
+    raise InvalidArgument(
+        f"goal must be a configuration of shape ({n},) or a 4x4 tool pose, got "
+        f"{goal!r:.60}",
+        argument="goal",
+    )
 
 
 def check_end(robot: Any, q: Array, which: str, validity: Validity) -> None:
