@@ -1,5 +1,5 @@
 /* The damped least-squares step of planner.ik's fast attempt, compiled, and
- * the cheap check of its target (rigid, at the end of this file).
+ * the cheap checks of its target (rigid) and of a closed-form branch (gaps).
  *
  * step(J, e, lam2, q, lo, hi, max_step2, out) -> status
  *
@@ -218,9 +218,54 @@ static PyObject *rigid(PyObject *self, PyObject *obj) {
     return PyBool_FromLong(ok);
 }
 
+/* gaps(H, T) -> (dp2, dR2): |p_T - p_H|^2 and the squared Frobenius norm of
+ * R_T - R_H for two float64 4x4 poses (any strides): the FK check of a
+ * closed-form branch (planner.ik.kernel.pose_gaps is the Python form). */
+static int pose_view(PyObject *obj, Py_buffer *v) {
+    if (PyObject_GetBuffer(obj, v, PyBUF_STRIDES | PyBUF_FORMAT) < 0) return -1;
+    if (v->itemsize != 8 || v->format == NULL || strcmp(v->format, "d") != 0 ||
+        v->ndim != 2 || v->shape[0] != 4 || v->shape[1] != 4) {
+        PyBuffer_Release(v);
+        PyErr_SetString(PyExc_ValueError, "gaps: H and T must be float64 4x4 arrays");
+        return -1;
+    }
+    return 0;
+}
+
+static PyObject *gaps(PyObject *self, PyObject *const *args, Py_ssize_t nargs) {
+    Py_buffer a, b;
+    (void)self;
+    if (nargs != 2) {
+        PyErr_SetString(PyExc_TypeError, "gaps takes 2 positional arguments");
+        return NULL;
+    }
+    if (pose_view(args[0], &a) < 0) return NULL;
+    if (pose_view(args[1], &b) < 0) {
+        PyBuffer_Release(&a);
+        return NULL;
+    }
+    double dp2 = 0.0, dR2 = 0.0;
+    for (int i = 0; i < 3; i++) {
+        for (int j = 0; j < 4; j++) {
+            const double x = *(const double *)((const char *)b.buf + i * b.strides[0] + j * b.strides[1]) -
+                             *(const double *)((const char *)a.buf + i * a.strides[0] + j * a.strides[1]);
+            if (j == 3) {
+                dp2 += x * x;
+            } else {
+                dR2 += x * x;
+            }
+        }
+    }
+    PyBuffer_Release(&a);
+    PyBuffer_Release(&b);
+    return Py_BuildValue("(dd)", dp2, dR2);
+}
+
 static PyMethodDef methods[] = {
     {"step", (PyCFunction)(void (*)(void))step, METH_FASTCALL,
      "step(J, e, lam2, q, lo, hi, max_step2, out) -> status: the damped step."},
+    {"gaps", (PyCFunction)(void (*)(void))gaps, METH_FASTCALL,
+     "gaps(H, T) -> (dp2, dR2): squared position and rotation-matrix gaps."},
     {"rigid", rigid, METH_O,
      "rigid(T) -> bool: T is a float64 4x4 rigid transform (to 1e-6)."},
     {NULL, NULL, 0, NULL},

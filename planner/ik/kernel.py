@@ -41,11 +41,12 @@ from .problem import Problem
 
 Array = NDArray[np.float64]
 
-try:  # the compiled step and target check (optional, see the module docstring)
+try:  # the compiled step and checks (optional, see the module docstring)
+    from ._cstep import gaps as _c_gaps
     from ._cstep import rigid as _c_rigid
     from ._cstep import step as _c_step
 except ImportError:  # pragma: no cover - a build without a C compiler
-    _c_rigid = _c_step = None
+    _c_gaps = _c_rigid = _c_step = None
 
 _LOCAL = pin.ReferenceFrame.LOCAL
 _empty = np.empty
@@ -154,11 +155,21 @@ def check_exact(P: Problem, q: Array, S: Settings) -> AttemptResult:
     for rotation matrices, accurate at small angles, no logarithm), on floats.
     """
     pin.forwardKinematics(P.model, P.data, q)
-    M = pin.updateFramePlacement(P.model, P.data, P.fid).homogeneous.tolist()
-    (a, b, c, x), (d, e, f, y), (g, h, i, z), _ = M
-    (A, B, C, X), (D, E, F, Y), (G, H, I, Z), _ = P.T.tolist()
+    H = pin.updateFramePlacement(P.model, P.data, P.fid).homogeneous
+    pe2, s = (pose_gaps if _c_gaps is None else _c_gaps)(H, P.T)
+    re = 2.0 * math.asin(min(1.0, math.sqrt(0.125 * s)))
+    ok = pe2 <= S.tp2 and re * re <= S.tr2
+    return AttemptResult(q, 0, math.sqrt(pe2), re, ok, (), q)
+
+
+def pose_gaps(H: Array, T: Array) -> tuple[float, float]:
+    """Return ``(‖p_T − p_H‖², ‖R_T − R_H‖_F²)`` of two (4, 4) poses, on floats.
+
+    The Python form of the compiled ``_cstep.gaps``.
+    """
+    (a, b, c, x), (d, e, f, y), (g, h, i, z), _ = H.tolist()
+    (A, B, C, X), (D, E, F, Y), (G, H_, I, Z), _ = T.tolist()
     x, y, z = X - x, Y - y, Z - z
-    pe2 = x * x + y * y + z * z
     a, b, c, d, e, f, g, h, i = (
         A - a,
         B - b,
@@ -167,13 +178,11 @@ def check_exact(P: Problem, q: Array, S: Settings) -> AttemptResult:
         E - e,
         F - f,
         G - g,
-        H - h,
+        H_ - h,
         I - i,
     )
     s = a * a + b * b + c * c + d * d + e * e + f * f + g * g + h * h + i * i
-    re = 2.0 * math.asin(min(1.0, math.sqrt(0.125 * s)))
-    ok = pe2 <= S.tp2 and re * re <= S.tr2
-    return AttemptResult(q, 0, math.sqrt(pe2), re, ok, (), q)
+    return x * x + y * y + z * z, s
 
 
 def python_step(

@@ -233,3 +233,45 @@ def test_check_transform_without_the_compiled_check(monkeypatch):
     a = [outcome(T) for T in cases]
     monkeypatch.setattr(kernel, "_c_rigid", None)
     assert a == [outcome(T) for T in cases]
+
+
+def test_gaps_equal_the_python_form():
+    gaps = kernel._c_gaps
+    rng = np.random.default_rng(23)
+    poses = list(_rigid_cases(rng))
+    for H, T in zip(poses[:-1], poses[1:], strict=True):
+        expected = kernel.pose_gaps(H, T)
+        got = gaps(H, T)
+        # (the same sums in the same order: bit-identical, NaN included)
+        np.testing.assert_array_equal(got, expected)
+        np.testing.assert_array_equal(gaps(np.asfortranarray(H), T[::1]), expected)
+    T = np.eye(4)
+    for bad in (T.astype(np.float32), T[:3], T.tolist()):
+        with pytest.raises((ValueError, TypeError)):
+            gaps(bad, T)
+    with pytest.raises(TypeError):
+        gaps(T)
+
+
+def test_closed_form_check_without_the_compiled_gaps(monkeypatch):
+    from planner.ik.kernel import check_exact
+
+    robot = models.ur5()
+    jn, _ = joints_of(robot)
+    rng = np.random.default_rng(24)
+    runs = []
+    for _ in range(40):
+        q = robot.random_q(rng)
+        T = robot.fk(robot.random_q(rng) if rng.random() < 0.5 else q)
+        runs.append((Problem(robot, robot.data, T, FULL_ROWS, jn), q))
+
+    def outcomes():
+        return [
+            (a.converged, a.pos_error, a.rot_error)
+            for a in (check_exact(P, q, _S) for P, q in runs)
+        ]
+
+    compiled = outcomes()
+    monkeypatch.setattr(kernel, "_c_gaps", None)
+    assert outcomes() == compiled
+    assert {c for c, _, _ in compiled} == {True, False}
