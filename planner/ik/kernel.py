@@ -1,6 +1,8 @@
 r"""The fast attempt: :func:`planner.ik.attempt.run_attempt` for the default case.
 
-It also holds :func:`check_transform`, the cheap form of the target check.
+It also holds :func:`check_transform` and :func:`check_exact`, the cheap checks of
+the target and of a closed-form branch (compiled ``_cstep.rigid`` and
+``_cstep.gaps`` when built; :func:`is_rigid` and :func:`pose_gaps` otherwise).
 
 The default case is all six task rows with ``"error"`` damping
 (``λ² = c ‖e‖² + w``). The iteration, the stall rules and the result are those
@@ -14,8 +16,8 @@ bookkeeping (norms, bound checks) is done on Python floats. The compiled module
 is optional (built by ``pip install``; without a C compiler :func:`python_step`
 does all steps). ``test_kernel_agrees_with_the_reference_attempt`` runs the
 kernel and the reference on the same starts; ``tests/planner/test_ik_cstep.py``
-checks the compiled step against ``solve_damped`` and the kernel with and
-without it.
+checks the compiled functions against their Python forms and the kernel with
+and without them.
 
 Everything mutable here is local to one call (no shared scratch buffers), so
 concurrent calls on one robot only need their own pinocchio Data.
