@@ -417,6 +417,11 @@ class ModelController(GainController):
         """Pickle state without the pinocchio Data (rebuilt on unpickling)."""
         return {k: v for k, v in self.__dict__.items() if k not in ("_pm", "_pdata")}
 
+    def __repr__(self) -> str:
+        model = getattr(self.model, "name", type(self.model).__name__)
+        gains = f"kp={self._kp!r}, kd={self._kd!r}"
+        return f"{type(self).__name__}(model={model!r}, {gains})"
+
     def __setstate__(self, state: dict[str, Any]) -> None:
         """Restore from :meth:`__getstate__` with a fresh pinocchio Data."""
         self.__dict__.update(state)

@@ -57,7 +57,3 @@ class ComputedTorque(ModelController):
 
     def _stiffness(self, q: Array) -> Array | None:
         return self._mass_matrix(q) @ as_gain_matrix(self._kp, self.n)
-
-    def __repr__(self) -> str:
-        name = getattr(self.model, "name", type(self.model).__name__)
-        return f"ComputedTorque(model={name!r}, kp={self._kp!r}, kd={self._kd!r})"

@@ -82,7 +82,3 @@ class PDGravity(ModelController):
         else:
             tau += self.model.gravity(q)
         return tau
-
-    def __repr__(self) -> str:
-        name = getattr(self.model, "name", type(self.model).__name__)
-        return f"PDGravity(model={name!r}, kp={self._kp!r}, kd={self._kd!r})"

@@ -22,3 +22,14 @@ def test_gains_are_fresh_read_only_copies():
     g = as_gain(k, 3, "kp")
     assert g is not k and k.flags.writeable and not g.flags.writeable
     np.testing.assert_array_equal(g, k)
+
+
+def test_model_controllers_repr_names_class_model_and_gains():
+    from controllers import ComputedTorque, PDGravity
+    from robots import models
+
+    robot = models.ur5()
+    for cls in (PDGravity, ComputedTorque):
+        text = repr(cls(robot, kp=3.0, kd=[1, 2, 3, 4, 5, 6]))
+        assert text.startswith(f"{cls.__name__}(model='ur5', kp=array([3., 3.")
+        assert "kd=array([1., 2., 3., 4., 5., 6.])" in text
