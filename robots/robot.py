@@ -56,7 +56,6 @@ _rnea = pin.rnea
 _aba = pin.aba
 _coriolis = pin.computeCoriolisMatrix
 _gravity = pin.computeGeneralizedGravity
-_hypot = math.hypot
 _BIG = MAX_MAGNITUDE
 
 
@@ -357,7 +356,7 @@ class Robot(JointSpace):
             return tau
         q, qd, qdd = self._unbounded(q=q, qd=qd, qdd=qdd)
         tau = _rnea(self.model, self._tls.data, q, qd, qdd)
-        if not _hypot(*tau.tolist()) < _BIG:
+        if not _small(tau):
             _blame("inverse_dynamics: τ", (q, "q"), (qd, "qd"), (qdd, "qdd"))
         return tau
 
@@ -376,7 +375,7 @@ class Robot(JointSpace):
         q, qd, tau = self._unbounded(q=q, qd=qd, tau=tau)
         data = self._tls.data
         qdd = _aba(self.model, data, q, qd, tau)
-        if not _hypot(*qdd.tolist()) < _BIG:
+        if not _small(qdd):
             self._raise_singular(data, q, qd, tau)
         return qdd
 
